@@ -1,0 +1,37 @@
+/* result.h - the fixed record one evaluation returns (DESIGN section 6).
+ *
+ * Workers fill it, it travels over MPI as bytes (common/wire encodes it),
+ * the master applies it in genome order and stores it in checkpoints and
+ * history. Plain data; no pointers. */
+#ifndef MM_RESULT_H
+#define MM_RESULT_H
+
+#include <stdint.h>
+
+/* flags: 0 means a clean evaluation. */
+#define EVAL_FLAG_NONFINITE 1u     /* a simulation went non-finite: fitness 0 */
+#define EVAL_FLAG_STRAIN 2u        /* strain beyond the bound: fitness 0 */
+#define EVAL_FLAG_INVALID_LARVA 4u /* no soft body could be built (0-2 cells, collinear): d1 = 0 */
+#define EVAL_FLAG_INVALID_ADULT 8u /* same for the adult: d2 = 0 */
+#define EVAL_FLAG_CELL_LIMIT 16u   /* more than dev.max_cells_created cells made: fitness x penalty */
+
+typedef struct EvalResult {
+    int64_t genome_id;
+    int32_t generation;
+    uint32_t flags;
+    double d1, d2;         /* distances of stage 1 (larva), stage 2 (adult), length units */
+    double fitness;        /* sqrt(d1 d2), x penalty when over the cell limit, 0 when invalid */
+    int32_t cells_larva;   /* live cells at step 600 */
+    int32_t cells_adult;   /* live cells at step 1200 */
+    int32_t cells_added;   /* cells created during metamorphosis (steps 600-1200) */
+    int32_t cells_removed; /* cells dead by apoptosis during metamorphosis */
+    int32_t cells_created; /* cells ever created (including the first) */
+    int32_t masses_larva, masses_adult; /* point masses in each soft body */
+    double size_ratio;     /* cells_adult / cells_larva (0 if no larva) */
+    double sim_seconds;    /* simulated locomotion time, both stages */
+    double cpu_seconds;    /* wall time of the evaluation on its worker: never
+                              written to checkpoints (they must not depend on
+                              the clock), only to timings */
+} EvalResult;
+
+#endif

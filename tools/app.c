@@ -1,0 +1,55 @@
+#include "app.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+const char *app_sets[APP_MAX_SETS];
+int app_n_sets;
+
+int app_config_defaults(AppConfig *app, Status *st)
+{
+    memset(app, 0, sizeof *app);
+    int n = 0;
+    app->sections[n++] = (CfgSection){"run", run_cfg_keys, run_cfg_n_keys, &app->run};
+    /* module sections are added here */
+    app->set.sections = app->sections;
+    app->set.n_sections = n;
+    return cfg_set_defaults(&app->set, st);
+}
+
+int app_config_load(AppConfig *app, const char *path, Status *st)
+{
+    int rc = app_config_defaults(app, st);
+    if (rc)
+        return rc;
+    if (path) {
+        snprintf(app->path, sizeof app->path, "%s", path);
+        rc = cfg_load_file(&app->set, path, &app->text, st);
+        if (rc)
+            return rc;
+    }
+    for (int i = 0; i < app_n_sets; i++) {
+        rc = cfg_apply_override(&app->set, app_sets[i], st);
+        if (rc)
+            return rc;
+    }
+    return 0;
+}
+
+void app_config_release(AppConfig *app)
+{
+    if (!app)
+        return;
+    free(app->text);
+    app->text = NULL;
+    cfg_set_release(&app->set);
+}
+
+int app_exit_code(int code)
+{
+    if (code == ST_OK)
+        return 0;
+    if (code == ST_CONFIG || code == ST_USAGE)
+        return 2;
+    return 1;
+}

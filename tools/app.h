@@ -1,0 +1,60 @@
+/* app.h - the entry point's view of the whole configuration: one struct
+ * per module, one CfgSection per module table. This is the one place that
+ * knows every module (DESIGN section 2: only the entry point knows both
+ * master/ and worker/).
+ *
+ * To add a module's section: add its params struct to AppConfig and one
+ * line to the section list in app.c. */
+#ifndef MM_APP_H
+#define MM_APP_H
+
+#include "common/config.h"
+#include "common/status.h"
+#include "master/run_config.h"
+
+#define APP_MAX_SECTIONS 16
+#define APP_MAX_SETS 64
+
+typedef struct AppConfig {
+    RunParams run;
+    /* module params are added here */
+
+    CfgSection sections[APP_MAX_SECTIONS];
+    CfgSet set;
+    char path[4096];  /* the config file, "" for defaults only */
+    char *text;       /* the file's text, owned; NULL for defaults only */
+} AppConfig;
+
+/* --set overrides collected from the command line by main() before the
+ * subcommand runs; every subcommand's app_config_load applies them. */
+extern const char *app_sets[APP_MAX_SETS];
+extern int app_n_sets;
+
+/* Builds the section list and applies defaults (no file). */
+int app_config_defaults(AppConfig *app, Status *st);
+/* Defaults, then the file at path (NULL: none), then every --set. */
+int app_config_load(AppConfig *app, const char *path, Status *st);
+/* Releases the text and parser state. Accepts NULL. */
+void app_config_release(AppConfig *app);
+
+/* Subcommands: int cmd_NAME(int argc, char **argv), argv[0] = the
+ * subcommand's name. Return the process exit status (0 ok, 2 bad config
+ * or usage, 99 checkpointed-not-finished, 1 other failure). */
+typedef int (*AppCommand)(int argc, char **argv);
+
+int cmd_config(int argc, char **argv);
+int cmd_eval(int argc, char **argv);
+int cmd_evolve(int argc, char **argv);
+int cmd_render(int argc, char **argv);
+int cmd_inspect(int argc, char **argv);
+int cmd_export(int argc, char **argv);
+int bench_physics(int argc, char **argv);
+int bench_workprecision(int argc, char **argv);
+int bench_xor(int argc, char **argv);
+int bench_eval(int argc, char **argv);
+int bench_farm(int argc, char **argv);
+
+/* Exit status of a Status code: config and usage errors exit 2. */
+int app_exit_code(int status_code);
+
+#endif
