@@ -130,5 +130,8 @@ test-slurm: deps build
 bench: build
 	$(BUILD)/metamorph bench physics --csv $(BUILD)/bench-physics.csv
 
+readme-params: build
+	bash tools/readme-params.sh $(BUILD)/metamorph README.md
+
 clean:
 	rm -rf build build-asan
