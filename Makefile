@@ -45,7 +45,7 @@ ifeq ($(SAN),1)
 SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 endif
 
-CPPFLAGS := -I. -D_POSIX_C_SOURCE=200809L -DMM_VERSION='"$(VERSION)"' -DMM_GIT_REV='"$(GIT_REV)"'
+CPPFLAGS := -I. -D_POSIX_C_SOURCE=200809L
 CFLAGS := -std=c11 $(OPT) -g $(WARN) -ffp-contract=off $(SANFLAGS) $(PKG_CFLAGS)
 CXXFLAGS := -std=c++17 $(OPT) -g $(WARN) -ffp-contract=off -frounding-math $(SANFLAGS)
 LDLIBS := $(PKG_LIBS) -lgmp -lstdc++ -lm
@@ -74,6 +74,17 @@ $(FLAGS_STAMP): FORCE
 	@if [ "$$(cat $@ 2>/dev/null)" != '$(FLAGS_NOW)' ]; then echo '$(FLAGS_NOW)' > $@; fi
 
 FORCE:
+
+# Only common/version.o carries the version and git revision, so a commit
+# rebuilds one file, not the tree.
+GITREV_STAMP := $(BUILD)/gitrev.stamp
+$(GITREV_STAMP): FORCE
+	@mkdir -p $(BUILD)
+	@if [ "$$(cat $@ 2>/dev/null)" != '$(VERSION) $(GIT_REV)' ]; then echo '$(VERSION) $(GIT_REV)' > $@; fi
+
+$(BUILD)/obj/common/version.o: common/version.c $(FLAGS_STAMP) $(GITREV_STAMP)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) -DMM_VERSION='"$(VERSION)"' -DMM_GIT_REV='"$(GIT_REV)"' $(CFLAGS) -c $< -o $@
 
 $(BUILD)/obj/%.o: %.c $(FLAGS_STAMP)
 	@mkdir -p $(dir $@)

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "common/version.h"
 #include "tools/app.h"
 
 typedef struct Command {
@@ -35,8 +36,8 @@ static const Command benches[] = {
 
 static void help(FILE *out)
 {
-    fprintf(out, "metamorph %s (%s): evolving metamorphic soft-bodied robots\n\nusage:\n",
-            MM_VERSION, MM_GIT_REV);
+    fprintf(out, "metamorph %s (git %s): evolving metamorphic soft-bodied robots\n\nusage:\n",
+            mm_version(), mm_git_rev());
     for (int i = 0; i < N_OF(commands); i++)
         fprintf(out, "  metamorph %s\n", commands[i].usage);
     for (int i = 0; i < N_OF(benches); i++)
@@ -91,7 +92,7 @@ int main(int argc, char **argv)
         return 2;
     }
     if (strcmp(argv[1], "--version") == 0 || strcmp(argv[1], "version") == 0) {
-        printf("metamorph %s (git %s)\n", MM_VERSION, MM_GIT_REV);
+        printf("metamorph %s (git %s)\n", mm_version(), mm_git_rev());
         return 0;
     }
     if (strcmp(argv[1], "help") == 0 || strcmp(argv[1], "--help") == 0 ||
