@@ -1,0 +1,375 @@
+/* test_config.c - the table-driven config: types, bounds, the one-line
+ * errors, --set overrides, dumps, the identity hash, the shipped configs
+ * and the README's generated parameter reference. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "common/config.h"
+#include "tools/app.h"
+
+typedef struct TParams {
+    int n;
+    uint64_t seed;
+    double k;
+    int flag;
+    int mode;
+    char name[CFG_STRING_MAX];
+    int stop;
+} TParams;
+
+#define F(x) offsetof(TParams, x)
+static const CfgKey t_keys[] = {
+    {"n", CFG_INT, "cells", "4", 1, 256, NULL, F(n), 0, "count"},
+    {"seed", CFG_U64, "", "7", 0, 1.8446744073709552e19, NULL, F(seed), 0, "seed"},
+    {"k_spring", CFG_DOUBLE, "N/m", "1000", 0, 1e6, NULL, F(k), 0, "stiffness"},
+    {"flag", CFG_BOOL, "", "false", 0, 1, NULL, F(flag), 0, "a flag"},
+    {"mode", CFG_ENUM, "", "rk4", 0, 0, "euler|rk4|xpbd", F(mode), 0, "integrator"},
+    {"name", CFG_STRING, "", "abc", 0, 0, NULL, F(name), 0, "a name"},
+    {"stop", CFG_INT, "", "10", 1, 1000, NULL, F(stop), CFG_NOT_IDENTITY, "stop generation"},
+};
+#undef F
+
+typedef struct Fixture {
+    TParams p;
+    CfgSection sec[1];
+    CfgSet set;
+} Fixture;
+
+static int setup(void **state)
+{
+    Fixture *fx = calloc(1, sizeof *fx);
+    fx->sec[0] = (CfgSection){"sim", t_keys, (int)(sizeof t_keys / sizeof t_keys[0]), &fx->p};
+    fx->set.sections = fx->sec;
+    fx->set.n_sections = 1;
+    Status st;
+    if (cfg_set_defaults(&fx->set, &st) != 0)
+        return -1;
+    *state = fx;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    Fixture *fx = *state;
+    cfg_set_release(&fx->set);
+    free(fx);
+    return 0;
+}
+
+/* Loads text and returns the status code; the message is in st. */
+static int load(Fixture *fx, const char *text, Status *st)
+{
+    st_clear(st);
+    return cfg_load_text(&fx->set, text, "x.ini", st);
+}
+
+static void test_config_defaults_applied(void **state)
+{
+    Fixture *fx = *state;
+    assert_int_equal(fx->p.n, 4);
+    assert_int_equal(fx->p.seed, 7);
+    assert_true(fx->p.k == 1000.0);
+    assert_int_equal(fx->p.flag, 0);
+    assert_int_equal(fx->p.mode, 1);
+    assert_string_equal(fx->p.name, "abc");
+}
+
+static void test_config_parses_every_type(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx,
+                          "; comment\n[sim]\nn = 12\nseed = 18446744073709551615\n"
+                          "k_spring = 2.5e3 ; inline comment\nflag = yes\nmode = xpbd\nname = hello\n",
+                          &st),
+                     0);
+    assert_int_equal(fx->p.n, 12);
+    assert_true(fx->p.seed == UINT64_MAX);
+    assert_true(fx->p.k == 2500.0);
+    assert_int_equal(fx->p.flag, 1);
+    assert_int_equal(fx->p.mode, 2);
+    assert_string_equal(fx->p.name, "hello");
+}
+
+static void test_config_unknown_key_names_file_line_and_suggestion(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = 3\n\nk_sprng = 5\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:4: [sim] k_sprng: unknown key (did you mean k_spring?)");
+}
+
+static void test_config_unknown_key_without_close_match(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nzzzzzzzzzz = 5\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] zzzzzzzzzz: unknown key");
+}
+
+static void test_config_unknown_section(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[simm]\nn = 3\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [simm]: unknown section (did you mean sim?)");
+}
+
+static void test_config_wrong_type(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = 3.5\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] n: expected an integer, found '3.5'");
+    assert_int_equal(load(fx, "[sim]\nk_spring = stiff\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] k_spring: expected a number, found 'stiff'");
+    assert_int_equal(load(fx, "[sim]\nflag = maybe\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] flag: expected true or false, found 'maybe'");
+    assert_int_equal(load(fx, "[sim]\nmode = leapfrog\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg,
+                        "x.ini:2: [sim] mode: expected one of euler|rk4|xpbd, found 'leapfrog'");
+    assert_int_equal(load(fx, "[sim]\nseed = -3\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] seed: expected a non-negative integer, found '-3'");
+}
+
+static void test_config_out_of_range(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = 257\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] n: value 257 out of range [1, 256]");
+    assert_int_equal(load(fx, "[sim]\nk_spring = -1\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:2: [sim] k_spring: value -1 out of range [0, 1e+06]");
+    assert_int_equal(load(fx, "[sim]\nk_spring = nan\n", &st), ST_CONFIG);
+    assert_int_equal(load(fx, "[sim]\nk_spring = inf\n", &st), ST_CONFIG);
+    assert_int_equal(load(fx, "[sim]\nn = 99999999999999999999\n", &st), ST_CONFIG);
+}
+
+static void test_config_duplicate_key(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = 3\n[sim]\nn = 4\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:4: [sim] n: duplicate key");
+}
+
+static void test_config_syntax_error_names_line(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = 3\nthis line has no equals sign\n", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini:3: expected '[section]' or 'key = value'");
+}
+
+static void test_config_first_error_only(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = x\nk_spring = y\n", &st), ST_CONFIG);
+    assert_null(strchr(st.msg, '\n'));
+    assert_non_null(strstr(st.msg, "x.ini:2:"));
+}
+
+static void test_config_override_applies(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.n= 99 ", &st), 0);
+    assert_int_equal(fx->p.n, 99);
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.mode=euler", &st), 0);
+    assert_int_equal(fx->p.mode, 0);
+}
+
+static void test_config_override_errors(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.k_sprng=3", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "--set sim.k_sprng=3: [sim] k_sprng: unknown key (did you mean k_spring?)");
+    assert_int_equal(cfg_apply_override(&fx->set, "n=3", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "--set n=3: expected section.key=value");
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.n", &st), ST_CONFIG);
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.n=0", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "--set sim.n=0: [sim] n: value 0 out of range [1, 256]");
+    assert_int_equal(fx->p.n, 4); /* a refused override changes nothing */
+}
+
+static void test_config_missing_file(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(cfg_load_file(&fx->set, "/nonexistent/x.ini", NULL, &st), ST_IO);
+    assert_non_null(strstr(st.msg, "/nonexistent/x.ini: cannot open config"));
+}
+
+static void test_config_dump_lists_every_key_and_round_trips(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nk_spring = 0.1\nname = x y\n", &st), 0);
+    char *dump = cfg_dump_string(&fx->set, 0);
+    assert_non_null(dump);
+    for (size_t i = 0; i < sizeof t_keys / sizeof t_keys[0]; i++) {
+        char needle[64];
+        snprintf(needle, sizeof needle, "\n%s = ", t_keys[i].key);
+        assert_non_null(strstr(dump, needle));
+    }
+    uint64_t h1 = cfg_identity_hash(&fx->set);
+    TParams before = fx->p;
+    /* reset to defaults, parse the dump back: same values, same hash */
+    assert_int_equal(cfg_set_defaults(&fx->set, &st), 0);
+    assert_int_equal(load(fx, dump, &st), 0);
+    assert_true(fx->p.k == before.k); /* 0.1 printed with enough digits to round-trip */
+    assert_string_equal(fx->p.name, before.name);
+    assert_true(cfg_identity_hash(&fx->set) == h1);
+    free(dump);
+}
+
+static void test_config_identity_hash_ignores_non_identity_and_comments(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(load(fx, "[sim]\nn = 5\nstop = 10\n", &st), 0);
+    uint64_t h1 = cfg_identity_hash(&fx->set);
+    assert_int_equal(cfg_set_defaults(&fx->set, &st), 0);
+    assert_int_equal(load(fx, "; other comment\n[sim]\nstop = 900\n\nn = 5 ; five\n", &st), 0);
+    assert_true(cfg_identity_hash(&fx->set) == h1);
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.n=6", &st), 0);
+    assert_true(cfg_identity_hash(&fx->set) != h1);
+}
+
+/* Loads a shipped config through the whole application table. */
+static void load_app(const char *path)
+{
+    AppConfig app;
+    Status st;
+    st_clear(&st);
+    int rc = app_config_load(&app, path, &st);
+    if (rc)
+        fail_msg("%s", st.msg);
+    char *dump = cfg_dump_string(&app.set, 0);
+    assert_non_null(dump);
+    assert_non_null(strstr(dump, "[run]"));
+    free(dump);
+    app_config_release(&app);
+}
+
+static void test_config_shipped_configs_load(void **state)
+{
+    (void)state;
+    load_app("configs/tiny.ini");
+    load_app("configs/demo.ini");
+    load_app("configs/paper-water2land.ini");
+    load_app("configs/paper-land2water.ini");
+}
+
+static void test_config_paper_configs_are_population_300_and_2000_generations(void **state)
+{
+    (void)state;
+    const char *paths[] = {"configs/paper-water2land.ini", "configs/paper-land2water.ini"};
+    for (int i = 0; i < 2; i++) {
+        AppConfig app;
+        Status st;
+        assert_int_equal(app_config_load(&app, paths[i], &st), 0);
+        assert_int_equal(app.run.generations, 2000);
+        char *dump = cfg_dump_string(&app.set, 1);
+        assert_non_null(dump);
+        /* the NEAT section, once present, must carry the paper's population */
+        if (strstr(dump, "[neat]"))
+            assert_non_null(strstr(dump, "\npopulation = 300\n"));
+        free(dump);
+        app_config_release(&app);
+    }
+}
+
+static void test_config_every_key_has_doc_unit_and_valid_default(void **state)
+{
+    (void)state;
+    AppConfig app;
+    Status st;
+    assert_int_equal(app_config_defaults(&app, &st), 0);
+    for (int s = 0; s < app.set.n_sections; s++)
+        for (int k = 0; k < app.set.sections[s].n_keys; k++) {
+            const CfgKey *key = &app.set.sections[s].keys[k];
+            assert_non_null(key->unit);
+            assert_non_null(key->doc);
+            if (strlen(key->doc) < 8)
+                fail_msg("[%s] %s: doc too short", app.set.sections[s].name, key->key);
+            if ((key->type == CFG_INT || key->type == CFG_DOUBLE) && !(key->min <= key->max))
+                fail_msg("[%s] %s: min > max", app.set.sections[s].name, key->key);
+        }
+    app_config_release(&app);
+}
+
+/* The README's reference is `metamorph config --markdown`, verbatim. */
+static void test_config_readme_reference_is_current(void **state)
+{
+    (void)state;
+    AppConfig app;
+    Status st;
+    assert_int_equal(app_config_defaults(&app, &st), 0);
+    char *md = NULL;
+    size_t mdlen = 0;
+    FILE *f = open_memstream(&md, &mdlen);
+    assert_non_null(f);
+    cfg_markdown(&app.set, f);
+    fclose(f);
+    app_config_release(&app);
+
+    FILE *r = fopen("README.md", "rb");
+    assert_non_null(r);
+    static char readme[1 << 20];
+    size_t n = fread(readme, 1, sizeof readme - 1, r);
+    fclose(r);
+    readme[n] = '\0';
+    const char *begin = strstr(readme, "<!-- BEGIN params -->\n");
+    const char *end = strstr(readme, "<!-- END params -->");
+    assert_non_null(begin);
+    assert_non_null(end);
+    begin += strlen("<!-- BEGIN params -->\n");
+    size_t have = (size_t)(end - begin);
+    if (have != mdlen || memcmp(begin, md, mdlen) != 0)
+        fail_msg("README.md parameter reference is stale: run `make readme-params`");
+    free(md);
+}
+
+int main(void)
+{
+    /* Tests read configs/ and README.md relative to the project root. */
+    if (access("configs", F_OK) != 0 && access("../configs", F_OK) == 0)
+        (void)!chdir("..");
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_config_defaults_applied, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_parses_every_type, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_unknown_key_names_file_line_and_suggestion, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(test_config_unknown_key_without_close_match, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_unknown_section, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_wrong_type, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_out_of_range, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_duplicate_key, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_syntax_error_names_line, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_first_error_only, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_override_applies, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_override_errors, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_missing_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_dump_lists_every_key_and_round_trips, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(test_config_identity_hash_ignores_non_identity_and_comments,
+                                        setup, teardown),
+        cmocka_unit_test(test_config_shipped_configs_load),
+        cmocka_unit_test(test_config_paper_configs_are_population_300_and_2000_generations),
+        cmocka_unit_test(test_config_every_key_has_doc_unit_and_valid_default),
+        cmocka_unit_test(test_config_readme_reference_is_current),
+    };
+    return cmocka_run_group_tests_name("config", tests, NULL, NULL);
+}
