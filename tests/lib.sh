@@ -1,0 +1,48 @@
+# tests/lib.sh - helpers for integration scripts (tests/it_*.sh).
+# Source it, call `it_check NAME COMMAND...` (passes when the command
+# exits 0) for each test, then `it_summary` last: it prints cmocka-style
+# summary lines, which tests/run.sh sums, and returns nonzero on failure.
+IT_PASSED=0
+IT_FAILED=()
+
+it_check() {
+    local name=$1
+    shift
+    echo "[ RUN      ] $name"
+    if "$@"; then
+        echo "[       OK ] $name"
+        IT_PASSED=$((IT_PASSED + 1))
+    else
+        echo "[  FAILED  ] $name"
+        IT_FAILED+=("$name")
+    fi
+}
+
+it_summary() {
+    echo "[==========] $((IT_PASSED + ${#IT_FAILED[@]})) test(s) run."
+    echo "[  PASSED  ] $IT_PASSED test(s)."
+    if [ ${#IT_FAILED[@]} -gt 0 ]; then
+        echo "[  FAILED  ] ${#IT_FAILED[@]} test(s), listed below:"
+        printf '[  FAILED  ] %s\n' "${IT_FAILED[@]}"
+        return 1
+    fi
+    return 0
+}
+
+# Expects COMMAND to exit with STATUS and print exactly one line on stderr
+# matching the extended regex PATTERN:  it_expect_fail STATUS PATTERN CMD...
+it_expect_fail() {
+    local want=$1 pattern=$2
+    shift 2
+    local err rc
+    err=$("$@" 2>&1 >/dev/null)
+    rc=$?
+    if [ "$rc" != "$want" ]; then
+        echo "    expected exit $want, got $rc: $err"
+        return 1
+    fi
+    if [ "$(printf '%s\n' "$err" | wc -l)" != 1 ] || ! printf '%s' "$err" | grep -qE "$pattern"; then
+        echo "    expected one line matching '$pattern', got: $err"
+        return 1
+    fi
+}
