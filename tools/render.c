@@ -1,0 +1,581 @@
+/* render.c - cairo drawing of development strips, gait snapshots and
+ * frames from plain arrays (see render.h). */
+#include "tools/render.h"
+
+#include <cairo-svg.h>
+#include <cairo.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define RENDER_PANEL_MIN 16
+#define RENDER_PANEL_MAX 4096
+#define RENDER_MAX_PANELS 256
+#define RENDER_TAU 6.283185307179586 /* 2 pi; M_PI is not C11 */
+#define RENDER_FILL 0.85 /* fraction of a panel the largest shape spans */
+
+void render_options_default(RenderOptions *o)
+{
+    o->panel_px = 200;
+    o->label_px = 24;
+    o->cell_radius = 0.5;
+    o->larva_steps = 600;
+    o->strain_full = 0.3;
+    o->land = 0;
+    o->ground_y = 0.0;
+}
+
+void render_view_apply(const RenderView *v, double wx, double wy, double *px, double *py)
+{
+    *px = v->px + (wx - v->cx) * v->scale;
+    *py = v->py - (wy - v->cy) * v->scale; /* world y up, picture y down */
+}
+
+void render_cell_rgb(int32_t birth_step, int larva_steps, double rgb[3])
+{
+    if (birth_step < larva_steps) { /* made in the larval stage: blue */
+        rgb[0] = 0.20, rgb[1] = 0.40, rgb[2] = 0.90;
+    } else { /* made during metamorphosis: red */
+        rgb[0] = 0.90, rgb[1] = 0.20, rgb[2] = 0.15;
+    }
+}
+
+void render_strain_rgb(double strain, double full, double rgb[3])
+{
+    if (!isfinite(strain)) {
+        rgb[0] = rgb[1] = rgb[2] = 0.5;
+        return;
+    }
+    if (!(full > 0.0))
+        full = 1.0;
+    double a = fabs(strain) / full;
+    if (a > 1.0)
+        a = 1.0;
+    /* white -> pure red (expanded) or pure blue (contracted) */
+    if (strain >= 0.0) {
+        rgb[0] = 1.0, rgb[1] = 1.0 - a, rgb[2] = 1.0 - a;
+    } else {
+        rgb[0] = 1.0 - a, rgb[1] = 1.0 - a, rgb[2] = 1.0;
+    }
+}
+
+/* ---- bounding boxes ---------------------------------------------------- */
+typedef struct Box {
+    double x0, y0, x1, y1;
+    int any;
+} Box;
+
+static void box_add(Box *b, double x, double y)
+{
+    if (!isfinite(x) || !isfinite(y))
+        return;
+    if (!b->any) {
+        b->x0 = b->x1 = x, b->y0 = b->y1 = y, b->any = 1;
+        return;
+    }
+    if (x < b->x0) b->x0 = x;
+    if (x > b->x1) b->x1 = x;
+    if (y < b->y0) b->y0 = y;
+    if (y > b->y1) b->y1 = y;
+}
+
+static Box cells_box(const RenderCells *c)
+{
+    Box b = {0};
+    for (int i = 0; i < c->n; i++)
+        box_add(&b, c->x[i], c->y[i]);
+    return b;
+}
+
+static Box body_box(const RenderBody *bd)
+{
+    Box b = {0};
+    if (bd)
+        for (int i = 0; i < bd->n_nodes; i++)
+            box_add(&b, bd->x[i], bd->y[i]);
+    return b;
+}
+
+/* The side of the square a box needs, with radius r of margin. */
+static double box_extent(const Box *b, double r)
+{
+    if (!b->any)
+        return 0.0;
+    double w = b->x1 - b->x0, h = b->y1 - b->y0;
+    return (w > h ? w : h) + 2.0 * r;
+}
+
+static double scale_for(double extent, double r, int px)
+{
+    if (!(extent > 0.0) || !isfinite(extent))
+        extent = 2.0 * (r > 0.0 && isfinite(r) ? r : 1.0) * 8.0;
+    return RENDER_FILL * px / extent;
+}
+
+double render_fit_scale(const RenderBody *bodies, int n_bodies, double radius, int px)
+{
+    double e = 0.0;
+    for (int i = 0; i < n_bodies; i++) {
+        Box b = body_box(&bodies[i]);
+        double ei = box_extent(&b, radius);
+        if (ei > e)
+            e = ei;
+    }
+    return scale_for(e, radius, px);
+}
+
+/* ---- primitives -------------------------------------------------------- */
+static void set_rgb(cairo_t *cr, const double c[3]) { cairo_set_source_rgb(cr, c[0], c[1], c[2]); }
+
+static void fill_rect(cairo_t *cr, double x, double y, double w, double h, double r, double g,
+                      double b)
+{
+    cairo_set_source_rgb(cr, r, g, b);
+    cairo_rectangle(cr, x, y, w, h);
+    cairo_fill(cr);
+}
+
+static void text_centred(cairo_t *cr, const char *s, double x, double y, double size)
+{
+    cairo_text_extents_t e;
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, size);
+    cairo_text_extents(cr, s, &e);
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_move_to(cr, x - (e.width / 2 + e.x_bearing), y - (e.height / 2 + e.y_bearing));
+    cairo_show_text(cr, s);
+}
+
+static void text_left(cairo_t *cr, const char *s, double x, double y, double size)
+{
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, size);
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_move_to(cr, x, y);
+    cairo_show_text(cr, s);
+}
+
+static void draw_cells(cairo_t *cr, const RenderCells *c, const RenderView *v,
+                       const RenderOptions *o)
+{
+    double r = o->cell_radius * v->scale;
+    for (int i = 0; i < c->n; i++) {
+        double px, py, rgb[3];
+        if (!isfinite(c->x[i]) || !isfinite(c->y[i]))
+            continue;
+        render_view_apply(v, c->x[i], c->y[i], &px, &py);
+        render_cell_rgb(c->birth_step ? c->birth_step[i] : 0, o->larva_steps, rgb);
+        cairo_new_sub_path(cr);
+        cairo_arc(cr, px, py, r, 0.0, RENDER_TAU);
+        set_rgb(cr, rgb);
+        cairo_fill_preserve(cr);
+        cairo_set_source_rgb(cr, 0.1, 0.1, 0.15);
+        cairo_set_line_width(cr, r > 6.0 ? 1.0 : 0.5);
+        cairo_stroke(cr);
+    }
+}
+
+static int node_ok(const RenderBody *b, int32_t k)
+{
+    return k >= 0 && k < b->n_nodes && isfinite(b->x[k]) && isfinite(b->y[k]);
+}
+
+static void draw_body(cairo_t *cr, const RenderBody *b, const RenderView *v,
+                      const RenderOptions *o)
+{
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    for (int t = 0; t < b->n_tris; t++) {
+        const int32_t *k = b->tri + 3 * t;
+        if (!node_ok(b, k[0]) || !node_ok(b, k[1]) || !node_ok(b, k[2]))
+            continue;
+        double rgb[3], px, py;
+        render_strain_rgb(b->tri_strain ? b->tri_strain[t] : 0.0, o->strain_full, rgb);
+        for (int j = 0; j < 3; j++) {
+            render_view_apply(v, b->x[k[j]], b->y[k[j]], &px, &py);
+            if (j == 0)
+                cairo_move_to(cr, px, py);
+            else
+                cairo_line_to(cr, px, py);
+        }
+        cairo_close_path(cr);
+        set_rgb(cr, rgb);
+        cairo_fill_preserve(cr);
+        cairo_set_source_rgb(cr, 0.55, 0.55, 0.6); /* inner mesh: thin grey */
+        cairo_set_line_width(cr, 0.5);
+        cairo_stroke(cr);
+    }
+    cairo_set_source_rgb(cr, 0.05, 0.05, 0.1); /* outline: dark */
+    cairo_set_line_width(cr, 1.5);
+    for (int e = 0; e < b->n_edges; e++) {
+        int32_t a = b->edge[2 * e], c = b->edge[2 * e + 1];
+        if (!node_ok(b, a) || !node_ok(b, c))
+            continue;
+        double ax, ay, cx, cy;
+        render_view_apply(v, b->x[a], b->y[a], &ax, &ay);
+        render_view_apply(v, b->x[c], b->y[c], &cx, &cy);
+        cairo_move_to(cr, ax, ay);
+        cairo_line_to(cr, cx, cy);
+    }
+    cairo_stroke(cr);
+    if (b->node_birth) {
+        double r = 0.25 * o->cell_radius * v->scale;
+        if (r < 1.0)
+            r = 1.0;
+        for (int i = 0; i < b->n_nodes; i++) {
+            double px, py, rgb[3];
+            if (!node_ok(b, i))
+                continue;
+            render_view_apply(v, b->x[i], b->y[i], &px, &py);
+            render_cell_rgb(b->node_birth[i], o->larva_steps, rgb);
+            cairo_new_sub_path(cr);
+            cairo_arc(cr, px, py, r, 0.0, RENDER_TAU);
+            set_rgb(cr, rgb);
+            cairo_fill(cr);
+        }
+    }
+}
+
+/* An arrow of length len px centred at (x, y) pointing along (dx, dy)
+ * given in world axes (y up). Nothing for a zero or non-finite direction. */
+static void draw_arrow(cairo_t *cr, double x, double y, double dx, double dy, double len)
+{
+    double n = hypot(dx, dy);
+    if (!(n > 0.0) || !isfinite(n))
+        return;
+    double ux = dx / n, uy = -dy / n; /* picture axes */
+    double x0 = x - 0.5 * len * ux, y0 = y - 0.5 * len * uy;
+    double x1 = x + 0.5 * len * ux, y1 = y + 0.5 * len * uy;
+    double h = 0.3 * len;
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_set_line_width(cr, 2.0);
+    cairo_move_to(cr, x0, y0);
+    cairo_line_to(cr, x1 - 0.6 * h * ux, y1 - 0.6 * h * uy);
+    cairo_stroke(cr);
+    cairo_move_to(cr, x1, y1);
+    cairo_line_to(cr, x1 - h * ux + 0.5 * h * uy, y1 - h * uy - 0.5 * h * ux);
+    cairo_line_to(cr, x1 - h * ux - 0.5 * h * uy, y1 - h * uy + 0.5 * h * ux);
+    cairo_close_path(cr);
+    cairo_fill(cr);
+}
+
+/* Background of a locomotion panel: water blue-grey; land pale with the
+ * ground below y = ground_y filled brown. */
+static void draw_scene_bg(cairo_t *cr, const RenderOptions *o, const RenderView *v, double x,
+                          double y, double w, double h)
+{
+    if (!o->land) {
+        fill_rect(cr, x, y, w, h, 0.86, 0.92, 0.98);
+        return;
+    }
+    fill_rect(cr, x, y, w, h, 0.96, 0.95, 0.92);
+    double gx, gy;
+    render_view_apply(v, v->cx, o->ground_y, &gx, &gy);
+    if (gy < y + h) {
+        double top = gy > y ? gy : y;
+        fill_rect(cr, x, top, w, y + h - top, 0.62, 0.50, 0.36);
+    }
+}
+
+/* ---- writing PNG + SVG with one draw function -------------------------- */
+typedef void (*DrawFn)(cairo_t *cr, const void *ctx);
+
+static int write_png(DrawFn fn, const void *ctx, int w, int h, const char *path, Status *st)
+{
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
+    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+        int rc = st_fail(st, ST_NOMEM, "%s: cannot make a %dx%d picture: %s", path, w, h,
+                         cairo_status_to_string(cairo_surface_status(s)));
+        cairo_surface_destroy(s);
+        return rc;
+    }
+    cairo_t *cr = cairo_create(s);
+    fn(cr, ctx);
+    cairo_status_t cs = cairo_status(cr);
+    cairo_destroy(cr);
+    if (cs == CAIRO_STATUS_SUCCESS)
+        cs = cairo_surface_write_to_png(s, path);
+    cairo_surface_destroy(s);
+    if (cs != CAIRO_STATUS_SUCCESS)
+        return st_fail(st, ST_IO, "%s: cannot write PNG: %s", path, cairo_status_to_string(cs));
+    return 0;
+}
+
+static int write_svg(DrawFn fn, const void *ctx, int w, int h, const char *path, Status *st)
+{
+    cairo_surface_t *s = cairo_svg_surface_create(path, w, h);
+    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+        int rc = st_fail(st, ST_IO, "%s: cannot create SVG: %s", path,
+                         cairo_status_to_string(cairo_surface_status(s)));
+        cairo_surface_destroy(s);
+        return rc;
+    }
+    cairo_t *cr = cairo_create(s);
+    fn(cr, ctx);
+    cairo_status_t cs = cairo_status(cr);
+    cairo_destroy(cr);
+    cairo_surface_finish(s);
+    if (cs == CAIRO_STATUS_SUCCESS)
+        cs = cairo_surface_status(s);
+    cairo_surface_destroy(s);
+    if (cs != CAIRO_STATUS_SUCCESS)
+        return st_fail(st, ST_IO, "%s: cannot write SVG: %s", path, cairo_status_to_string(cs));
+    return 0;
+}
+
+static int write_both(DrawFn fn, const void *ctx, int w, int h, const char *png,
+                      const char *svg, Status *st)
+{
+    int rc = write_png(fn, ctx, w, h, png, st);
+    if (!rc && svg)
+        rc = write_svg(fn, ctx, w, h, svg, st);
+    return rc;
+}
+
+static int check_options(const RenderOptions *o, int n_panels, const char *what, Status *st)
+{
+    if (o->panel_px < RENDER_PANEL_MIN || o->panel_px > RENDER_PANEL_MAX)
+        return st_fail(st, ST_INVALID, "render: panel size %d px outside [%d, %d]", o->panel_px,
+                       RENDER_PANEL_MIN, RENDER_PANEL_MAX);
+    if (o->label_px < 0 || o->label_px > RENDER_PANEL_MAX)
+        return st_fail(st, ST_INVALID, "render: label band %d px outside [0, %d]", o->label_px,
+                       RENDER_PANEL_MAX);
+    if (n_panels < 1 || n_panels > RENDER_MAX_PANELS)
+        return st_fail(st, ST_INVALID, "render: %s has %d panels, expected 1..%d", what,
+                       n_panels, RENDER_MAX_PANELS);
+    if (!(o->cell_radius > 0.0) || !isfinite(o->cell_radius))
+        return st_fail(st, ST_INVALID, "render: cell radius %g is not positive", o->cell_radius);
+    return 0;
+}
+
+/* ---- development strip ------------------------------------------------- */
+static int dev_has_bodies(const RenderDevStrip *s) { return s->larva_body || s->adult_body; }
+
+void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h)
+{
+    *w = s->n_frames * o->panel_px;
+    *h = o->label_px + o->panel_px * (dev_has_bodies(s) ? 2 : 1);
+}
+
+/* The last frame of the larval stage (largest step <= larva_steps), or -1. */
+static int dev_larva_frame(const RenderDevStrip *s, const RenderOptions *o)
+{
+    int k = -1;
+    for (int i = 0; i < s->n_frames; i++)
+        if (s->frames[i].step <= o->larva_steps)
+            k = i;
+    return k;
+}
+
+static double dev_scale(const RenderDevStrip *s, const RenderOptions *o)
+{
+    double e = 0.0;
+    for (int i = 0; i < s->n_frames; i++) {
+        Box b = cells_box(&s->frames[i].cells);
+        double ei = box_extent(&b, o->cell_radius);
+        if (ei > e)
+            e = ei;
+    }
+    const RenderBody *bodies[2] = {s->larva_body, s->adult_body};
+    for (int j = 0; j < 2; j++) {
+        Box b = body_box(bodies[j]);
+        double ej = box_extent(&b, o->cell_radius);
+        if (ej > e)
+            e = ej;
+    }
+    return scale_for(e, o->cell_radius, o->panel_px);
+}
+
+static const RenderBody *dev_body_under(const RenderDevStrip *s, const RenderOptions *o, int i)
+{
+    if (s->adult_body && i == s->n_frames - 1)
+        return s->adult_body;
+    if (s->larva_body && i == dev_larva_frame(s, o))
+        return s->larva_body;
+    return NULL;
+}
+
+RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int i, int row)
+{
+    RenderView v;
+    v.scale = dev_scale(s, o);
+    v.px = (i + 0.5) * o->panel_px;
+    v.py = o->label_px + (row + 0.5) * o->panel_px;
+    Box b = {0};
+    if (row == 0 && i >= 0 && i < s->n_frames)
+        b = cells_box(&s->frames[i].cells);
+    else if (row == 1)
+        b = body_box(dev_body_under(s, o, i));
+    v.cx = b.any ? 0.5 * (b.x0 + b.x1) : 0.0;
+    v.cy = b.any ? 0.5 * (b.y0 + b.y1) : 0.0;
+    return v;
+}
+
+typedef struct DevCtx {
+    const RenderDevStrip *s;
+    const RenderOptions *o;
+} DevCtx;
+
+static void dev_draw(cairo_t *cr, const void *p)
+{
+    const DevCtx *c = p;
+    const RenderDevStrip *s = c->s;
+    const RenderOptions *o = c->o;
+    int w, h;
+    render_dev_size(s, o, &w, &h);
+    fill_rect(cr, 0, 0, w, h, 1.0, 1.0, 1.0);
+    for (int i = 0; i < s->n_frames; i++) {
+        char label[64];
+        snprintf(label, sizeof label, "t = %d", s->frames[i].step);
+        text_centred(cr, label, (i + 0.5) * o->panel_px, 0.5 * o->label_px, 0.55 * o->label_px);
+        RenderView v = render_dev_view(s, o, i, 0);
+        cairo_save(cr);
+        cairo_rectangle(cr, i * o->panel_px, o->label_px, o->panel_px, o->panel_px);
+        cairo_clip(cr);
+        draw_cells(cr, &s->frames[i].cells, &v, o);
+        cairo_restore(cr);
+        const RenderBody *b = dev_body_under(s, o, i);
+        if (b) {
+            RenderView vb = render_dev_view(s, o, i, 1);
+            cairo_save(cr);
+            cairo_rectangle(cr, i * o->panel_px, o->label_px + o->panel_px, o->panel_px,
+                            o->panel_px);
+            cairo_clip(cr);
+            draw_body(cr, b, &vb, o);
+            cairo_restore(cr);
+        }
+    }
+    /* dashed line between the larval stage and metamorphosis */
+    int k = dev_larva_frame(s, o);
+    if (k >= 0 && k < s->n_frames - 1) {
+        double x = (k + 1) * o->panel_px;
+        double dash[2] = {6.0, 4.0};
+        cairo_set_dash(cr, dash, 2, 0.0);
+        cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
+        cairo_set_line_width(cr, 1.5);
+        cairo_move_to(cr, x, 0);
+        cairo_line_to(cr, x, h);
+        cairo_stroke(cr);
+        cairo_set_dash(cr, NULL, 0, 0.0);
+    }
+}
+
+int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char *png_path,
+                     const char *svg_path, Status *st)
+{
+    int rc = check_options(o, s->n_frames, "the development strip", st);
+    if (rc)
+        return rc;
+    int w, h;
+    render_dev_size(s, o, &w, &h);
+    DevCtx c = {s, o};
+    return write_both(dev_draw, &c, w, h, png_path, svg_path, st);
+}
+
+/* ---- gait snapshots ---------------------------------------------------- */
+void render_gait_size(const RenderGait *g, const RenderOptions *o, int *w, int *h)
+{
+    *w = g->n_snaps * o->panel_px;
+    *h = o->label_px + o->panel_px;
+}
+
+RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i)
+{
+    RenderView v;
+    v.scale = render_fit_scale(g->snaps, g->n_snaps, o->cell_radius, o->panel_px);
+    v.px = (i + 0.5) * o->panel_px;
+    v.py = o->label_px + 0.5 * o->panel_px;
+    Box b = {0};
+    if (i >= 0 && i < g->n_snaps)
+        b = body_box(&g->snaps[i]);
+    v.cx = b.any ? 0.5 * (b.x0 + b.x1) : 0.0;
+    v.cy = b.any ? 0.5 * (b.y0 + b.y1) : 0.0;
+    if (o->land) /* ground at 90 % of the panel height, the same in every panel */
+        v.cy = o->ground_y + 0.4 * o->panel_px / v.scale;
+    return v;
+}
+
+typedef struct GaitCtx {
+    const RenderGait *g;
+    const RenderOptions *o;
+} GaitCtx;
+
+static void gait_draw(cairo_t *cr, const void *p)
+{
+    const GaitCtx *c = p;
+    const RenderGait *g = c->g;
+    const RenderOptions *o = c->o;
+    int w, h;
+    render_gait_size(g, o, &w, &h);
+    fill_rect(cr, 0, 0, w, h, 1.0, 1.0, 1.0);
+    for (int i = 0; i < g->n_snaps; i++) {
+        double x0 = i * o->panel_px, y0 = o->label_px;
+        RenderView v = render_gait_view(g, o, i);
+        if (g->times) {
+            char label[64];
+            snprintf(label, sizeof label, "t = %.2f s", g->times[i]);
+            text_centred(cr, label, x0 + 0.5 * o->panel_px, 0.5 * o->label_px,
+                         0.55 * o->label_px);
+        }
+        cairo_save(cr);
+        cairo_rectangle(cr, x0, y0, o->panel_px, o->panel_px);
+        cairo_clip(cr);
+        draw_scene_bg(cr, o, &v, x0, y0, o->panel_px, o->panel_px);
+        draw_body(cr, &g->snaps[i], &v, o);
+        draw_arrow(cr, x0 + 0.5 * o->panel_px, y0 + 0.1 * o->panel_px, g->dir_x, g->dir_y,
+                   0.25 * o->panel_px);
+        if (i == 0 && g->title)
+            text_left(cr, g->title, x0 + 4, y0 + o->panel_px - 6, 0.07 * o->panel_px);
+        cairo_restore(cr);
+        /* thin separator between panels */
+        cairo_set_source_rgb(cr, 1, 1, 1);
+        cairo_set_line_width(cr, 2.0);
+        cairo_move_to(cr, x0, y0);
+        cairo_line_to(cr, x0, y0 + o->panel_px);
+        cairo_stroke(cr);
+    }
+}
+
+int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_path,
+                const char *svg_path, Status *st)
+{
+    int rc = check_options(o, g->n_snaps, "the gait picture", st);
+    if (rc)
+        return rc;
+    int w, h;
+    render_gait_size(g, o, &w, &h);
+    GaitCtx c = {g, o};
+    return write_both(gait_draw, &c, w, h, png_path, svg_path, st);
+}
+
+/* ---- single frames ----------------------------------------------------- */
+typedef struct FrameCtx {
+    const RenderBody *b;
+    const RenderOptions *o;
+    const RenderView *v;
+    int w, h;
+    double dx, dy;
+    const char *label;
+} FrameCtx;
+
+static void frame_draw(cairo_t *cr, const void *p)
+{
+    const FrameCtx *c = p;
+    draw_scene_bg(cr, c->o, c->v, 0, 0, c->w, c->h);
+    draw_body(cr, c->b, c->v, c->o);
+    double len = 0.08 * (c->w < c->h ? c->w : c->h);
+    draw_arrow(cr, c->w - 1.2 * len, 1.2 * len, c->dx, c->dy, len);
+    if (c->label)
+        text_left(cr, c->label, 8, 20, 14);
+}
+
+int render_body_frame(const RenderBody *b, const RenderOptions *o, const RenderView *v, int w,
+                      int h, double dir_x, double dir_y, const char *label,
+                      const char *png_path, Status *st)
+{
+    if (w < RENDER_PANEL_MIN || h < RENDER_PANEL_MIN || w > RENDER_PANEL_MAX ||
+        h > RENDER_PANEL_MAX)
+        return st_fail(st, ST_INVALID, "render: frame %dx%d px outside [%d, %d]", w, h,
+                       RENDER_PANEL_MIN, RENDER_PANEL_MAX);
+    FrameCtx c = {b, o, v, w, h, dir_x, dir_y, label};
+    return write_png(frame_draw, &c, w, h, png_path, st);
+}

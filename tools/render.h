@@ -1,0 +1,141 @@
+/* render.h - cairo pictures of one genome's life, drawn from plain arrays
+ * (so the drawing code does not depend on how develop/body/sim store their
+ * state; tools/render_cmd.c fills these structs from them).
+ *
+ *   development strip (paper Figs. 4/5): the embryo's cells at chosen
+ *     development steps, cells born in the larval stage blue and cells born
+ *     during metamorphosis red, a dashed line between the two stages, and
+ *     beneath the panels of the larva and of the adult the soft-body
+ *     preview built from them;
+ *   gait snapshots (paper Figs. 2/3): the soft body at moments spread over
+ *     one motion cycle, each triangle red when expanded, blue when
+ *     contracted, white at rest, an arrow for the direction of motion;
+ *   single frames of the same body (for numbered frames / a video).
+ *
+ * Units: positions are world units (the simulation's length unit), y up;
+ * pictures are pixels, y down. Every picture is written as PNG (cairo image
+ * surface, ARGB32) and, when svg_path is non-NULL, as SVG (same layout).
+ *
+ * Failure contract: functions that write files return 0 or an ST_IO /
+ * ST_INVALID code with one line in st (which file, what went wrong); no
+ * file is left half-written on a cairo error except what cairo itself
+ * flushed. Non-finite coordinates (a simulation that blew up) are not an
+ * error: those cells / triangles are skipped. Nothing here allocates
+ * except cairo surfaces, which are destroyed before returning. */
+#ifndef MM_RENDER_H
+#define MM_RENDER_H
+
+#include <stdint.h>
+
+#include "common/status.h"
+
+/* The cells of an embryo at one development step. Arrays are borrowed. */
+typedef struct RenderCells {
+    int n;
+    const double *x, *y;       /* centres, world units */
+    const int32_t *birth_step; /* development step at which each cell was made */
+} RenderCells;
+
+/* A soft body: point masses, triangles, outline. Arrays are borrowed. */
+typedef struct RenderBody {
+    int n_nodes;
+    const double *x, *y;       /* world units */
+    int n_tris;
+    const int32_t *tri;        /* 3 * n_tris node indices */
+    const double *tri_strain;  /* per triangle: area / S0 - 1 (> 0 expanded,
+                                  < 0 contracted); NULL = all at rest */
+    int n_edges;
+    const int32_t *edge;       /* 2 * n_edges outline node indices; may be 0 */
+    const int32_t *node_birth; /* per node birth step (preview colouring of the
+                                  node dots); NULL = no dots */
+} RenderBody;
+
+/* Drawing options. render_options_default() fills the defaults below. */
+typedef struct RenderOptions {
+    int panel_px;        /* side of one square panel, px (default 200) */
+    int label_px;        /* height of the label band above panels (24) */
+    double cell_radius;  /* cell disc radius, world units (0.5) */
+    int larva_steps;     /* cells with birth_step < larva_steps are larval
+                            (blue), others were made during metamorphosis
+                            (red) (600, paper) */
+    double strain_full;  /* |area/S0 - 1| drawn fully red / blue (0.3:
+                            A = 0.2 per cell, two cells per spring) */
+    int land;            /* gait: draw the ground line (y = ground_y) */
+    double ground_y;     /* world units */
+} RenderOptions;
+
+void render_options_default(RenderOptions *o);
+
+/* Where a panel's world coordinates land in the picture. */
+typedef struct RenderView {
+    double scale;  /* px per world unit */
+    double cx, cy; /* world point at the panel centre */
+    double px, py; /* panel centre in picture pixels */
+} RenderView;
+
+/* Picture pixel of world point (wx, wy) under view v. Cannot fail. */
+void render_view_apply(const RenderView *v, double wx, double wy, double *px, double *py);
+
+/* Colour of a cell born at birth_step: blue when larval (birth_step <
+ * larva_steps), red otherwise. rgb in [0, 1]. Cannot fail. */
+void render_cell_rgb(int32_t birth_step, int larva_steps, double rgb[3]);
+/* Colour of a region with relative area change strain: white at 0, red
+ * at +full and above, blue at -full and below, linear in between.
+ * Non-finite strain is drawn grey (0.5). Cannot fail. */
+void render_strain_rgb(double strain, double full, double rgb[3]);
+
+/* ---- development strip ------------------------------------------------ */
+typedef struct RenderDevFrame {
+    int step; /* development step shown by the label "t = step" */
+    RenderCells cells;
+} RenderDevFrame;
+
+typedef struct RenderDevStrip {
+    int n_frames;
+    const RenderDevFrame *frames; /* in increasing step order */
+    const RenderBody *larva_body; /* preview under the frame with step ==
+                                     larva_steps (NULL: none) */
+    const RenderBody *adult_body; /* preview under the last frame (NULL: none) */
+} RenderDevStrip;
+
+/* Picture size: width = n_frames * panel_px, height = label_px + panel_px,
+ * plus panel_px when either body is given. Cannot fail. */
+void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h);
+/* The view of frame i (row 0) or of the body row under it (row 1). Every
+ * panel shares one scale, so growth is visible; each is centred on its own
+ * content. Cannot fail (an empty frame gets a default view). */
+RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int i, int row);
+/* Draws the strip into png_path (and svg_path when non-NULL). */
+int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char *png_path,
+                     const char *svg_path, Status *st);
+
+/* ---- gait snapshots --------------------------------------------------- */
+typedef struct RenderGait {
+    int n_snaps;
+    const RenderBody *snaps; /* the body at n_snaps moments */
+    const double *times;     /* per snapshot, seconds, for labels (NULL: none) */
+    double dir_x, dir_y;     /* direction of motion (any length; 0,0: no arrow) */
+    const char *title;       /* e.g. "larva (water)"; NULL: none */
+} RenderGait;
+
+/* Picture size: width = n_snaps * panel_px, height = label_px + panel_px. */
+void render_gait_size(const RenderGait *g, const RenderOptions *o, int *w, int *h);
+/* The view of snapshot i: shared scale, centred on that snapshot's centre
+ * of nodes (x; and y in water; on land the ground stays at one height). */
+RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i);
+int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_path,
+                const char *svg_path, Status *st);
+
+/* One picture of one body, w x h px, drawn under view v (for video frames:
+ * the caller keeps v.scale fixed and moves v.cx/cy with the body). label
+ * may be NULL. PNG only. */
+int render_body_frame(const RenderBody *b, const RenderOptions *o, const RenderView *v, int w,
+                      int h, double dir_x, double dir_y, const char *label,
+                      const char *png_path, Status *st);
+
+/* The scale (px per world unit) that fits the bounding box of all bodies'
+ * nodes (with a cell radius of margin) into a square of side px. Returns a
+ * positive finite value even for empty / non-finite input. */
+double render_fit_scale(const RenderBody *bodies, int n_bodies, double radius, int px);
+
+#endif
