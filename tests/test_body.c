@@ -62,15 +62,22 @@ static void add_hex(Emb *e, double cx, double cy, int r)
         }
 }
 
-static int build(const Emb *e, const BodyParams *p)
+static int build_sp(const Emb *e, const BodyParams *p, const SimParams *sp)
 {
     BodyEmbryo be = {e->n, e->x, e->y, e->up, e->uf};
     Status st;
     st_clear(&st);
-    int rc = body_build(p, &be, LINK, work, &mesh, &st);
+    int rc = body_build(p, sp, &be, LINK, work, &mesh, &st);
     if (rc)
         print_error("body_build: %s\n", st.msg);
     return rc;
+}
+
+static int build(const Emb *e, const BodyParams *p)
+{
+    SimParams sp;
+    sim_params_default(&sp);
+    return build_sp(e, p, &sp);
 }
 
 static int build_default(const Emb *e)
@@ -283,12 +290,14 @@ static void test_body_period_phase_scaled(void **state)
         e.up[i] = e.uf[i] = u[i];
     BodyParams p;
     body_params_default(&p);
-    p.period_min = 0.4;
-    p.period_max = 2.4;
-    assert_int_equal(build(&e, &p), 0);
-    /* expected period = 0.4 + 2 uc, phase = -pi + 2 pi uc, uc = clamp(u), NaN -> 0;
+    SimParams sp;
+    sim_params_default(&sp);
+    sp.period_min = 0.4;
+    sp.period_max = 2.4;
+    assert_int_equal(build_sp(&e, &p, &sp), 0);
+    /* expected period = 0.4 + 2 uc, phase = -pi + 2 pi uc, uc = clamp(u), NaN -> 0.5;
      * 1e-15: one multiply-add on O(1) values */
-    const double uc[7] = {0.0, 1.0, 0.5, 0.25, 0.0, 1.0, 0.0};
+    const double uc[7] = {0.0, 1.0, 0.5, 0.25, 0.0, 1.0, 0.5};
     for (int i = 0; i < 7; i++) {
         assert_int_equal(mesh.cell[i], i);
         assert_true(fabs(mesh.period[i] - (0.4 + 2.0 * uc[i])) <= 1e-15);
@@ -297,7 +306,8 @@ static void test_body_period_phase_scaled(void **state)
     /* body_unit maps a signed output range and clamps */
     assert_true(body_unit(0.0, -1.0, 1.0) == 0.5);
     assert_true(body_unit(-2.0, -1.0, 1.0) == 0.0);
-    assert_true(body_unit(INFINITY, -1.0, 1.0) == 0.0);
+    assert_true(body_unit(INFINITY, -1.0, 1.0) == 1.0);
+    assert_true(body_unit(NAN, -1.0, 1.0) == 0.5);
 }
 
 static void test_body_invalid_bodies(void **state)
@@ -354,6 +364,42 @@ static void test_body_full_embryo_256(void **state)
     assert_true(mesh.n_springs <= BODY_MAX_SPRINGS);
 }
 
+static void test_body_fills_sim_world(void **state)
+{
+    (void)state;
+    Emb e = {0};
+    add_hex(&e, 0.0, 0.0, 2);
+    for (int i = 0; i < e.n; i++)
+        e.up[i] = e.uf[i] = (double)i / e.n;
+    assert_int_equal(build_default(&e), 0);
+    SimParams sp;
+    sim_params_default(&sp);
+    Status st;
+    st_clear(&st);
+    SimWorld *w = sim_world_create(BODY_MAX_SPRINGS, &st);
+    assert_non_null(w);
+    assert_int_equal(body_fill_world(&mesh, &sp, w, &st), 0);
+    assert_int_equal(w->n_nodes, mesh.n_nodes);
+    assert_int_equal(w->n_springs, mesh.n_springs);
+    assert_int_equal(w->n_tris, mesh.n_tris);
+    assert_int_equal(w->n_edges, mesh.n_outline);
+    /* at rest: every triangle's area is its S0 (same formula on the same
+     * coordinates: exact), every spring at its rest length */
+    for (int t = 0; t < w->n_tris; t++)
+        assert_true(sim_triangle_area(w, w->ta[t], w->tb[t], w->tc[t]) == w->area0[t]);
+    for (int i = 0; i < w->n_nodes; i++) {
+        assert_true(w->period[i] == mesh.period[i]);
+        assert_true(w->phase[i] == mesh.phase[i]);
+        assert_true(w->mass[i] == sp.node_mass);
+    }
+    /* an invalid mesh empties the world */
+    e.n = 2;
+    assert_int_equal(build_default(&e), 0);
+    assert_int_equal(body_fill_world(&mesh, &sp, w, &st), 0);
+    assert_int_equal(w->n_nodes, 0);
+    sim_world_destroy(w);
+}
+
 static void test_body_bad_arguments_refused(void **state)
 {
     (void)state;
@@ -363,16 +409,18 @@ static void test_body_bad_arguments_refused(void **state)
         add(&e, i % 17, i / 17);
     BodyParams p;
     body_params_default(&p);
+    SimParams sp;
+    sim_params_default(&sp);
     BodyEmbryo be = {e.n, e.x, e.y, e.up, e.uf};
     Status st;
     st_clear(&st);
-    assert_int_equal(body_build(&p, &be, LINK, work, &mesh, &st), -1);
+    assert_int_equal(body_build(&p, &sp, &be, LINK, work, &mesh, &st), -1);
     assert_true(strstr(st.msg, "257 cells") != NULL);
     be.n = 10;
-    assert_int_equal(body_build(&p, &be, 0.0, work, &mesh, &st), -1);
-    assert_int_equal(body_build(&p, &be, NAN, work, &mesh, &st), -1);
+    assert_int_equal(body_build(&p, &sp, &be, 0.0, work, &mesh, &st), -1);
+    assert_int_equal(body_build(&p, &sp, &be, NAN, work, &mesh, &st), -1);
     e.x[3] = NAN;
-    assert_int_equal(body_build(&p, &be, LINK, work, &mesh, &st), -1);
+    assert_int_equal(body_build(&p, &sp, &be, LINK, work, &mesh, &st), -1);
     assert_true(strstr(st.msg, "not finite") != NULL);
 }
 
@@ -388,6 +436,7 @@ int main(void)
         cmocka_unit_test(test_body_period_phase_scaled),
         cmocka_unit_test(test_body_invalid_bodies),
         cmocka_unit_test(test_body_full_embryo_256),
+        cmocka_unit_test(test_body_fills_sim_world),
         cmocka_unit_test(test_body_bad_arguments_refused),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -6,27 +6,18 @@
 
 #include "worker/delaunay.h"
 
-#define BODY_PI 3.14159265358979323846
-
 #define F(x) offsetof(BodyParams, x)
 const CfgKey body_cfg_keys[] = {
-    {"period_min", CFG_DOUBLE, "s", "0.5", 0.01, 1000, NULL, F(period_min), 0,
-     "shortest actuation period T (a cell output at the bottom of its range). paper: not "
-     "stated (\"scaled to span desired range\"); 0.5 s gives 20 cycles in a 10 s scene"},
-    {"period_max", CFG_DOUBLE, "s", "2.0", 0.01, 1000, NULL, F(period_max), 0,
-     "longest actuation period T (output at the top of its range). paper: not stated; 2 s "
-     "still gives 5 cycles in a 10 s scene"},
     {"prune", CFG_BOOL, "", "true", 0, 1, NULL, F(prune), 0,
-     "cut protrusions one cell thick or hanging by one cell or spring, keep the largest "
-     "piece. paper: such protrusions are cut off"},
+     "cut protrusions one cell thick or hanging by one cell or one spring, keeping the largest "
+     "edge-connected piece of triangles. paper: protrusions connected by a single spring are cut "
+     "off"},
 };
 #undef F
 const int body_cfg_n_keys = (int)(sizeof body_cfg_keys / sizeof body_cfg_keys[0]);
 
 void body_params_default(BodyParams *p)
 {
-    p->period_min = 0.5;
-    p->period_max = 2.0;
     p->prune = 1;
 }
 
@@ -54,8 +45,8 @@ void body_work_destroy(BodyWork *w)
 
 double body_unit(double o, double lo, double hi)
 {
-    if (!isfinite(o) || !(hi > lo))
-        return 0.0;
+    if (isnan(o) || !(hi > lo))
+        return 0.5;
     double u = (o - lo) / (hi - lo);
     return u < 0.0 ? 0.0 : u > 1.0 ? 1.0 : u;
 }
@@ -187,10 +178,10 @@ static void keep_largest_piece(BodyWork *w, int n_tri, int n_edges)
     }
 }
 
-int body_build(const BodyParams *p, const BodyEmbryo *e, double max_link, BodyWork *w,
-               BodyMesh *out, Status *st)
+int body_build(const BodyParams *p, const SimParams *sp, const BodyEmbryo *e, double max_link,
+               BodyWork *w, BodyMesh *out, Status *st)
 {
-    if (!p || !e || !w || !out)
+    if (!p || !sp || !e || !w || !out)
         return st_fail(st, ST_INVALID, "body_build: NULL argument"), -1;
     if (e->n < 0 || e->n > BODY_MAX_NODES)
         return st_fail(st, ST_INVALID, "body_build: %d cells, expected 0..%d", e->n,
@@ -232,7 +223,6 @@ int body_build(const BodyParams *p, const BodyEmbryo *e, double max_link, BodyWo
         if (w->tri_keep[t])
             for (int k = 0; k < 3; k++)
                 w->node_of[w->tri[3 * t + k]] = 0;
-    double tspan = p->period_max - p->period_min;
     int m = 0;
     for (int i = 0; i < n; i++) {
         if (w->node_of[i] < 0)
@@ -241,8 +231,8 @@ int body_build(const BodyParams *p, const BodyEmbryo *e, double max_link, BodyWo
         out->px[m] = e->x[i];
         out->py[m] = e->y[i];
         out->cell[m] = i;
-        out->period[m] = p->period_min + body_unit(e->u_period[i], 0.0, 1.0) * tspan;
-        out->phase[m] = -BODY_PI + 2.0 * BODY_PI * body_unit(e->u_phase[i], 0.0, 1.0);
+        out->period[m] = sim_period_from_output(sp, e->u_period[i]);
+        out->phase[m] = sim_phase_from_output(e->u_phase[i]);
         m++;
     }
     out->n_nodes = m;
@@ -291,4 +281,21 @@ int body_build(const BodyParams *p, const BodyEmbryo *e, double max_link, BodyWo
     out->valid = 1;
     out->reason = BODY_OK;
     return 0;
+}
+
+int body_fill_world(const BodyMesh *m, const SimParams *sp, SimWorld *w, Status *st)
+{
+    sim_world_clear(w);
+    if (!m->valid)
+        return 0;
+    int rc = sim_world_set_nodes(w, m->px, m->py, sp->node_mass, m->n_nodes, st);
+    if (!rc)
+        rc = sim_world_set_springs(w, m->sa, m->sb, m->rest, m->n_springs, st);
+    if (!rc)
+        rc = sim_world_set_triangles(w, m->ta, m->tb, m->tc, m->s0, m->n_tris, st);
+    if (!rc)
+        rc = sim_world_set_edges(w, m->oa, m->ob, m->n_outline, st);
+    if (!rc)
+        rc = sim_world_set_oscillators(w, m->period, m->phase, m->n_nodes, st);
+    return rc;
 }

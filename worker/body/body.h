@@ -18,9 +18,11 @@
  *     single spring shares no edge with it: both end up as separate pieces,
  *     and only the largest piece (most triangles; ties: the piece of the
  *     lowest-numbered triangle, i.e. deterministic) is kept;
- *   - each node's period T = period_min + u (period_max - period_min) and
- *     phase phi = -pi + 2 pi u, u = its cell's output mapped to [0, 1]
- *     (outputs are untrusted: clamped, non-finite -> 0).
+ *   - each node's period T and phase phi come from its cell's outputs
+ *     mapped to [0, 1] (u_period, u_phase) by the simulator's one mapping
+ *     (sim_period_from_output: [sim] period_min..period_max, linear;
+ *     sim_phase_from_output: -pi..pi); outputs are untrusted: clamped,
+ *     NaN -> 0.5.
  * Nodes are numbered in increasing order of their cell index.
  *
  * A body is INVALID (valid = 0, reason set) when fewer than 3 cells are
@@ -38,15 +40,16 @@
 
 #include "common/config.h"
 #include "common/status.h"
+#include "worker/sim/sim.h"
 
 #define BODY_MAX_NODES 256
 #define BODY_MAX_SPRINGS (3 * BODY_MAX_NODES - 6) /* planar bound 3n-6 */
 #define BODY_MAX_TRIS (2 * BODY_MAX_NODES - 5)    /* planar bound 2n-5 */
 
+/* The [body] section. The period range belongs to [sim] (period_min,
+ * period_max), the link length to [dev] (link_factor). */
 typedef struct BodyParams {
-    double period_min; /* s, period of a cell whose output is at the bottom of its range */
-    double period_max; /* s, ... at the top */
-    int prune;         /* 1: keep only the largest edge-connected piece */
+    int prune; /* 1: keep only the largest edge-connected piece */
 } BodyParams;
 
 extern const CfgKey body_cfg_keys[];
@@ -104,11 +107,17 @@ void body_work_destroy(BodyWork *w);
  * exists), or -1 with st set for a programming error: e->n outside
  * 0..BODY_MAX_NODES, NULL arrays, max_link not positive and finite, a
  * non-finite position, or a Delaunay failure. */
-int body_build(const BodyParams *p, const BodyEmbryo *e, double max_link, BodyWork *w,
-               BodyMesh *out, Status *st);
+int body_build(const BodyParams *p, const SimParams *sp, const BodyEmbryo *e, double max_link,
+               BodyWork *w, BodyMesh *out, Status *st);
 
-/* Maps a raw output o in [lo, hi] to [0, 1], clamped; non-finite -> 0.
- * Cannot fail. */
+/* Copies a valid mesh into w (nodes of mass sp->node_mass, springs,
+ * triangles, outline edges, oscillators). Returns 0, or the setter's
+ * StatusCode (capacity too small, non-finite value) with st set. An
+ * invalid mesh empties w and returns 0. */
+int body_fill_world(const BodyMesh *m, const SimParams *sp, SimWorld *w, Status *st);
+
+/* Maps a raw output o in [lo, hi] to [0, 1], clamped; NaN -> 0.5 (the
+ * simulator's convention), +-inf clamp. Cannot fail. */
 double body_unit(double o, double lo, double hi);
 
 /* Name of a BodyInvalid reason ("ok", "too few cells", ...). */
