@@ -6,7 +6,10 @@
  * paper's "propagate as many times as the longest input->output path"
  * reaches (MultiNEAT's Activate() repeated depth times from zero state):
  * in a DAG a node's value is final once all its sources are, which takes
- * exactly its depth in synchronous passes. Incoming sums run over the
+ * exactly its depth in synchronous passes. (A hidden node without incoming
+ * links holds f(0) and needs one pass of its own, so such a genome needs
+ * one pass more than its longest path; the one pass here is the fixed
+ * point either way.) Incoming sums run over the
  * node's enabled connections in the genome's (innovation) order, so the
  * result is also bit-identical to that repeated synchronous propagation.
  *
@@ -33,7 +36,7 @@ typedef struct Net {
     int n_inputs, n_outputs;
     int n_nodes;   /* all nodes; slots 0..n_inputs-1 are the inputs */
     int n_eval;    /* non-input nodes, evaluated in order[] */
-    int depth;     /* longest input->output path (links), 0 without links */
+    int depth;     /* longest path (links) ending in an output, 0 without links */
     int cap;       /* batch capacity (cells per call) */
     double slope;
     int32_t *order;    /* n_eval node slots in topological order */

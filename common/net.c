@@ -1,0 +1,259 @@
+#include "net.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+double net_activate(int act, double slope, double x)
+{
+    switch (act) {
+    case ACT_SIGMOID:
+        return 1.0 / (1.0 + exp(-slope * x));
+    case ACT_SIGNED_SIGMOID:
+        return 2.0 / (1.0 + exp(-slope * x)) - 1.0;
+    default:
+        return x;
+    }
+}
+
+void net_free(Net *net)
+{
+    if (!net)
+        return;
+    free(net->order);
+    free(net->act);
+    free(net->in_start);
+    free(net->in_src);
+    free(net->in_w);
+    free(net->out_slot);
+    free(net->val);
+    memset(net, 0, sizeof *net);
+}
+
+/* Slot of node id: ids are small and dense in practice, but a genome may
+ * carry any int32 id, so map through a sorted (id, slot) table. */
+typedef struct IdSlot {
+    int32_t id, slot;
+} IdSlot;
+
+static int cmp_idslot(const void *a, const void *b)
+{
+    int32_t x = ((const IdSlot *)a)->id, y = ((const IdSlot *)b)->id;
+    return (x > y) - (x < y);
+}
+
+static int find_slot(const IdSlot *map, int n, int32_t id)
+{
+    int lo = 0, hi = n - 1;
+    while (lo <= hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (map[mid].id == id)
+            return map[mid].slot;
+        if (map[mid].id < id)
+            lo = mid + 1;
+        else
+            hi = mid - 1;
+    }
+    return -1;
+}
+
+int net_build(Net *net, const Genome *g, double slope, int cap, Status *st)
+{
+    memset(net, 0, sizeof *net);
+    int nn = g->n_nodes, ni = g->n_inputs, no = g->n_outputs;
+    if (ni < 1 || no < 1 || nn < ni + no || cap < 1)
+        return st_fail(st, ST_INVALID,
+                       "net: genome %lld has %d inputs, %d outputs, %d nodes (cap %d); need >= 1 "
+                       "input, >= 1 output",
+                       (long long)g->id, ni, no, nn, cap);
+    int rc = ST_NOMEM;
+    IdSlot *map = malloc((size_t)nn * sizeof *map);
+    int32_t *src = malloc(((size_t)g->n_conns + 1) * sizeof *src);
+    int32_t *dst = malloc(((size_t)g->n_conns + 1) * sizeof *dst);
+    int32_t *indeg = calloc((size_t)nn, sizeof *indeg);
+    int32_t *outdeg_start = calloc((size_t)nn + 1, sizeof *outdeg_start);
+    int32_t *out_adj = malloc(((size_t)g->n_conns + 1) * sizeof *out_adj);
+    int32_t *pos_of = malloc((size_t)nn * sizeof *pos_of);
+    int32_t *depth = calloc((size_t)nn, sizeof *depth);
+    int32_t *queue = malloc((size_t)nn * sizeof *queue);
+    net->order = malloc((size_t)nn * sizeof *net->order);
+    net->act = malloc((size_t)nn);
+    net->in_start = calloc((size_t)nn + 1, sizeof *net->in_start);
+    net->in_src = malloc(((size_t)g->n_conns + 1) * sizeof *net->in_src);
+    net->in_w = malloc(((size_t)g->n_conns + 1) * sizeof *net->in_w);
+    net->out_slot = malloc((size_t)no * sizeof *net->out_slot);
+    net->val = calloc((size_t)nn * (size_t)cap, sizeof *net->val);
+    if (!map || !src || !dst || !indeg || !outdeg_start || !out_adj || !pos_of || !depth ||
+        !queue || !net->order || !net->act || !net->in_start || !net->in_src || !net->in_w ||
+        !net->out_slot || !net->val) {
+        st_fail(st, ST_NOMEM, "net: out of memory building genome %lld (%d nodes, %d links)",
+                (long long)g->id, nn, g->n_conns);
+        goto done;
+    }
+    rc = ST_INVALID;
+    /* Slots are node-gene indices: inputs 0..ni-1, outputs ni..ni+no-1. */
+    for (int i = 0; i < nn; i++) {
+        map[i] = (IdSlot){g->nodes[i].id, i};
+        net->act[i] = g->nodes[i].act;
+        int is_in = g->nodes[i].kind == NODE_INPUT || g->nodes[i].kind == NODE_BIAS;
+        if (is_in != (i < ni)) {
+            st_fail(st, ST_INVALID, "net: genome %lld node %d (id %d) kind %d out of place",
+                    (long long)g->id, i, g->nodes[i].id, g->nodes[i].kind);
+            goto done;
+        }
+    }
+    qsort(map, (size_t)nn, sizeof *map, cmp_idslot);
+    for (int i = 1; i < nn; i++)
+        if (map[i].id == map[i - 1].id) {
+            st_fail(st, ST_INVALID, "net: genome %lld has node id %d twice", (long long)g->id,
+                    map[i].id);
+            goto done;
+        }
+    int nl = 0;
+    for (int c = 0; c < g->n_conns; c++) {
+        const ConnGene *cg = &g->conns[c];
+        if (!cg->enabled)
+            continue;
+        int a = find_slot(map, nn, cg->in), b = find_slot(map, nn, cg->out);
+        if (a < 0 || b < 0 || b < ni) {
+            st_fail(st, ST_INVALID,
+                    "net: genome %lld link innovation %lld (%d -> %d) names a missing node or "
+                    "ends in an input",
+                    (long long)g->id, (long long)cg->innov, cg->in, cg->out);
+            goto done;
+        }
+        src[nl] = a;
+        dst[nl] = b;
+        indeg[b]++;
+        outdeg_start[a + 1]++;
+        nl++;
+    }
+    /* Kahn's algorithm over slots; ties broken by slot so the order is a
+     * pure function of the genome. */
+    for (int i = 0; i < nn; i++)
+        outdeg_start[i + 1] += outdeg_start[i];
+    {
+        int32_t *fill = pos_of; /* reuse as a cursor */
+        for (int i = 0; i < nn; i++)
+            fill[i] = outdeg_start[i];
+        for (int l = 0; l < nl; l++)
+            out_adj[fill[src[l]]++] = dst[l];
+    }
+    int head = 0, tail = 0;
+    for (int i = 0; i < nn; i++)
+        if (indeg[i] == 0)
+            queue[tail++] = i;
+    int n_eval = 0, max_depth = 0;
+    while (head < tail) {
+        int v = queue[head++];
+        if (v >= ni)
+            net->order[n_eval++] = v;
+        for (int k = outdeg_start[v]; k < outdeg_start[v + 1]; k++) {
+            int w = out_adj[k];
+            if (depth[v] + 1 > depth[w])
+                depth[w] = depth[v] + 1;
+            if (--indeg[w] == 0)
+                queue[tail++] = w;
+        }
+    }
+    if (tail != nn) {
+        st_fail(st, ST_INVALID, "net: genome %lld has a cycle over its enabled links",
+                (long long)g->id);
+        goto done;
+    }
+    for (int j = 0; j < no; j++) {
+        net->out_slot[j] = ni + j;
+        if (depth[ni + j] > max_depth)
+            max_depth = depth[ni + j];
+    }
+    /* CSR of incoming links per eval position, in genome order. */
+    for (int p = 0; p < n_eval; p++)
+        pos_of[net->order[p]] = p;
+    for (int i = 0; i < ni; i++)
+        pos_of[i] = -1;
+    for (int l = 0; l < nl; l++)
+        net->in_start[pos_of[dst[l]] + 1]++;
+    for (int p = 0; p < n_eval; p++)
+        net->in_start[p + 1] += net->in_start[p];
+    {
+        int32_t *cur = queue; /* reuse */
+        for (int p = 0; p < n_eval; p++)
+            cur[p] = net->in_start[p];
+        int ci = 0;
+        for (int c = 0; c < g->n_conns; c++) {
+            if (!g->conns[c].enabled)
+                continue;
+            int p = pos_of[dst[ci]];
+            net->in_src[cur[p]] = src[ci];
+            net->in_w[cur[p]] = g->conns[c].weight;
+            cur[p]++;
+            ci++;
+        }
+    }
+    net->n_inputs = ni;
+    net->n_outputs = no;
+    net->n_nodes = nn;
+    net->n_eval = n_eval;
+    net->depth = max_depth;
+    net->cap = cap;
+    net->slope = slope;
+    rc = ST_OK;
+done:
+    free(map);
+    free(src);
+    free(dst);
+    free(indeg);
+    free(outdeg_start);
+    free(out_adj);
+    free(pos_of);
+    free(depth);
+    free(queue);
+    if (rc != ST_OK)
+        net_free(net);
+    return rc;
+}
+
+void net_eval_batch(Net *net, int n, const double *in, double *out)
+{
+    if (n > net->cap)
+        n = net->cap;
+    const int cap = net->cap, ni = net->n_inputs, no = net->n_outputs;
+    double *val = net->val;
+    for (int i = 0; i < ni; i++) {
+        double *v = val + (size_t)i * cap;
+        for (int c = 0; c < n; c++)
+            v[c] = in[(size_t)c * ni + i];
+    }
+    const double a = net->slope;
+    for (int p = 0; p < net->n_eval; p++) {
+        int node = net->order[p];
+        double *v = val + (size_t)node * cap;
+        for (int c = 0; c < n; c++)
+            v[c] = 0.0;
+        for (int k = net->in_start[p]; k < net->in_start[p + 1]; k++) {
+            const double w = net->in_w[k];
+            const double *s = val + (size_t)net->in_src[k] * cap;
+            for (int c = 0; c < n; c++)
+                v[c] += w * s[c];
+        }
+        switch (net->act[node]) {
+        case ACT_SIGMOID:
+            for (int c = 0; c < n; c++)
+                v[c] = 1.0 / (1.0 + exp(-a * v[c]));
+            break;
+        case ACT_SIGNED_SIGMOID:
+            for (int c = 0; c < n; c++)
+                v[c] = 2.0 / (1.0 + exp(-a * v[c])) - 1.0;
+            break;
+        default:
+            break;
+        }
+    }
+    for (int j = 0; j < no; j++) {
+        const double *v = val + (size_t)net->out_slot[j] * cap;
+        for (int c = 0; c < n; c++)
+            out[(size_t)c * no + j] = v[c];
+    }
+}
+
+void net_eval(Net *net, const double *in, double *out) { net_eval_batch(net, 1, in, out); }
