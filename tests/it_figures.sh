@@ -1,0 +1,157 @@
+#!/usr/bin/env bash
+# it_figures.sh BUILD - tools/figures.py on a synthetic campaign with known
+# values (tests/make_synthetic_history.py): known means, known bootstrap
+# interval bounds, fixed-seed reproducibility, one-line refusals.
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+top=$(cd "$here/.." && pwd)
+# shellcheck source=lib.sh
+source "$here/lib.sh"
+PY=/usr/bin/python3
+tmp=$(mktemp -d /tmp/mm-it-figures-XXXXXX)
+trap 'rm -rf "$tmp"' EXIT
+
+camp=$tmp/campaign
+out=$tmp/fig
+$PY "$here/make_synthetic_history.py" "$camp" || { echo "cannot make the synthetic campaign"; exit 1; }
+
+figures_runs() {
+    $PY "$top/tools/figures.py" "$camp" --out "$out" >"$tmp/stdout" 2>"$tmp/stderr" ||
+        { cat "$tmp/stderr"; return 1; }
+    local f
+    for f in fig6_fitness.png fig7_distances.png fig8_cells_removed.png fig9_cells_added.png \
+        size_ratio.png series.csv final_stats.csv final_stats.md; do
+        [ -s "$out/$f" ] || { echo "    $f missing or empty"; return 1; }
+        grep -qx "$out/$f" "$tmp/stdout" || { echo "    $f not printed"; return 1; }
+    done
+    for f in "$out"/*.png; do
+        [ "$(head -c 8 "$f" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ||
+            { echo "    $f is not a PNG"; return 1; }
+    done
+}
+
+# Checks series.csv / final_stats.csv against the generator's formulas.
+check_py() { # what
+    PYTHONPATH=$here $PY - "$out" "$1" <<'PYEOF'
+import csv, math, sys
+import make_synthetic_history as syn
+out, what = sys.argv[1], sys.argv[2]
+rows = list(csv.DictReader(open(f"{out}/series.csv")))
+metrics = syn.METRICS_F + syn.METRICS_I
+bad = []
+seen = 0
+# sd of the offsets -9.5..9.5 (population), and the bootstrap sd of a mean of 20
+sd = math.sqrt((syn.N_W2L ** 2 - 1) / 12.0)
+for r in rows:
+    s, m, g = r["scenario"], r["metric"], int(r["generation"])
+    if m not in metrics:
+        continue
+    mean, lo, hi, n = float(r["mean"]), float(r["ci_lo"]), float(r["ci_hi"]), int(r["n_runs"])
+    seen += 1
+    if s == "water2land":
+        want = syn.base(m, g)
+        se = syn.scale(m) * sd / math.sqrt(syn.N_W2L)
+        if what == "means" and (n != syn.N_W2L or mean != want):
+            # exact: every value and partial sum is a multiple of 1/2 below 2^52
+            bad.append(f"{s} {m} g={g}: mean {mean} n {n}, want {want} n {syn.N_W2L}")
+        if what == "ci_normal":
+            # The bootstrap distribution of a mean of 20 near-uniform values is
+            # close to normal: the 95 % bounds are mean -/+ 1.96 se. Tolerance
+            # 0.15 se: Monte Carlo error of a 2.5 % quantile from 2000
+            # resamples is ~0.06 se (sqrt(p(1-p)/B) / pdf(1.96)), plus the
+            # lattice of a finite population (~0.02 se), with margin.
+            for b, w in ((lo, want - 1.96 * se), (hi, want + 1.96 * se)):
+                if abs(b - w) > 0.15 * se:
+                    bad.append(f"{s} {m} g={g}: bound {b}, want {w} +- {0.15 * se}")
+            if not lo < mean < hi:
+                bad.append(f"{s} {m} g={g}: mean {mean} outside [{lo}, {hi}]")
+    elif s == "land2water":
+        a, b = syn.lo_hi(m, g)
+        if what == "means" and (n != 2 or mean != (a + b) / 2):
+            bad.append(f"{s} {m} g={g}: mean {mean}, want {(a + b) / 2}")
+        if what == "ci_exact" and (lo != a or hi != b):
+            # resamples are all-a / mixed / all-b with probability 1/4, 1/2,
+            # 1/4, so the 2.5 % and 97.5 % points are exactly a and b
+            bad.append(f"{s} {m} g={g}: CI [{lo}, {hi}], want exactly [{a}, {b}]")
+    else:
+        bad.append(f"unexpected scenario {s}")
+want_rows = len(metrics) * syn.G * 2
+if seen != want_rows:
+    bad.append(f"{seen} series rows for the synthetic metrics, want {want_rows}")
+if what == "final":
+    fin = list(csv.DictReader(open(f"{out}/final_stats.csv")))
+    got = {(r["scenario"], r["metric"]): r for r in fin}
+    for m in metrics:
+        r = got.get(("water2land", m))
+        if r is None or int(r["generation"]) != syn.G - 1 or float(r["mean"]) != syn.base(m, syn.G - 1):
+            bad.append(f"final water2land {m}: {r}")
+        r = got.get(("land2water", m))
+        a, b = syn.lo_hi(m, syn.G - 1)
+        if r is None or (float(r["ci_lo"]), float(r["ci_hi"])) != (a, b) or int(r["n_runs"]) != 2:
+            bad.append(f"final land2water {m}: {r}")
+    md = open(f"{out}/final_stats.md").read()
+    if "| water2land | best_fitness |" not in md:
+        bad.append("final_stats.md lacks the water2land best_fitness row")
+for b in bad[:10]:
+    print("    " + b)
+sys.exit(1 if bad else 0)
+PYEOF
+}
+
+same_seed_same_numbers() {
+    $PY "$top/tools/figures.py" "$camp" --out "$tmp/again" >/dev/null 2>&1 &&
+        cmp -s "$out/series.csv" "$tmp/again/series.csv" || { echo "    same seed, other series.csv"; return 1; }
+    $PY "$top/tools/figures.py" "$camp" --out "$tmp/seed2" --seed 7 >/dev/null 2>&1 || return 1
+    if cmp -s "$out/series.csv" "$tmp/seed2/series.csv"; then
+        echo "    --seed changes nothing: the bootstrap ignores its seed"
+        return 1
+    fi
+}
+
+refuses_missing_dir() {
+    it_expect_fail 2 "no-such-campaign: not a directory" \
+        $PY "$top/tools/figures.py" "$tmp/no-such-campaign" --out "$tmp/o1" || return 1
+    [ ! -e "$tmp/o1" ] || { echo "    output written for a refused input"; return 1; }
+}
+
+refuses_foreign_file() {
+    local c=$tmp/foreign
+    mkdir -p "$c/water2land/seed-1" "$c/water2land/seed-2"
+    cp "$camp/water2land/seed-1/checkpoint.h5" "$c/water2land/seed-1/"
+    $PY -c "import h5py,sys; f=h5py.File(sys.argv[1],'w'); f.attrs['format']='something-else'" \
+        "$c/water2land/seed-2/checkpoint.h5" || return 1
+    it_expect_fail 2 "seed-2/checkpoint.h5: root attribute format is 'something-else', expected 'metamorph-checkpoint'" \
+        $PY "$top/tools/figures.py" "$c" --out "$tmp/o2" || return 1
+    [ ! -e "$tmp/o2" ] || { echo "    output written for a refused input"; return 1; }
+}
+
+refuses_truncated_file() {
+    local c=$tmp/trunc
+    mkdir -p "$c/land2water/seed-1"
+    head -c 2000 "$camp/land2water/seed-1/checkpoint.h5" >"$c/land2water/seed-1/checkpoint.h5"
+    it_expect_fail 2 "seed-1/checkpoint.h5: not a readable HDF5 file" \
+        $PY "$top/tools/figures.py" "$c" --out "$tmp/o3" || return 1
+}
+
+refuses_missing_history() {
+    local c=$tmp/nohist
+    mkdir -p "$c/land2water/seed-1"
+    $PY -c "
+import h5py,sys
+f=h5py.File(sys.argv[1],'w'); f.attrs['format']='metamorph-checkpoint'; f.attrs['format_version']=1
+f.attrs['scenario']='land2water'; f.create_group('history')" "$c/land2water/seed-1/checkpoint.h5" || return 1
+    it_expect_fail 2 "dataset /history/generation is missing" \
+        $PY "$top/tools/figures.py" "$c" --out "$tmp/o4" || return 1
+}
+
+it_check figures_writes_every_figure_and_table figures_runs
+it_check figures_means_are_the_known_means check_py means
+it_check figures_two_run_ci_is_exactly_the_two_values check_py ci_exact
+it_check figures_twenty_run_ci_matches_normal_bounds check_py ci_normal
+it_check figures_final_table_has_known_values check_py final
+it_check figures_fixed_seed_reproduces_and_seed_matters same_seed_same_numbers
+it_check figures_refuses_missing_dir refuses_missing_dir
+it_check figures_refuses_foreign_file refuses_foreign_file
+it_check figures_refuses_truncated_file refuses_truncated_file
+it_check figures_refuses_missing_history refuses_missing_history
+it_summary

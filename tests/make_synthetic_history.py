@@ -1,0 +1,79 @@
+#!/usr/bin/python3
+"""make_synthetic_history.py CAMPAIGN_DIR - writes a campaign of checkpoint
+files holding only what tools/figures.py reads (root attributes and
+/history), with values whose means and bootstrap intervals are known:
+
+  water2land: 20 runs (seed-1 .. seed-20), G generations. Run s has the
+    offset o_s = s - 10.5 (-9.5 .. 9.5, sum 0, population standard
+    deviation sqrt((20^2 - 1) / 12)); every metric m of run s at
+    generation g is base_m(g) + scale_m * o_s. So the mean over runs is
+    exactly base_m(g) (offsets are multiples of 1/2, bases integers: sums are exact), and
+    the bootstrap distribution of the mean has standard deviation
+    scale_m * sd / sqrt(20).
+  land2water: 2 runs with values LO_m(g) and HI_m(g): the mean is their
+    midpoint, and a 95 % percentile bootstrap interval is exactly
+    [LO, HI] (each extreme resample has probability 1/4 > 2.5 %).
+
+The formulas are repeated in tests/it_figures.sh's checks through the
+functions below (imported there), so the expected numbers have one
+source: base(), scale(), lo_hi().
+"""
+import os
+import sys
+
+G = 40
+N_W2L = 20
+METRICS_F = ["best_fitness", "mean_fitness", "best_d1", "best_d2", "best_size_ratio",
+             "mean_cells_added", "mean_cells_removed", "mean_size_ratio"]
+METRICS_I = ["best_cells_larva", "best_cells_adult", "best_cells_added", "best_cells_removed",
+             "best_cells_created", "n_species"]
+
+
+def base(m, g):
+    # distinct per metric, integers (exact in binary, and in int64 datasets)
+    k = (METRICS_F + METRICS_I).index(m)
+    return 20.0 + 2.0 * k + g
+
+
+def scale(m):
+    return 1.0 if m in METRICS_F else 2.0  # integer metrics stay integers: 2 * half-integer
+
+
+def offset(s):
+    return s - 10.5
+
+
+def lo_hi(m, g):
+    b = base(m, g)
+    return b - 4.0, b + 6.0
+
+
+def write_run(path, scenario, values):
+    import h5py
+    import numpy as np
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = "metamorph-checkpoint"
+        f.attrs["format_version"] = np.int64(1)
+        f.attrs["scenario"] = scenario
+        f.attrs["generation"] = np.int64(G)
+        h = f.create_group("history")
+        h["generation"] = np.arange(G, dtype=np.int64)
+        for m in METRICS_F:
+            h[m] = np.asarray(values[m], dtype=np.float64)
+        for m in METRICS_I:
+            h[m] = np.asarray(np.rint(values[m]), dtype=np.int64)
+
+
+def main(out):
+    for s in range(1, N_W2L + 1):
+        vals = {m: [base(m, g) + scale(m) * offset(s) for g in range(G)] for m in METRICS_F + METRICS_I}
+        write_run(os.path.join(out, "water2land", f"seed-{s}", "checkpoint.h5"), "water2land", vals)
+    for j in range(2):
+        vals = {m: [lo_hi(m, g)[j] for g in range(G)] for m in METRICS_F + METRICS_I}
+        write_run(os.path.join(out, "land2water", f"seed-{j + 1}", "checkpoint.h5"), "land2water", vals)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))

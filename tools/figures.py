@@ -1,0 +1,293 @@
+#!/usr/bin/python3
+"""figures.py - the paper's campaign plots (Figs. 6-9, the size ratio) and a
+table of final statistics, from the /history datasets of a campaign's
+checkpoints alone.
+
+    /usr/bin/python3 tools/figures.py CAMPAIGN_DIR --out DIR [--boot N] [--seed S]
+
+CAMPAIGN_DIR holds CAMPAIGN/<scenario>/seed-<n>/checkpoint.h5 (any
+checkpoint.h5 below it is found); each file's root attribute `scenario`
+says which line it belongs to. Per scenario and generation, the line is
+the mean over the runs that reached that generation, and the band is the
+95 % percentile bootstrap interval of that mean (N resamples of the runs
+with replacement, numpy Generator PCG64 seeded with S: the same files give
+the same numbers).
+
+Writes into DIR:
+  fig6_fitness.png           best fitness (paper Fig. 6)
+  fig7_distances.png         best individual's larva (dashed) / adult (solid)
+                             distances (Fig. 7)
+  fig8_cells_removed.png     cells removed during metamorphosis (Fig. 8)
+  fig9_cells_added.png       cells added during metamorphosis (Fig. 9)
+  size_ratio.png             adult / larva cell count of the best individual
+  series.csv                 every plotted line: scenario, metric,
+                             generation, n_runs, mean, ci_lo, ci_hi
+  final_stats.csv / .md      per scenario and metric at the last
+                             generation all runs reached: mean and CI
+
+Needs only Debian's python3-h5py, python3-numpy, python3-matplotlib.
+A missing, foreign or truncated file stops with one line on stderr and
+exit status 2; nothing is written then.
+"""
+import argparse
+import os
+import sys
+
+FORMAT = "metamorph-checkpoint"
+FORMAT_VERSION = 1
+
+# metric -> (dataset under /history, axis label)
+METRICS = [
+    ("best_fitness", "best fitness"),
+    ("mean_fitness", "mean fitness"),
+    ("best_d1", "larva distance (best)"),
+    ("best_d2", "adult distance (best)"),
+    ("best_cells_added", "cells added (best)"),
+    ("best_cells_removed", "cells removed (best)"),
+    ("best_cells_larva", "larva cells (best)"),
+    ("best_cells_adult", "adult cells (best)"),
+    ("best_cells_created", "cells created in development (best)"),
+    ("best_size_ratio", "adult/larva size (best)"),
+    ("mean_cells_added", "cells added (mean)"),
+    ("mean_cells_removed", "cells removed (mean)"),
+    ("mean_size_ratio", "adult/larva size (mean)"),
+    ("n_species", "species"),
+]
+REQUIRED = ["generation", "best_fitness", "best_d1", "best_d2", "best_cells_added",
+            "best_cells_removed", "best_size_ratio"]
+SCENARIO_LABEL = {"water2land": "water -> land", "land2water": "land -> water"}
+SCENARIO_COLOUR = {"water2land": "tab:blue", "land2water": "tab:red"}
+
+
+class FigError(Exception):
+    """One line for the user: which file, what was expected, what was found."""
+
+
+def attr_str(v):
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "replace")
+    if hasattr(v, "item"):
+        v = v.item()
+        if isinstance(v, bytes):
+            return v.decode("utf-8", "replace")
+    return str(v)
+
+
+def find_checkpoints(campaign):
+    if not os.path.isdir(campaign):
+        raise FigError(f"{campaign}: not a directory (expected CAMPAIGN/<scenario>/seed-<n>/checkpoint.h5)")
+    found = []
+    for root, _dirs, files in os.walk(campaign):
+        if "checkpoint.h5" in files:
+            found.append(os.path.join(root, "checkpoint.h5"))
+    if not found:
+        raise FigError(f"{campaign}: no checkpoint.h5 found below it "
+                       "(expected CAMPAIGN/<scenario>/seed-<n>/checkpoint.h5)")
+    return sorted(found)
+
+
+def read_history(path):
+    """(scenario, {dataset: 1-D numpy array}) of one checkpoint."""
+    import h5py
+    import numpy as np
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise FigError(f"{path}: not a readable HDF5 file ({e})")
+    with f:
+        fmt = attr_str(f.attrs["format"]) if "format" in f.attrs else None
+        if fmt != FORMAT:
+            raise FigError(f"{path}: root attribute format is {fmt!r}, expected {FORMAT!r}")
+        ver = int(f.attrs["format_version"]) if "format_version" in f.attrs else None
+        if ver != FORMAT_VERSION:
+            raise FigError(f"{path}: format_version is {ver}, expected {FORMAT_VERSION}")
+        if "scenario" not in f.attrs:
+            raise FigError(f"{path}: root attribute scenario is missing")
+        scenario = attr_str(f.attrs["scenario"])
+        if "history" not in f:
+            raise FigError(f"{path}: group /history is missing")
+        h = f["history"]
+        data = {}
+        for name in REQUIRED:
+            if name not in h:
+                raise FigError(f"{path}: dataset /history/{name} is missing")
+        for name in ["generation"] + [m for m, _ in METRICS]:
+            if name in h:
+                if not isinstance(h[name], h5py.Dataset) or h[name].ndim != 1:
+                    raise FigError(f"{path}: /history/{name} is not a 1-D dataset")
+                data[name] = np.asarray(h[name][()], dtype=np.float64)
+        n = len(data["generation"])
+        for name, a in data.items():
+            if len(a) != n:
+                raise FigError(f"{path}: /history/{name} has {len(a)} rows, /history/generation has {n}")
+        if n == 0:
+            raise FigError(f"{path}: /history has no rows (no completed generation)")
+        g = data["generation"]
+        if np.any(np.diff(g) <= 0):
+            raise FigError(f"{path}: /history/generation is not strictly increasing")
+    return scenario, data
+
+
+def bootstrap_ci(values, n_boot, rng, level=0.95):
+    """values: (G, R) array (NaN = run did not reach that generation).
+    Returns (n, mean, lo, hi), each of length G: the mean over the runs
+    present and the percentile bootstrap interval of that mean."""
+    import numpy as np
+    G, R = values.shape
+    n = np.sum(~np.isnan(values), axis=1)
+    mean = np.full(G, np.nan)
+    lo = np.full(G, np.nan)
+    hi = np.full(G, np.nan)
+    q = [100 * (1 - level) / 2, 100 * (1 + level) / 2]
+    # Runs have equal lengths in a finished campaign: one resample index
+    # matrix per distinct run count serves every generation with that count.
+    for k in sorted(set(n.tolist())):
+        if k == 0:
+            continue
+        rows = np.nonzero(n == k)[0]
+        sub = values[rows]
+        # the k present runs of each row, in run order
+        present = np.array([r[~np.isnan(r)] for r in sub])
+        idx = rng.integers(0, k, size=(n_boot, k))
+        boots = present[:, idx].mean(axis=2)  # (rows, n_boot)
+        mean[rows] = present.mean(axis=1)
+        lo[rows], hi[rows] = np.percentile(boots, q, axis=1)
+    return n, mean, lo, hi
+
+
+def collect(campaign):
+    import numpy as np
+    runs = {}
+    for path in find_checkpoints(campaign):
+        scenario, data = read_history(path)
+        runs.setdefault(scenario, []).append((path, data))
+    table = {}
+    for scenario, lst in sorted(runs.items()):
+        gens = np.unique(np.concatenate([d["generation"] for _, d in lst]))
+        per = {}
+        for m, _label in METRICS:
+            if not all(m in d for _, d in lst):
+                continue
+            v = np.full((len(gens), len(lst)), np.nan)
+            for j, (_, d) in enumerate(lst):
+                pos = np.searchsorted(gens, d["generation"])
+                v[pos, j] = d[m]
+            per[m] = v
+        # last generation every run reached
+        common = min(d["generation"][-1] for _, d in lst)
+        table[scenario] = {"gens": gens, "values": per, "n_runs": len(lst), "final_gen": common}
+    return table
+
+
+def plot_metric(ax, gens, stats, colour, label, dashed=False):
+    n, mean, lo, hi = stats
+    ax.fill_between(gens, lo, hi, color=colour, alpha=0.25, linewidth=0)
+    ax.plot(gens, mean, color=colour, linestyle="--" if dashed else "-", label=label)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description="campaign figures (paper Figs. 6-9) from history datasets")
+    ap.add_argument("campaign", help="CAMPAIGN_DIR holding <scenario>/seed-<n>/checkpoint.h5")
+    ap.add_argument("--out", required=True, help="output directory (created)")
+    ap.add_argument("--boot", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    ap.add_argument("--seed", type=int, default=12345, help="bootstrap seed (default 12345)")
+    args = ap.parse_args(argv)
+    if args.boot < 10:
+        raise FigError(f"--boot {args.boot}: need at least 10 resamples")
+
+    import numpy as np
+    table = collect(args.campaign)
+    rng = np.random.default_rng(args.seed)
+    stats = {}
+    for scenario in sorted(table):
+        t = table[scenario]
+        for m in sorted(t["values"]):
+            stats[(scenario, m)] = bootstrap_ci(t["values"][m], args.boot, rng)
+
+    os.makedirs(args.out, exist_ok=True)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+
+    def save(fig, name):
+        p = os.path.join(args.out, name)
+        fig.tight_layout()
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        written.append(p)
+
+    def label_of(s):
+        return f"{SCENARIO_LABEL.get(s, s)} (n={table[s]['n_runs']})"
+
+    def colour_of(i, s):
+        return SCENARIO_COLOUR.get(s, f"C{i}")
+
+    single = [("best_fitness", "fig6_fitness.png", "fitness of the best individual", "fitness"),
+              ("best_cells_removed", "fig8_cells_removed.png",
+               "cells removed during metamorphosis (best individual)", "cells"),
+              ("best_cells_added", "fig9_cells_added.png",
+               "cells added during metamorphosis (best individual)", "cells"),
+              ("best_size_ratio", "size_ratio.png", "adult / larva size (best individual)",
+               "adult cells / larva cells")]
+    for m, name, title, ylabel in single:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for i, s in enumerate(sorted(table)):
+            if (s, m) in stats:
+                plot_metric(ax, table[s]["gens"], stats[(s, m)], colour_of(i, s), label_of(s))
+        ax.set_xlabel("generation")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title + "; mean, 95 % bootstrap CI", fontsize=9)
+        ax.legend(fontsize=8)
+        save(fig, name)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, s in enumerate(sorted(table)):
+        c = colour_of(i, s)
+        plot_metric(ax, table[s]["gens"], stats[(s, "best_d1")], c, label_of(s) + " larva", dashed=True)
+        plot_metric(ax, table[s]["gens"], stats[(s, "best_d2")], c, label_of(s) + " adult")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("distance")
+    ax.set_title("distances of the best individual: larva dashed, adult solid; 95 % CI", fontsize=9)
+    ax.legend(fontsize=8)
+    save(fig, "fig7_distances.png")
+
+    series = os.path.join(args.out, "series.csv")
+    with open(series, "w") as f:
+        f.write("scenario,metric,generation,n_runs,mean,ci_lo,ci_hi\n")
+        for (s, m), (n, mean, lo, hi) in sorted(stats.items()):
+            for g, k, a, b, c in zip(table[s]["gens"], n, mean, lo, hi):
+                f.write(f"{s},{m},{int(g)},{int(k)},{a:.17g},{b:.17g},{c:.17g}\n")
+    written.append(series)
+
+    rows = []
+    for (s, m), (n, mean, lo, hi) in sorted(stats.items()):
+        g = table[s]["final_gen"]
+        i = int(np.searchsorted(table[s]["gens"], g))
+        rows.append((s, m, int(g), int(n[i]), mean[i], lo[i], hi[i]))
+    csv = os.path.join(args.out, "final_stats.csv")
+    with open(csv, "w") as f:
+        f.write("scenario,metric,generation,n_runs,mean,ci_lo,ci_hi\n")
+        for r in rows:
+            f.write(f"{r[0]},{r[1]},{r[2]},{r[3]},{r[4]:.17g},{r[5]:.17g},{r[6]:.17g}\n")
+    md = os.path.join(args.out, "final_stats.md")
+    with open(md, "w") as f:
+        f.write("| scenario | metric | generation | runs | mean | 95 % CI |\n|---|---|---|---|---|---|\n")
+        for r in rows:
+            f.write(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]:.4g} | [{r[5]:.4g}, {r[6]:.4g}] |\n")
+    written += [csv, md]
+    for p in written:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except FigError as e:
+        print(f"figures.py: {e}", file=sys.stderr)
+        sys.exit(2)
+    except ImportError as e:
+        print(f"figures.py: {e} (install python3-h5py python3-numpy python3-matplotlib)", file=sys.stderr)
+        sys.exit(2)
