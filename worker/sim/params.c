@@ -1,0 +1,115 @@
+/* params.c - the [sim] config table: every physical constant of the
+ * locomotion and development physics, with unit, default and reason.
+ *
+ * Unit system: length L = one cell diameter, mass M = one cell, time s.
+ * The defaults were chosen so that a 256-mass body steps at ~6 ms
+ * (w_max ~ 4.5 sqrt(k/m) = 140 rad/s at k = 1000: h_crit ~ 13 ms for
+ * semi-implicit Euler, x dt_safety 0.5), which keeps a 10 s scene near
+ * 1700 steps, i.e. a few ms of CPU (README "physics"). */
+#include "sim_internal.h"
+
+#include <stddef.h>
+
+#define F(x) offsetof(SimParams, x)
+const CfgKey sim_cfg_keys[] = {
+    {"node_mass", CFG_DOUBLE, "M", "1", 1e-6, 1e6, NULL, F(node_mass), 0,
+     "mass of every point mass. paper: uniform, value not stated; 1 defines the mass unit"},
+    {"k_spring", CFG_DOUBLE, "M/s^2", "1000", 1e-3, 1e9, NULL, F(k_spring), 0,
+     "Hooke constant shared by all springs. paper: one shared k, value not stated; 1000 puts "
+     "w_max near 140 rad/s, so the stable step (~13 ms) allows ~6 ms steps at safety 0.5"},
+    {"c_spring", CFG_DOUBLE, "M/s", "2", 0, 1e9, NULL, F(c_spring), 0,
+     "damping along each spring. paper: Hooke's law with damping, value not stated; 2 damps the "
+     "highest mode in ~0.1 s (damping ratio ~ 0.1 of the fundamental) without lowering the step "
+     "limit by more than ~5 %"},
+    {"k_area", CFG_DOUBLE, "M/(L^2 s^2)", "2000", 0, 1e9, NULL, F(k_area), 0,
+     "triangle pressure: f = -k_area (S - S0) dS/dx. paper: equilibrium area S0 per triangle, "
+     "stiffness not stated; 2000 makes the area mode as stiff as the springs (body keeps its area "
+     "within ~5 % under gravity)"},
+    {"amplitude", CFG_DOUBLE, "", "0.2", 0, 0.45, NULL, F(amplitude), 0,
+     "actuation amplitude A of equation (1). paper: 0.2"},
+    {"period_min", CFG_DOUBLE, "s", "0.25", 1e-4, 1e4, NULL, F(period_min), 0,
+     "shortest oscillation period (GRN output 0). paper: periods 'scaled to span desired range', "
+     "range not stated; 0.25 s keeps >= 40 steps per period at the default step"},
+    {"period_max", CFG_DOUBLE, "s", "2", 1e-4, 1e4, NULL, F(period_max), 0,
+     "longest oscillation period (GRN output 1). paper: not stated; 2 s gives >= 5 cycles in a "
+     "10 s evaluation"},
+    {"strain_max", CFG_DOUBLE, "", "1", 0.05, 100, NULL, F(strain_max), 0,
+     "a spring with |len/L0 - 1| above this ends the run as invalid (fitness 0). paper: not "
+     "stated; 1 (doubled length) is far beyond the 0.4 that actuation asks for, so only a torn "
+     "or exploding body hits it"},
+    {"gravity", CFG_DOUBLE, "L/s^2", "5", 0, 1e4, NULL, F(gravity), 0,
+     "land gravity. paper: gravity on land, value not stated; 5 sags a 16-cell column by "
+     "16 g m / k = 8 %, so bodies keep their shape"},
+    {"k_ground", CFG_DOUBLE, "M/s^2", "2000", 1, 1e9, NULL, F(k_ground), 0,
+     "penalty stiffness of the ground per node. paper: not stated; 2000 gives ~0.04 L penetration "
+     "under a 256-cell body and adds little to w_max"},
+    {"c_ground", CFG_DOUBLE, "M/s", "10", 0, 1e9, NULL, F(c_ground), 0,
+     "normal damping of a node in ground contact (no bounce). paper: not stated; 10 is about "
+     "critical for one node on k_ground/10"},
+    {"friction", CFG_DOUBLE, "", "0.8", 0, 100, NULL, F(friction), 0,
+     "Coulomb friction coefficient node-ground (velocity projection, sticks exactly). paper: "
+     "friction on land, value not stated; 0.8 (rubber-like) gives walkers grip"},
+    {"drag_normal", CFG_DOUBLE, "M/L^2", "10", 0, 1e9, NULL, F(drag_normal), 0,
+     "normal drag per outline edge, f = -C_n len |v_n| v_n. paper: Sfakiotakis & Tsakiris 2006 "
+     "resistive model, value not stated; 10 makes drag on a 1 L/s edge as large as the inertia "
+     "of its nodes at 1 Hz"},
+    {"drag_tangential", CFG_DOUBLE, "M/L^2", "0.5", 0, 1e9, NULL, F(drag_tangential), 0,
+     "tangential drag per outline edge. paper: not stated (normal >> tangential); 0.5 = C_n/20, "
+     "the anisotropy that makes undulation swim"},
+    {"k_collide", CFG_DOUBLE, "M/s^2", "2000", 0, 1e9, NULL, F(k_collide), 0,
+     "penalty stiffness node against outline edge (elastic collision). paper: masses collide "
+     "with springs, value not stated; 2x k_spring stops penetration within the radius"},
+    {"collide_radius", CFG_DOUBLE, "L", "0.25", 0, 10, NULL, F(collide_radius), 0,
+     "contact distance node-edge. paper: not stated; 0.25 L is below the 0.6 L a node's "
+     "neighbours come at full contraction, so rest contacts never fire"},
+    {"collide_skin", CFG_DOUBLE, "L", "0.25", 0.01, 10, NULL, F(collide_skin), 0,
+     "candidate list margin; the list is rebuilt when a node has moved skin/2 (provably misses "
+     "no contact). paper: not stated; 0.25 rebuilds every ~20-50 steps"},
+    {"integrator_water", CFG_ENUM, "", "symplectic_euler", 0, 0,
+     "symplectic_euler|rk4|backward_euler", F(integrator_water), 0,
+     "integrator in water. paper: not stated; semi-implicit Euler is the default (see README "
+     "work-precision)"},
+    {"integrator_land", CFG_ENUM, "", "symplectic_euler", 0, 0,
+     "symplectic_euler|rk4|backward_euler", F(integrator_land), 0,
+     "integrator on land. paper: not stated; semi-implicit Euler (contact is not smooth, RK4 gains "
+     "nothing)"},
+    {"dt_safety", CFG_DOUBLE, "", "0.5", 0.01, 1, NULL, F(dt_safety), 0,
+     "step = dt_safety x critical step of the body. paper: step not stated; 0.5 leaves room for "
+     "contact, drag and collision stiffness not in the estimate"},
+    {"dt_fixed", CFG_DOUBLE, "s", "0", 0, 10, NULL, F(dt_fixed), 0,
+     "force this step (0 = choose per body); a step above the body's limit is refused. paper: "
+     "not stated"},
+    {"dt_max", CFG_DOUBLE, "s", "0.01", 1e-7, 10, NULL, F(dt_max), 0,
+     "largest step ever chosen. paper: not stated; 10 ms keeps actuation (>= 25 steps per "
+     "shortest period) and contact resolved"},
+    {"steps_per_period", CFG_INT, "", "20", 4, 10000, NULL, F(steps_per_period), 0,
+     "the step is at most the shortest period / this. paper: not stated; 20 resolves a sine to "
+     "~1 % amplitude error"},
+    {"warmup", CFG_DOUBLE, "s", "1", 0, 1e4, NULL, F(warmup), 0,
+     "amplitude ramps 0 -> A over this; distance counted after it. paper: 'a short warm-up', "
+     "length not stated; 1 s lets a land body settle on the ground"},
+    {"eval_time", CFG_DOUBLE, "s", "10", 0, 1e5, NULL, F(eval_time), 0,
+     "evaluation after the warm-up. paper: not stated; 10 s is >= 5 cycles of the slowest period "
+     "and stays before land chaos swamps single-body accuracy (NUMERICS-NOTES)"},
+    {"disc_k", CFG_DOUBLE, "M/s^2", "50", 0, 1e9, NULL, F(disc_k), 0,
+     "development: spring constant between neighbouring discs. paper: not stated; soft (relaxes "
+     "in ~0.2 s) and stable at disc_dt"},
+    {"disc_c", CFG_DOUBLE, "M/s", "1", 0, 1e9, NULL, F(disc_c), 0,
+     "development: damping along disc springs. paper: not stated"},
+    {"disc_viscosity", CFG_DOUBLE, "M/s", "10", 0, 1e9, NULL, F(disc_viscosity), 0,
+     "development: drag of the viscous medium per disc (implicit, unconditionally stable). paper: "
+     "'fluid-like environment', value not stated; 10 overdamps the disc springs"},
+    {"disc_dt", CFG_DOUBLE, "s", "0.05", 1e-6, 10, NULL, F(disc_dt), 0,
+     "development: time per development step. paper: 600 steps per stage, step length not stated; "
+     "0.05 s is stable for up to 8 neighbours at disc_k (checked in test_sim)"},
+};
+#undef F
+const int sim_cfg_n_keys = (int)(sizeof sim_cfg_keys / sizeof sim_cfg_keys[0]);
+
+void sim_params_default(SimParams *p)
+{
+    CfgSection sec = {"sim", sim_cfg_keys, sim_cfg_n_keys, p};
+    CfgSet set = {&sec, 1, NULL};
+    (void)cfg_set_defaults(&set, NULL); /* the table's defaults parse (test_sim checks) */
+    cfg_set_release(&set);
+}

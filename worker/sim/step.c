@@ -1,0 +1,667 @@
+/* step.c - force terms and integrators; the general step and the
+ * specialised scene steps.
+ *
+ * One force kernel, `forces()`, is written once with the term set as a
+ * parameter; every branch on a term sits outside the element loops. It is
+ * forced inline and called with a compile-time constant set by the scene
+ * steps (the compiler drops the unused terms entirely) and with a run-time
+ * set by sim_step_general. Both run the same floating-point operations in
+ * the same order, so their results are bit-identical (test_sim checks).
+ *
+ * Oscillators: sin/cos of (omega t + phi) is computed once per node per
+ * step without calling sin(): (s, c) is rotated by the node's
+ * (cos omega h, sin omega h) each step, and re-synchronised exactly with
+ * sin/cos at the start of every call and every SIM_OSC_RESYNC steps. */
+#include "sim_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+#define SIM_OSC_RESYNC 256 /* steps between exact sin/cos re-syncs (drift ~1e-14) */
+#define SIM_CHECK_EVERY 16 /* steps between non-finite / strain checks */
+#define SIM_CG_ITERS 25    /* backward Euler: CG iterations per Newton step at most */
+#define SIM_CG_TOL 1e-10   /* backward Euler: relative residual to stop CG */
+
+#define SIM_ALWAYS_INLINE static inline __attribute__((always_inline))
+
+/* ---- oscillators ------------------------------------------------------ */
+
+static void osc_sync(SimWorld *w, double t)
+{
+    for (int i = 0; i < w->n_nodes; i++) {
+        double a = w->omega[i] * t + w->phase[i];
+        w->osc_s[i] = sin(a);
+        w->osc_c[i] = cos(a);
+    }
+}
+
+static void osc_tables(SimWorld *w, double h)
+{
+    for (int i = 0; i < w->n_nodes; i++) {
+        w->rot_c[i] = cos(w->omega[i] * h);
+        w->rot_s[i] = sin(w->omega[i] * h);
+    }
+}
+
+static void osc_rotate(SimWorld *w)
+{
+    double *s = w->osc_s, *c = w->osc_c;
+    const double *rc = w->rot_c, *rs = w->rot_s;
+    for (int i = 0; i < w->n_nodes; i++) {
+        double s1 = s[i] * rc[i] + c[i] * rs[i];
+        double c1 = c[i] * rc[i] - s[i] * rs[i];
+        s[i] = s1;
+        c[i] = c1;
+    }
+}
+
+/* A ramped linearly from 0 at t = 0 to A at t = warmup. */
+static double ramp_amp(const SimParams *p, double t)
+{
+    if (!(p->warmup > 0.0) || t >= p->warmup)
+        return p->amplitude;
+    return t <= 0.0 ? 0.0 : p->amplitude * (t / p->warmup);
+}
+
+static void set_act(SimWorld *w, double amp)
+{
+    for (int i = 0; i < w->n_nodes; i++)
+        w->act[i] = amp * w->osc_s[i];
+}
+
+/* ---- collisions: candidate list with skin ----------------------------- */
+
+/* Rebuilds the (node, outline edge) pairs closer than radius + skin. A
+ * contact can appear only after the pair distance shrank by the skin,
+ * which needs some node to move more than skin/2: the list is rebuilt
+ * before that (needs_rebuild), so no contact is missed. */
+static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
+{
+    double reach = p->collide_radius + p->collide_skin;
+    int np = 0;
+    for (int e = 0; e < w->n_edges; e++) {
+        int a = w->ea[e], b = w->eb[e];
+        double ax = px[a], ay = py[a], bx = px[b], by = py[b];
+        double x0 = fmin(ax, bx) - reach, x1 = fmax(ax, bx) + reach;
+        double y0 = fmin(ay, by) - reach, y1 = fmax(ay, by) + reach;
+        double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
+        double inv_ee = ee > 0.0 ? 1.0 / ee : 0.0;
+        for (int i = 0; i < w->n_nodes; i++) {
+            double x = px[i], y = py[i];
+            if (i == a || i == b || x < x0 || x > x1 || y < y0 || y > y1)
+                continue;
+            double s = ((x - ax) * ex + (y - ay) * ey) * inv_ee;
+            s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+            double dx = x - (ax + s * ex), dy = y - (ay + s * ey);
+            if (dx * dx + dy * dy < reach * reach && np < w->cap_pairs) {
+                w->pair_node[np] = i;
+                w->pair_edge[np] = e;
+                np++;
+            }
+        }
+    }
+    w->n_pairs = np;
+    memcpy(w->ref_x, px, (size_t)w->n_nodes * sizeof *px);
+    memcpy(w->ref_y, py, (size_t)w->n_nodes * sizeof *py);
+    w->pairs_valid = 1;
+}
+
+static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py)
+{
+    if (!w->pairs_valid)
+        return 1;
+    double lim = 0.25 * p->collide_skin * p->collide_skin; /* (skin/2)^2 */
+    double worst = 0.0;
+    for (int i = 0; i < w->n_nodes; i++) {
+        double dx = px[i] - w->ref_x[i], dy = py[i] - w->ref_y[i];
+        double d2 = dx * dx + dy * dy;
+        worst = d2 > worst ? d2 : worst;
+    }
+    return !(worst < lim); /* NaN positions rebuild too (and then flag) */
+}
+
+/* Penalty f = k_collide (r - d) n for a node closer than r to an edge;
+ * the reaction goes to the edge's ends by the contact parameter. */
+static void collide_forces(SimWorld *w, const SimParams *p, const double *px, const double *py,
+                           double *fx, double *fy)
+{
+    if (needs_rebuild(w, p, px, py))
+        pairs_build(w, p, px, py);
+    double r = p->collide_radius, kc = p->k_collide;
+    for (int q = 0; q < w->n_pairs; q++) {
+        int i = w->pair_node[q], e = w->pair_edge[q];
+        int a = w->ea[e], b = w->eb[e];
+        double ax = px[a], ay = py[a];
+        double ex = px[b] - ax, ey = py[b] - ay, ee = ex * ex + ey * ey;
+        double s = ee > 0.0 ? ((px[i] - ax) * ex + (py[i] - ay) * ey) / ee : 0.0;
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+        double dx = px[i] - (ax + s * ex), dy = py[i] - (ay + s * ey);
+        double d2 = dx * dx + dy * dy;
+        if (d2 >= r * r || d2 == 0.0)
+            continue;
+        double d = sqrt(d2);
+        double f = kc * (r - d) / d;
+        double gx = f * dx, gy = f * dy;
+        fx[i] += gx;
+        fy[i] += gy;
+        fx[a] -= (1.0 - s) * gx;
+        fy[a] -= (1.0 - s) * gy;
+        fx[b] -= s * gx;
+        fy[b] -= s * gy;
+    }
+}
+
+/* ---- the force kernel -------------------------------------------------- */
+
+/* Forces at state (px, py, vx, vy) into (fx, fy); ground normal forces
+ * into w->fn. k, c are the spring constants (locomotion or disc). Uses
+ * w->act (already set for the stage's time) when ACTUATION is on. */
+SIM_ALWAYS_INLINE void forces(SimWorld *w, const SimParams *p, const unsigned terms, double k, double c,
+                              const double *px, const double *py, const double *vx, const double *vy,
+                              double *fx, double *fy)
+{
+    const int n = w->n_nodes;
+    const double *act = w->act;
+    if (terms & SIM_TERM_GRAVITY) {
+        const double g = p->gravity;
+        for (int i = 0; i < n; i++) {
+            fx[i] = 0.0;
+            fy[i] = -w->mass[i] * g;
+        }
+    } else {
+        for (int i = 0; i < n; i++)
+            fx[i] = fy[i] = 0.0;
+    }
+
+    if (terms & SIM_TERM_SPRING) {
+        /* f = (k (len - L) + c (dv . u)) u on a, minus on b; L = L0 (1 + act_a + act_b),
+           equation (1) with act = A_ramp sin(2 pi t / T + phi) per node. */
+        const int32_t *sa = w->sa, *sb = w->sb;
+        const double *rest = w->rest;
+        for (int s = 0; s < w->n_springs; s++) {
+            int a = sa[s], b = sb[s];
+            double dx = px[b] - px[a], dy = py[b] - py[a];
+            double len = sqrt(dx * dx + dy * dy);
+            double inv = len > 0.0 ? 1.0 / len : 0.0;
+            double ux = dx * inv, uy = dy * inv;
+            double L = rest[s];
+            if (terms & SIM_TERM_ACTUATION)
+                L = L * (1.0 + act[a] + act[b]);
+            double vr = (vx[b] - vx[a]) * ux + (vy[b] - vy[a]) * uy;
+            double f = k * (len - L) + c * vr;
+            double gx = f * ux, gy = f * uy;
+            fx[a] += gx;
+            fy[a] += gy;
+            fx[b] -= gx;
+            fy[b] -= gy;
+        }
+    }
+
+    if (terms & SIM_TERM_AREA) {
+        /* E = k_area/2 (S - S0')^2, f = -k_area (S - S0') grad S with signed S, so an
+           inverted triangle (S < 0) is pushed back to S0' > 0. Actuated: S0' = S0 s^2,
+           s = 1 + (2/3)(act_a + act_b + act_c), the mean length factor of its springs. */
+        const double ka = p->k_area;
+        for (int q = 0; q < w->n_tris; q++) {
+            int a = w->ta[q], b = w->tb[q], cc = w->tc[q];
+            double xa = px[a], ya = py[a], xb = px[b], yb = py[b], xc = px[cc], yc = py[cc];
+            double S = 0.5 * ((xb - xa) * (yc - ya) - (xc - xa) * (yb - ya));
+            double S0 = w->area0[q];
+            if (terms & SIM_TERM_ACTUATION) {
+                double sc = 1.0 + (2.0 / 3.0) * (act[a] + act[b] + act[cc]);
+                S0 = S0 * (sc * sc);
+            }
+            double m = -0.5 * ka * (S - S0);
+            fx[a] += m * (yb - yc);
+            fy[a] += m * (xc - xb);
+            fx[b] += m * (yc - ya);
+            fy[b] += m * (xa - xc);
+            fx[cc] += m * (ya - yb);
+            fy[cc] += m * (xb - xa);
+        }
+    }
+
+    if (terms & SIM_TERM_GROUND) {
+        /* Penalty normal force below y = 0 with normal damping, never pulling. */
+        const double kg = p->k_ground, cg = p->c_ground;
+        double *fn = w->fn;
+        for (int i = 0; i < n; i++) {
+            double pen = -py[i];
+            double f = kg * pen - cg * vy[i];
+            f = (pen > 0.0 && f > 0.0) ? f : 0.0;
+            fn[i] = f;
+            fy[i] += f;
+        }
+    }
+
+    if (terms & SIM_TERM_DRAG) {
+        /* Resistive drag per outline edge (Sfakiotakis & Tsakiris 2006): edge velocity
+           v = (v_a + v_b)/2 split into normal and tangential parts,
+           f = -len (C_n |v_n| v_n n + C_t |v_t| v_t u), half to each end. */
+        const double cn = p->drag_normal, ct = p->drag_tangential;
+        for (int e = 0; e < w->n_edges; e++) {
+            int a = w->ea[e], b = w->eb[e];
+            double ex = px[b] - px[a], ey = py[b] - py[a];
+            double len = sqrt(ex * ex + ey * ey);
+            double inv = len > 0.0 ? 1.0 / len : 0.0;
+            double ux = ex * inv, uy = ey * inv;
+            double mvx = 0.5 * (vx[a] + vx[b]), mvy = 0.5 * (vy[a] + vy[b]);
+            double vt = mvx * ux + mvy * uy;
+            double vn = -mvx * uy + mvy * ux; /* along n = (-uy, ux) */
+            double ft = -0.5 * len * ct * fabs(vt) * vt;
+            double fnn = -0.5 * len * cn * fabs(vn) * vn;
+            double gx = ft * ux - fnn * uy, gy = ft * uy + fnn * ux;
+            fx[a] += gx;
+            fy[a] += gy;
+            fx[b] += gx;
+            fy[b] += gy;
+        }
+    }
+
+    if (terms & SIM_TERM_COLLIDE)
+        collide_forces(w, p, px, py, fx, fy);
+}
+
+/* Coulomb friction as a velocity projection after the kick: the tangential
+ * (x) velocity loses at most mu F_n h / m; it stops exactly instead of
+ * reversing, so static contact sticks and there is no step limit. */
+SIM_ALWAYS_INLINE void friction_project(SimWorld *w, const SimParams *p, double h, const double *fn,
+                                        double *vx)
+{
+    const double mu_h = p->friction * h;
+    for (int i = 0; i < w->n_nodes; i++) {
+        double dv = mu_h * fn[i] * w->inv_mass[i];
+        double v = vx[i];
+        double av = fabs(v);
+        double nv = av > dv ? av - dv : 0.0;
+        vx[i] = v < 0.0 ? -nv : nv;
+    }
+}
+
+/* ---- state checks ------------------------------------------------------ */
+
+static unsigned check_finite(const SimWorld *w)
+{
+    double sum = 0.0;
+    for (int i = 0; i < w->n_nodes; i++)
+        sum += w->px[i] + w->py[i] + w->vx[i] + w->vy[i];
+    return isfinite(sum) ? 0u : SIM_FLAG_NONFINITE;
+}
+
+unsigned sim_check_state(const SimWorld *w, const SimParams *p)
+{
+    if (check_finite(w))
+        return SIM_FLAG_NONFINITE;
+    double hi = (1.0 + p->strain_max), lo = (1.0 - p->strain_max);
+    double hi2 = hi * hi, lo2 = lo > 0.0 ? lo * lo : -1.0;
+    for (int s = 0; s < w->n_springs; s++) {
+        int a = w->sa[s], b = w->sb[s];
+        double dx = w->px[b] - w->px[a], dy = w->py[b] - w->py[a];
+        double l2 = dx * dx + dy * dy, r2 = w->rest[s] * w->rest[s];
+        if (l2 > hi2 * r2 || l2 < lo2 * r2)
+            return SIM_FLAG_STRAIN;
+    }
+    return 0;
+}
+
+/* ---- integrators ------------------------------------------------------- */
+
+/* Semi-implicit (symplectic) Euler: v += h f/m (viscous medium implicit:
+ * v = (v + h f/m) / (1 + h gamma/m)); friction projection; x += h v. */
+SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsigned terms, double k,
+                                     double c, double h, int nsteps)
+{
+    const int n = w->n_nodes;
+    double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
+    if (terms & SIM_TERM_ACTUATION) {
+        osc_sync(w, w->t);
+        osc_tables(w, h);
+    }
+    unsigned flags = 0;
+    for (int step = 0; step < nsteps; step++) {
+        if (terms & SIM_TERM_ACTUATION)
+            set_act(w, ramp_amp(p, w->t));
+        forces(w, p, terms, k, c, px, py, vx, vy, fx, fy);
+        if (terms & SIM_TERM_VISCOUS) {
+            const double hg = h * p->disc_viscosity;
+            for (int i = 0; i < n; i++) {
+                double im = w->inv_mass[i];
+                double d = 1.0 / (1.0 + hg * im);
+                vx[i] = (vx[i] + h * fx[i] * im) * d;
+                vy[i] = (vy[i] + h * fy[i] * im) * d;
+            }
+        } else {
+            for (int i = 0; i < n; i++) {
+                double im = w->inv_mass[i];
+                vx[i] += h * fx[i] * im;
+                vy[i] += h * fy[i] * im;
+            }
+        }
+        if (terms & SIM_TERM_FRICTION)
+            friction_project(w, p, h, w->fn, vx);
+        for (int i = 0; i < n; i++) {
+            px[i] += h * vx[i];
+            py[i] += h * vy[i];
+        }
+        w->t += h;
+        if (terms & SIM_TERM_ACTUATION) {
+            if ((step + 1) % SIM_OSC_RESYNC == 0)
+                osc_sync(w, w->t);
+            else
+                osc_rotate(w);
+        }
+        if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
+            /* the disc scene's springs change with development: only finiteness */
+            flags = (terms & SIM_TERM_VISCOUS) ? check_finite(w) : sim_check_state(w, p);
+            if (flags)
+                break;
+        }
+    }
+    if (terms & SIM_TERM_ACTUATION)
+        set_act(w, ramp_amp(p, w->t));
+    return flags;
+}
+
+/* Classical RK4 on (x, v). Oscillators are advanced by half steps (the
+ * stages sit at t, t+h/2, t+h/2, t+h). Friction is projected after the
+ * step with the normal forces of the first stage (x corrected by h dv);
+ * the viscous medium is applied implicitly after the step. */
+static unsigned run_rk4(SimWorld *w, const SimParams *p, unsigned terms, double k, double c, double h,
+                        int nsteps)
+{
+    const int n = w->n_nodes;
+    double *S = w->scratch;
+    double *x0 = S, *y0 = S + n, *u0 = S + 2 * n, *w0 = S + 3 * n;
+    double *sx = S + 4 * n, *sy = S + 5 * n, *su = S + 6 * n, *sw = S + 7 * n;
+    double *ax = S + 8 * n, *ay = S + 9 * n, *au = S + 10 * n, *aw = S + 11 * n; /* accumulators */
+    double *fn0 = S + 12 * n;
+    double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
+    if (terms & SIM_TERM_ACTUATION) {
+        osc_sync(w, w->t);
+        osc_tables(w, 0.5 * h);
+    }
+    static const double wgt[4] = {1.0, 2.0, 2.0, 1.0};
+    static const double off[4] = {0.0, 0.5, 0.5, 1.0}; /* stage state = x0 + off[next] h k */
+    unsigned flags = 0;
+    for (int step = 0; step < nsteps; step++) {
+        double t0 = w->t;
+        memcpy(x0, px, (size_t)n * sizeof *px);
+        memcpy(y0, py, (size_t)n * sizeof *py);
+        memcpy(u0, vx, (size_t)n * sizeof *vx);
+        memcpy(w0, vy, (size_t)n * sizeof *vy);
+        memcpy(sx, px, (size_t)n * sizeof *px);
+        memcpy(sy, py, (size_t)n * sizeof *py);
+        memcpy(su, vx, (size_t)n * sizeof *vx);
+        memcpy(sw, vy, (size_t)n * sizeof *vy);
+        for (int st = 0; st < 4; st++) {
+            if (terms & SIM_TERM_ACTUATION) {
+                if (st == 1 || st == 3)
+                    osc_rotate(w);
+                set_act(w, ramp_amp(p, t0 + off[st] * h));
+            }
+            forces(w, p, terms, k, c, sx, sy, su, sw, fx, fy);
+            if (st == 0 && (terms & SIM_TERM_FRICTION))
+                memcpy(fn0, w->fn, (size_t)n * sizeof *fn0);
+            for (int i = 0; i < n; i++) {
+                double kx = su[i], ky = sw[i];
+                double kvx = fx[i] * w->inv_mass[i], kvy = fy[i] * w->inv_mass[i];
+                if (st == 0) {
+                    ax[i] = kx;
+                    ay[i] = ky;
+                    au[i] = kvx;
+                    aw[i] = kvy;
+                } else {
+                    ax[i] += wgt[st] * kx;
+                    ay[i] += wgt[st] * ky;
+                    au[i] += wgt[st] * kvx;
+                    aw[i] += wgt[st] * kvy;
+                }
+                if (st < 3) {
+                    double o = off[st + 1] * h;
+                    sx[i] = x0[i] + o * kx;
+                    sy[i] = y0[i] + o * ky;
+                    su[i] = u0[i] + o * kvx;
+                    sw[i] = w0[i] + o * kvy;
+                }
+            }
+        }
+        const double h6 = h / 6.0;
+        for (int i = 0; i < n; i++) {
+            px[i] = x0[i] + h6 * ax[i];
+            py[i] = y0[i] + h6 * ay[i];
+            vx[i] = u0[i] + h6 * au[i];
+            vy[i] = w0[i] + h6 * aw[i];
+        }
+        if (terms & SIM_TERM_VISCOUS) {
+            for (int i = 0; i < n; i++) {
+                double d = 1.0 / (1.0 + h * p->disc_viscosity * w->inv_mass[i]);
+                vx[i] *= d;
+                vy[i] *= d;
+            }
+        }
+        if (terms & SIM_TERM_FRICTION) {
+            memcpy(sx, vx, (size_t)n * sizeof *vx);
+            friction_project(w, p, h, fn0, vx);
+            for (int i = 0; i < n; i++)
+                px[i] += h * (vx[i] - sx[i]);
+        }
+        w->t = t0 + h;
+        if ((terms & SIM_TERM_ACTUATION) && (step + 1) % SIM_OSC_RESYNC == 0)
+            osc_sync(w, w->t);
+        if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
+            flags = sim_check_state(w, p);
+            if (flags)
+                break;
+        }
+    }
+    if (terms & SIM_TERM_ACTUATION)
+        set_act(w, ramp_amp(p, w->t));
+    return flags;
+}
+
+static double dotn(const double *a, const double *b, int n)
+{
+    double s = 0.0;
+    for (int i = 0; i < n; i++)
+        s += a[i] * b[i];
+    return s;
+}
+
+static double maxabs(const double *a, int n)
+{
+    double m = 0.0;
+    for (int i = 0; i < n; i++)
+        m = fabs(a[i]) > m ? fabs(a[i]) : m;
+    return m;
+}
+
+/* A q = M q - h (f(x0 + d h q, v0 + d q) - f0) / d  ~  (M - h D - h^2 K) q,
+ * the backward-Euler Newton matrix applied matrix-free by a forward
+ * difference of the force (d chosen relative to the state's size). The
+ * 2n unknowns are stored [qx | qy]. */
+static void be_apply(SimWorld *w, const SimParams *p, unsigned terms, double k, double c, double h,
+                     const double *q, const double *f0, double *out, double scale)
+{
+    const int n = w->n_nodes;
+    double *S = w->scratch;
+    double *x0 = S, *y0 = S + n, *u0 = S + 2 * n, *w0 = S + 3 * n;
+    double *tx = S + 16 * n, *ty = S + 17 * n, *tu = S + 18 * n, *tw = S + 19 * n;
+    double qm = maxabs(q, 2 * n);
+    if (qm == 0.0) {
+        memset(out, 0, 2 * (size_t)n * sizeof *out);
+        return;
+    }
+    double d = 1.5e-8 * scale / qm;
+    for (int i = 0; i < n; i++) {
+        tx[i] = x0[i] + d * h * q[i];
+        ty[i] = y0[i] + d * h * q[n + i];
+        tu[i] = u0[i] + d * q[i];
+        tw[i] = w0[i] + d * q[n + i];
+    }
+    forces(w, p, terms, k, c, tx, ty, tu, tw, w->fx, w->fy);
+    for (int i = 0; i < n; i++) {
+        out[i] = w->mass[i] * q[i] - h * (w->fx[i] - f0[i]) / d;
+        out[n + i] = w->mass[i] * q[n + i] - h * (w->fy[i] - f0[n + i]) / d;
+    }
+}
+
+/* Backward Euler, one Newton step from (x0, v0):
+ * (M - h D - h^2 K) dv = h f(x0, v0) + h^2 K v0, v = v0 + dv, x = x0 + h v,
+ * solved by CG (stopped at SIM_CG_ITERS or on loss of positive curvature).
+ * Forces at t + h. Friction and viscosity are applied after the solve. */
+static unsigned run_backward_euler(SimWorld *w, const SimParams *p, unsigned terms, double k, double c,
+                                   double h, int nsteps)
+{
+    const int n = w->n_nodes;
+    double *S = w->scratch;
+    double *x0 = S, *y0 = S + n, *u0 = S + 2 * n, *w0 = S + 3 * n;
+    double *f0 = S + 4 * n;  /* 2n */
+    double *b = S + 6 * n;   /* 2n */
+    double *r = S + 8 * n;   /* 2n */
+    double *pp = S + 10 * n; /* 2n */
+    double *Ap = S + 12 * n; /* 2n */
+    double *dv = S + 14 * n; /* 2n */
+    double *fn0 = S + 20 * n;
+    double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy;
+    if (terms & SIM_TERM_ACTUATION) {
+        osc_sync(w, w->t);
+        osc_tables(w, h);
+    }
+    unsigned flags = 0;
+    for (int step = 0; step < nsteps; step++) {
+        double t1 = w->t + h;
+        if (terms & SIM_TERM_ACTUATION) {
+            if ((step + 1) % SIM_OSC_RESYNC == 0)
+                osc_sync(w, t1);
+            else
+                osc_rotate(w);
+            set_act(w, ramp_amp(p, t1));
+        }
+        memcpy(x0, px, (size_t)n * sizeof *px);
+        memcpy(y0, py, (size_t)n * sizeof *py);
+        memcpy(u0, vx, (size_t)n * sizeof *vx);
+        memcpy(w0, vy, (size_t)n * sizeof *vy);
+        forces(w, p, terms, k, c, x0, y0, u0, w0, w->fx, w->fy);
+        memcpy(f0, w->fx, (size_t)n * sizeof *f0);
+        memcpy(f0 + n, w->fy, (size_t)n * sizeof *f0);
+        if (terms & SIM_TERM_FRICTION)
+            memcpy(fn0, w->fn, (size_t)n * sizeof *fn0);
+        double scale = 1.0 + maxabs(x0, n) + maxabs(y0, n) + maxabs(u0, n) + maxabs(w0, n);
+        /* b = h f0 + h^2 K v0 = h f0 + h (A0 v0) where A0 q = (f(x0 + d h q, v0) - f0)/d:
+           computed with be_apply on (v0, 0 velocity change) via M q - A q identity. */
+        {
+            double qm = fmax(maxabs(u0, n), maxabs(w0, n));
+            double *tx = S + 16 * n, *ty = S + 17 * n;
+            for (int i = 0; i < 2 * n; i++)
+                b[i] = h * f0[i];
+            if (qm > 0.0) {
+                double d = 1.5e-8 * scale / qm;
+                for (int i = 0; i < n; i++) {
+                    tx[i] = x0[i] + d * h * u0[i];
+                    ty[i] = y0[i] + d * h * w0[i];
+                }
+                forces(w, p, terms, k, c, tx, ty, u0, w0, w->fx, w->fy);
+                for (int i = 0; i < n; i++) {
+                    b[i] += h * (w->fx[i] - f0[i]) / d;
+                    b[n + i] += h * (w->fy[i] - f0[n + i]) / d;
+                }
+            }
+        }
+        /* CG on A dv = b from dv = 0 */
+        memset(dv, 0, 2 * (size_t)n * sizeof *dv);
+        memcpy(r, b, 2 * (size_t)n * sizeof *r);
+        memcpy(pp, b, 2 * (size_t)n * sizeof *pp);
+        double rr = dotn(r, r, 2 * n), bb = rr;
+        for (int it = 0; it < SIM_CG_ITERS && rr > SIM_CG_TOL * SIM_CG_TOL * bb; it++) {
+            be_apply(w, p, terms, k, c, h, pp, f0, Ap, scale);
+            double pAp = dotn(pp, Ap, 2 * n);
+            if (!(pAp > 0.0))
+                break;
+            double alpha = rr / pAp;
+            for (int i = 0; i < 2 * n; i++) {
+                dv[i] += alpha * pp[i];
+                r[i] -= alpha * Ap[i];
+            }
+            double rr1 = dotn(r, r, 2 * n);
+            double beta = rr1 / rr;
+            rr = rr1;
+            for (int i = 0; i < 2 * n; i++)
+                pp[i] = r[i] + beta * pp[i];
+        }
+        for (int i = 0; i < n; i++) {
+            vx[i] = u0[i] + dv[i];
+            vy[i] = w0[i] + dv[n + i];
+        }
+        if (terms & SIM_TERM_VISCOUS) {
+            for (int i = 0; i < n; i++) {
+                double d = 1.0 / (1.0 + h * p->disc_viscosity * w->inv_mass[i]);
+                vx[i] *= d;
+                vy[i] *= d;
+            }
+        }
+        if (terms & SIM_TERM_FRICTION)
+            friction_project(w, p, h, fn0, vx);
+        for (int i = 0; i < n; i++) {
+            px[i] = x0[i] + h * vx[i];
+            py[i] = y0[i] + h * vy[i];
+        }
+        w->t = t1;
+        if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
+            flags = sim_check_state(w, p);
+            if (flags)
+                break;
+        }
+    }
+    return flags;
+}
+
+/* ---- public steps ------------------------------------------------------ */
+
+static unsigned step_any(SimWorld *w, const SimParams *p, unsigned terms, SimIntegrator integ, double k,
+                         double c, double h, int nsteps)
+{
+    if (nsteps <= 0 || w->n_nodes == 0)
+        return 0;
+    switch (integ) {
+    case SIM_INT_RK4: return run_rk4(w, p, terms, k, c, h, nsteps);
+    case SIM_INT_BACKWARD_EULER: return run_backward_euler(w, p, terms, k, c, h, nsteps);
+    case SIM_INT_SYMPLECTIC_EULER: break;
+    }
+    return run_euler(w, p, terms, k, c, h, nsteps);
+}
+
+unsigned sim_step_general(SimWorld *w, const SimParams *p, unsigned terms, SimIntegrator integ, double h,
+                          int nsteps)
+{
+    if (terms & SIM_TERM_FRICTION)
+        terms |= SIM_TERM_GROUND; /* friction needs the normal force */
+    return step_any(w, p, terms, integ, p->k_spring, p->c_spring, h, nsteps);
+}
+
+/* The scene steps: the term set is a constant, so run_euler's branches
+ * fold away; RK4 and backward Euler (costlier anyway) share the general
+ * code with the scene's set. */
+unsigned sim_water_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
+{
+    if (nsteps <= 0 || w->n_nodes == 0)
+        return 0;
+    if (integ == SIM_INT_SYMPLECTIC_EULER)
+        return run_euler(w, p, SIM_TERMS_WATER, p->k_spring, p->c_spring, h, nsteps);
+    return step_any(w, p, SIM_TERMS_WATER, integ, p->k_spring, p->c_spring, h, nsteps);
+}
+
+unsigned sim_land_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
+{
+    if (nsteps <= 0 || w->n_nodes == 0)
+        return 0;
+    if (integ == SIM_INT_SYMPLECTIC_EULER)
+        return run_euler(w, p, SIM_TERMS_LAND, p->k_spring, p->c_spring, h, nsteps);
+    return step_any(w, p, SIM_TERMS_LAND, integ, p->k_spring, p->c_spring, h, nsteps);
+}
+
+unsigned sim_disc_step(SimWorld *w, const SimParams *p, int nsteps)
+{
+    if (nsteps <= 0 || w->n_nodes == 0)
+        return 0;
+    return run_euler(w, p, SIM_TERMS_DISC, p->disc_k, p->disc_c, p->disc_dt, nsteps);
+}
