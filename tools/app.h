@@ -11,12 +11,14 @@
 #include "common/config.h"
 #include "common/status.h"
 #include "master/run_config.h"
+#include "master/neat/neat.h"
 
 #define APP_MAX_SECTIONS 16
 #define APP_MAX_SETS 64
 
 typedef struct AppConfig {
     RunParams run;
+    NeatParams neat;
     /* module params are added here */
 
     CfgSection sections[APP_MAX_SECTIONS];

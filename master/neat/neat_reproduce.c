@@ -1,0 +1,257 @@
+/* neat_reproduce.c - one generation of NEAT reproduction (MultiNEAT's
+ * order, NEAT-NOTES.md): species statistics and stagnation, kill-worst,
+ * fitness sharing with the young-age boost and old-age penalty, offspring
+ * per species, champions copied, parents from the top of each species,
+ * crossover (rarely across species) and mutation, no clones. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "neat_crossover.h"
+#include "neat_genome.h"
+#include "neat_internal.h"
+
+#define CLONE_RETRIES 8
+
+typedef struct SpStat {
+    int count, champion, start; /* start: offset into the sorted member list */
+    double maxfit, shared;      /* shared: sum of members' shared fitness */
+    int alive, quota;
+} SpStat;
+
+typedef struct Member {
+    double f;
+    int i;
+} Member;
+
+/* fitness descending, then genome order: a total order, so the sort is
+ * deterministic whatever qsort's algorithm */
+static int by_fitness(const void *x, const void *y)
+{
+    const Member *a = x, *b = y;
+    if (a->f != b->f)
+        return a->f > b->f ? -1 : 1;
+    return (a->i > b->i) - (a->i < b->i);
+}
+
+/* Largest-remainder rounding of the expected offspring, so the population
+ * size is exactly constant; ties go to the earlier species. */
+static void apportion(SpStat *s, int n_sp, int total, const double *expect)
+{
+    int given = 0;
+    for (int k = 0; k < n_sp; k++) {
+        s[k].quota = s[k].alive ? (int)floor(expect[k]) : 0;
+        given += s[k].quota;
+    }
+    while (given < total) {
+        int best = -1;
+        double best_r = -1;
+        for (int k = 0; k < n_sp; k++) {
+            if (!s[k].alive)
+                continue;
+            double r = expect[k] - s[k].quota;
+            if (r > best_r) {
+                best_r = r;
+                best = k;
+            }
+        }
+        s[best].quota++;
+        given++;
+    }
+    while (given > total) { /* floating-point overshoot: take from the largest */
+        int big = 0;
+        for (int k = 1; k < n_sp; k++)
+            if (s[k].quota > s[big].quota)
+                big = k;
+        s[big].quota--;
+        given--;
+    }
+}
+
+static int is_clone(const Genome *c, const Genome *a, const Genome *b, const Genome *sib, int n_sib,
+                    const NeatParams *p)
+{
+    if (neat_compat(c, a, p) < p->clone_distance)
+        return 1;
+    if (b && neat_compat(c, b, p) < p->clone_distance)
+        return 1;
+    for (int i = 0; i < n_sib; i++)
+        if (neat_compat(c, &sib[i], p) < p->clone_distance)
+            return 1;
+    return 0;
+}
+
+int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next)
+{
+    const NeatParams *p = &pop->p;
+    int N = pop->size, S = pop->n_species, rc = -1;
+    SpStat *s = calloc((size_t)S, sizeof *s);
+    int *sp = malloc((size_t)N * sizeof *sp), *sorted = malloc((size_t)N * sizeof *sorted);
+    double *expect = malloc((size_t)S * sizeof *expect);
+    if (!s || !sp || !sorted || !expect)
+        goto out;
+
+    /* members, champions, best genome of the generation */
+    int best_i = 0;
+    for (int i = 0; i < N; i++) {
+        int k = 0;
+        while (pop->species[k].id != pop->species_of[i])
+            k++;
+        sp[i] = k;
+        if (s[k].count++ == 0 || fit[i] > s[k].maxfit) {
+            s[k].maxfit = fit[i];
+            s[k].champion = i;
+        }
+        if (fit[i] > fit[best_i])
+            best_i = i;
+    }
+    int kb = sp[best_i];
+    for (int k = 0, off = 0; k < S; k++) {
+        s[k].start = off;
+        off += s[k].count;
+    }
+    {
+        int *fill = calloc((size_t)S, sizeof *fill);
+        if (!fill)
+            goto out;
+        for (int i = 0; i < N; i++)
+            sorted[s[sp[i]].start + fill[sp[i]]++] = i;
+        free(fill);
+    }
+    {
+        Member *m = malloc((size_t)N * sizeof *m);
+        if (!m)
+            goto out;
+        for (int j = 0; j < N; j++)
+            m[j] = (Member){fit[sorted[j]], sorted[j]};
+        for (int k = 0; k < S; k++)
+            qsort(m + s[k].start, (size_t)s[k].count, sizeof *m, by_fitness);
+        for (int j = 0; j < N; j++)
+            sorted[j] = m[j].i;
+        free(m);
+    }
+
+    /* stagnation and removal: stagnant species get no offspring, and every
+     * kill_worst_every generations the weakest grown-up species goes; the
+     * best species is exempt from both */
+    for (int k = 0; k < S; k++) {
+        NeatSpecies *q = &pop->species[k];
+        if (q->best_fitness < 0 || s[k].maxfit > q->best_fitness + p->stagnation_delta) {
+            q->best_fitness = s[k].maxfit;
+            q->stagnation = 0;
+        } else {
+            q->stagnation++;
+        }
+        s[k].alive = k == kb || p->dropoff_age == 0 || q->stagnation <= p->dropoff_age;
+    }
+    if (p->kill_worst_every > 0 && (pop->generation + 1) % p->kill_worst_every == 0) {
+        int worst = -1;
+        for (int k = 0; k < S; k++)
+            if (s[k].alive && k != kb && pop->species[k].age >= p->young_age &&
+                (worst < 0 || s[k].maxfit <= s[worst].maxfit))
+                worst = k;
+        if (worst >= 0)
+            s[worst].alive = 0;
+    }
+
+    /* fitness sharing: f / |species|, x young_boost while young, x
+     * old_penalty when old; offspring in proportion to the species' sum */
+    double total = 0;
+    int alive_members = 0;
+    for (int k = 0; k < S; k++) {
+        if (!s[k].alive)
+            continue;
+        double mult = 1.0;
+        if (pop->species[k].age < p->young_age)
+            mult *= p->young_boost;
+        if (pop->species[k].age > p->old_age)
+            mult *= p->old_penalty;
+        for (int m = 0; m < s[k].count; m++)
+            s[k].shared += fit[sorted[s[k].start + m]] * mult / s[k].count;
+        total += s[k].shared;
+        alive_members += s[k].count;
+    }
+    for (int k = 0; k < S; k++)
+        expect[k] = !s[k].alive ? 0.0
+                    : total > 0 ? s[k].shared / total * N
+                                : (double)s[k].count / alive_members * N;
+    apportion(s, S, N, expect);
+    if (s[kb].quota == 0) { /* the best genome's species always continues */
+        int big = 0;
+        for (int k = 1; k < S; k++)
+            if (s[k].quota > s[big].quota)
+                big = k;
+        s[big].quota--;
+        s[kb].quota++;
+    }
+
+    /* offspring, species by species */
+    int pos = 0;
+    for (int k = 0; k < S; k++) {
+        int n = s[k].count, made = 0, first = pos;
+        const int *mem = sorted + s[k].start;
+        if (s[k].quota == 0)
+            continue;
+        if (n >= p->elite_min_size) {
+            if (genome_copy(&next[pos], &pop->genomes[mem[0]]) < 0)
+                goto out;
+            next[pos++].id = pop->next_genome_id++;
+            made++;
+        }
+        int pool = (int)floor(p->survival_rate * n + 1.0) + 1;
+        if (pool > n)
+            pool = n;
+        while (made < s[k].quota) {
+            Genome *c = &next[pos];
+            int r = (int)rng_below(rng, pool);
+            const Genome *mom = &pop->genomes[mem[r]], *dad = NULL;
+            double fmom = fit[mem[r]], fdad = 0;
+            if (rng_chance(rng, p->crossover_rate)) {
+                if (S > 1 && rng_chance(rng, p->interspecies_rate)) {
+                    int o = (int)rng_below(rng, S - 1);
+                    o += o >= k;
+                    int op = (int)floor(p->survival_rate * s[o].count + 1.0) + 1;
+                    op = op > s[o].count ? s[o].count : op;
+                    int d = sorted[s[o].start + rng_below(rng, op)];
+                    dad = &pop->genomes[d];
+                    fdad = fit[d];
+                } else if (pool > 1) {
+                    int d = (int)rng_below(rng, pool - 1);
+                    d += d >= r;
+                    dad = &pop->genomes[mem[d]];
+                    fdad = fit[mem[d]];
+                }
+            }
+            if (dad) {
+                if (neat_crossover(mom, fmom, dad, fdad, p, rng, c) < 0)
+                    goto out;
+            } else if (genome_copy(c, mom) < 0) {
+                goto out;
+            }
+            if ((!dad || rng_chance(rng, p->mutate_after_crossover)) &&
+                neat_mutate(c, p, &pop->db, rng) < 0)
+                goto out;
+            for (int t = 0; t < CLONE_RETRIES && is_clone(c, mom, dad, next + first, pos - first, p);
+                 t++)
+                if (neat_mutate(c, p, &pop->db, rng) < 0)
+                    goto out;
+            c->id = pop->next_genome_id++;
+            pos++;
+            made++;
+        }
+    }
+    /* species without offspring are gone; the rest grow one generation older */
+    for (int k = S - 1; k >= 0; k--) {
+        if (s[k].quota == 0)
+            neat_species_remove(pop, k);
+        else
+            pop->species[k].age++;
+    }
+    rc = 0;
+out:
+    free(s);
+    free(sp);
+    free(sorted);
+    free(expect);
+    return rc;
+}
