@@ -78,7 +78,7 @@ const char *sim_scene_name(SimScene s);
 #define SIM_TERM_GROUND 16u    /* penalty normal force at y < 0, with normal damping */
 #define SIM_TERM_FRICTION 32u  /* Coulomb friction as a velocity projection (needs GROUND) */
 #define SIM_TERM_DRAG 64u      /* normal + tangential quadratic drag per outline edge */
-#define SIM_TERM_COLLIDE 128u  /* nodes against outline edges (candidate list with skin) */
+#define SIM_TERM_COLLIDE 128u  /* outline nodes against outline edges (candidate list with skin) */
 #define SIM_TERM_VISCOUS 256u  /* per-node linear drag of the medium, implicit (disc scene) */
 
 #define SIM_TERMS_WATER (SIM_TERM_SPRING | SIM_TERM_ACTUATION | SIM_TERM_AREA | SIM_TERM_DRAG | SIM_TERM_COLLIDE)
@@ -170,6 +170,8 @@ typedef struct SimWorld {
     double *scratch;
     int32_t *pair_node, *pair_edge;
     int n_pairs;
+    int32_t *onode;        /* outline nodes (ends of outline edges), n_onode of them */
+    int n_onode;
     double *ref_x, *ref_y; /* positions when the candidate list was built */
     double *fn;            /* ground normal force per node (friction) */
     int pairs_valid;

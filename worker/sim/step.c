@@ -71,7 +71,11 @@ static void set_act(SimWorld *w, double amp)
 
 /* ---- collisions: candidate list with skin ----------------------------- */
 
-/* Rebuilds the (node, outline edge) pairs closer than radius + skin. A
+/* Only outline nodes collide: two parts of the body first touch boundary
+ * to boundary, and an interior node cannot reach an outline edge without
+ * inverting triangles, which the signed-area pressure undoes.
+ *
+ * Rebuilds the (node, outline edge) pairs closer than radius + skin. A
  * contact can appear only after the pair distance shrank by the skin,
  * which needs some node to move more than skin/2: the list is rebuilt
  * before that (needs_rebuild), so no contact is missed. */
@@ -86,7 +90,8 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
         double y0 = fmin(ay, by) - reach, y1 = fmax(ay, by) + reach;
         double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
         double inv_ee = ee > 0.0 ? 1.0 / ee : 0.0;
-        for (int i = 0; i < w->n_nodes; i++) {
+        for (int o = 0; o < w->n_onode; o++) {
+            int i = w->onode[o];
             double x = px[i], y = py[i];
             if (i == a || i == b || x < x0 || x > x1 || y < y0 || y > y1)
                 continue;
@@ -112,7 +117,8 @@ static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px
         return 1;
     double lim = 0.25 * p->collide_skin * p->collide_skin; /* (skin/2)^2 */
     double worst = 0.0;
-    for (int i = 0; i < w->n_nodes; i++) {
+    for (int o = 0; o < w->n_onode; o++) {
+        int i = w->onode[o];
         double dx = px[i] - w->ref_x[i], dy = py[i] - w->ref_y[i];
         double d2 = dx * dx + dy * dy;
         worst = d2 > worst ? d2 : worst;
@@ -198,19 +204,16 @@ SIM_ALWAYS_INLINE void forces(SimWorld *w, const SimParams *p, const unsigned te
     }
 
     if (terms & SIM_TERM_AREA) {
-        /* E = k_area/2 (S - S0')^2, f = -k_area (S - S0') grad S with signed S, so an
-           inverted triangle (S < 0) is pushed back to S0' > 0. Actuated: S0' = S0 s^2,
-           s = 1 + (2/3)(act_a + act_b + act_c), the mean length factor of its springs. */
+        /* E = k_area/2 (S - S0)^2, f = -k_area (S - S0) grad S with signed S, so an
+           inverted triangle (S < 0) is pushed back to S0 > 0. S0 does not follow the
+           actuation: the paper's pressure "prevents excessive compression or stretching",
+           it resists the springs' rest-length changes rather than following them. */
         const double ka = p->k_area;
         for (int q = 0; q < w->n_tris; q++) {
             int a = w->ta[q], b = w->tb[q], cc = w->tc[q];
             double xa = px[a], ya = py[a], xb = px[b], yb = py[b], xc = px[cc], yc = py[cc];
             double S = 0.5 * ((xb - xa) * (yc - ya) - (xc - xa) * (yb - ya));
             double S0 = w->area0[q];
-            if (terms & SIM_TERM_ACTUATION) {
-                double sc = 1.0 + (2.0 / 3.0) * (act[a] + act[b] + act[cc]);
-                S0 = S0 * (sc * sc);
-            }
             double m = -0.5 * ka * (S - S0);
             fx[a] += m * (yb - yc);
             fy[a] += m * (xc - xb);

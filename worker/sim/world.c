@@ -61,6 +61,7 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
     ALLOC(w->ref_x, n);
     ALLOC(w->ref_y, n);
     ALLOC(w->fn, n);
+    ALLOC(w->onode, n);
 #undef ALLOC
     if (!ok) {
         sim_world_destroy(w);
@@ -79,7 +80,7 @@ void sim_world_destroy(SimWorld *w)
                     w->osc_s, w->osc_c,  w->rot_c,    w->rot_s,     w->sa,        w->sb,
                     w->rest,  w->ta,     w->tb,       w->tc,        w->area0,     w->ea,
                     w->eb,    w->scratch, w->pair_node, w->pair_edge, w->ref_x,   w->ref_y,
-                    w->fn};
+                    w->fn,    w->onode};
     for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++)
         free(ptrs[i]);
     free(w);
@@ -126,6 +127,8 @@ int sim_world_set_nodes(SimWorld *w, const double *x, const double *y, double ma
         w->act[i] = 0.0;
     }
     w->n_nodes = n;
+    w->n_onode = 0;
+    w->n_edges = 0; /* edges refer to the old nodes */
     w->pairs_valid = 0;
     return 0;
 }
@@ -202,6 +205,17 @@ int sim_world_set_edges(SimWorld *w, const int32_t *a, const int32_t *b, int n, 
         memcpy(w->eb, b, (size_t)n * sizeof *b);
     }
     w->n_edges = n;
+    /* outline nodes, in index order (marks in fn, which is scratch here) */
+    for (int i = 0; i < w->n_nodes; i++)
+        w->fn[i] = 0.0;
+    for (int e = 0; e < n; e++)
+        w->fn[a[e]] = w->fn[b[e]] = 1.0;
+    w->n_onode = 0;
+    for (int i = 0; i < w->n_nodes; i++) {
+        if (w->fn[i] != 0.0)
+            w->onode[w->n_onode++] = i;
+        w->fn[i] = 0.0;
+    }
     w->pairs_valid = 0;
     return 0;
 }
