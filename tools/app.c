@@ -12,6 +12,7 @@ int app_config_defaults(AppConfig *app, Status *st)
     int n = 0;
     app->sections[n++] = (CfgSection){"run", run_cfg_keys, run_cfg_n_keys, &app->run};
     app->sections[n++] = (CfgSection){"neat", neat_cfg_keys, neat_cfg_n_keys, &app->neat};
+    app->sections[n++] = (CfgSection){"sim", sim_cfg_keys, sim_cfg_n_keys, &app->sim};
     /* module sections are added here */
     app->set.sections = app->sections;
     app->set.n_sections = n;

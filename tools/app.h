@@ -11,6 +11,7 @@
 #include "common/config.h"
 #include "common/status.h"
 #include "master/run_config.h"
+#include "worker/sim/sim.h"
 #include "master/neat/neat.h"
 
 #define APP_MAX_SECTIONS 16
@@ -19,6 +20,7 @@
 typedef struct AppConfig {
     RunParams run;
     NeatParams neat;
+    SimParams sim;
     /* module params are added here */
 
     CfgSection sections[APP_MAX_SECTIONS];
