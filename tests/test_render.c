@@ -14,7 +14,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/bundle.h"
+#include "common/ckpt.h"
+#include "common/genome.h"
 #include "tools/render.h"
+#include "tools/render_load.h"
 
 static char tmpdir[256];
 
@@ -258,6 +262,160 @@ static void test_render_unwritable_path_fails_with_one_line(void **state)
     assert_int_equal(file_size(png), -1); /* nothing written */
 }
 
+/* ---- genome loading from checkpoint tables ------------------------------ */
+static void make_genome(Genome *g, int64_t id, double w)
+{
+    genome_init(g);
+    assert_int_equal(genome_make_io(g, 6, 7, 1, ACT_SIGNED_SIGMOID), 0);
+    g->id = id;
+    assert_true(genome_add_node(g, 13, NODE_HIDDEN, ACT_SIGNED_SIGMOID) >= 0);
+    assert_true(genome_add_conn(g, 5, 0, 13, w, 1) >= 0);
+    assert_true(genome_add_conn(g, 2, 13, 8, -w, 1) >= 0);
+    assert_true(genome_add_conn(g, 9, 1, 10, 0.25, 0) >= 0);
+}
+
+static int put(Bundle *b, const char *pre, const char *name, BundleType t, const void *d,
+               size_t n)
+{
+    char full[BUNDLE_NAME_MAX];
+    snprintf(full, sizeof full, "%s%s", pre, name);
+    return bundle_put(b, full, t, d, n);
+}
+
+/* The schema's flat tables of n genomes, into b (kinds as uint8, as the
+ * farm may store them, the rest int64 / float64). */
+static void put_tables(Bundle *b, const char *pre, const Genome *gs, int n, int corrupt)
+{
+    int64_t noff[8] = {0}, coff[8] = {0}, gid[8], nid[64], innov[64], cin[64], cout[64];
+    uint8_t kind[64], act[64], en[64];
+    double w[64], d1[8], d2[8], fit[8];
+    int nn = 0, nc = 0;
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < gs[i].n_nodes; k++, nn++) {
+            nid[nn] = gs[i].nodes[k].id;
+            kind[nn] = gs[i].nodes[k].kind;
+            act[nn] = gs[i].nodes[k].act;
+        }
+        for (int k = 0; k < gs[i].n_conns; k++, nc++) {
+            innov[nc] = gs[i].conns[k].innov;
+            cin[nc] = gs[i].conns[k].in;
+            cout[nc] = gs[i].conns[k].out;
+            w[nc] = gs[i].conns[k].weight;
+            en[nc] = gs[i].conns[k].enabled;
+        }
+        noff[i + 1] = nn;
+        coff[i + 1] = nc;
+        gid[i] = gs[i].id;
+        d1[i] = 1.0 + i, d2[i] = 2.0 + i, fit[i] = sqrt(d1[i] * d2[i]);
+    }
+    if (corrupt)
+        noff[1] = noff[n] + 5; /* an offset beyond the node table */
+    assert_int_equal(put(b, pre, "node_offset", BUNDLE_I64, noff, (size_t)n + 1), 0);
+    assert_int_equal(put(b, pre, "conn_offset", BUNDLE_I64, coff, (size_t)n + 1), 0);
+    assert_int_equal(put(b, pre, "genome_id", BUNDLE_I64, gid, (size_t)n), 0);
+    assert_int_equal(put(b, pre, "node_id", BUNDLE_I64, nid, (size_t)nn), 0);
+    assert_int_equal(put(b, pre, "node_kind", BUNDLE_U8, kind, (size_t)nn), 0);
+    assert_int_equal(put(b, pre, "node_act", BUNDLE_U8, act, (size_t)nn), 0);
+    assert_int_equal(put(b, pre, "conn_innov", BUNDLE_I64, innov, (size_t)nc), 0);
+    assert_int_equal(put(b, pre, "conn_in", BUNDLE_I64, cin, (size_t)nc), 0);
+    assert_int_equal(put(b, pre, "conn_out", BUNDLE_I64, cout, (size_t)nc), 0);
+    assert_int_equal(put(b, pre, "conn_weight", BUNDLE_F64, w, (size_t)nc), 0);
+    assert_int_equal(put(b, pre, "conn_enabled", BUNDLE_U8, en, (size_t)nc), 0);
+    assert_int_equal(put(b, pre, "d1", BUNDLE_F64, d1, (size_t)n), 0);
+    assert_int_equal(put(b, pre, "d2", BUNDLE_F64, d2, (size_t)n), 0);
+    assert_int_equal(put(b, pre, "fitness", BUNDLE_F64, fit, (size_t)n), 0);
+}
+
+static void assert_same_genome(const Genome *a, const Genome *b)
+{
+    assert_int_equal(a->id, b->id);
+    assert_int_equal(a->n_inputs, b->n_inputs);
+    assert_int_equal(a->n_outputs, b->n_outputs);
+    assert_int_equal(a->n_nodes, b->n_nodes);
+    assert_int_equal(a->n_conns, b->n_conns);
+    for (int i = 0; i < a->n_nodes; i++) {
+        assert_int_equal(a->nodes[i].id, b->nodes[i].id);
+        assert_int_equal(a->nodes[i].kind, b->nodes[i].kind);
+        assert_int_equal(a->nodes[i].act, b->nodes[i].act);
+    }
+    for (int i = 0; i < a->n_conns; i++) {
+        assert_int_equal(a->conns[i].innov, b->conns[i].innov);
+        assert_int_equal(a->conns[i].in, b->conns[i].in);
+        assert_int_equal(a->conns[i].out, b->conns[i].out);
+        assert_true(a->conns[i].weight == b->conns[i].weight); /* stored as float64: exact */
+        assert_int_equal(a->conns[i].enabled, b->conns[i].enabled);
+    }
+}
+
+static void write_ckpt(const char *path, const Genome *g, int corrupt)
+{
+    Bundle champ, pop, hist;
+    bundle_init(&champ), bundle_init(&pop), bundle_init(&hist);
+    put_tables(&champ, "", &g[1], 1, corrupt);
+    put_tables(&pop, "", g, 2, 0);
+    put_tables(&hist, "champion/", &g[2], 1, 0);
+    CkptMeta m = {NULL, 0, "00", "[run]\nseed = 3\n", "", "test", 7, "land2water"};
+    CkptGroup groups[3] = {{"champion", &champ}, {"population", &pop}, {"history", &hist}};
+    Status st;
+    st_clear(&st);
+    int rc = ckpt_write_file(path, &m, groups, 3, &st);
+    if (rc)
+        fail_msg("%s", st.msg);
+    bundle_free(&champ), bundle_free(&pop), bundle_free(&hist);
+}
+
+static void test_render_load_checkpoint_finds_best_and_ids(void **state)
+{
+    (void)state;
+    Genome g[3];
+    make_genome(&g[0], 100, 0.5);
+    make_genome(&g[1], 101, -1.25);
+    make_genome(&g[2], 42, 2.0);
+    char path[512];
+    path_in(path, sizeof path, "ckpt.h5");
+    write_ckpt(path, g, 0);
+    RenderInput in;
+    Status st;
+    st_clear(&st);
+    assert_int_equal(render_load_checkpoint(path, "best", &in, &st), 0);
+    assert_same_genome(&in.genome, &g[1]);
+    assert_string_equal(in.where, "/champion");
+    assert_string_equal(in.scenario, "land2water");
+    assert_string_equal(in.config_text, "[run]\nseed = 3\n");
+    assert_int_equal(in.generation, 7);
+    assert_true(in.have_scores && in.d1 == 1.0 && in.d2 == 2.0);
+    render_input_free(&in);
+
+    assert_int_equal(render_load_checkpoint(path, "100", &in, &st), 0);
+    assert_same_genome(&in.genome, &g[0]);
+    assert_string_equal(in.where, "/population");
+    render_input_free(&in);
+    assert_int_equal(render_load_checkpoint(path, "42", &in, &st), 0);
+    assert_same_genome(&in.genome, &g[2]);
+    assert_string_equal(in.where, "/history/champion");
+    render_input_free(&in);
+
+    st_clear(&st);
+    assert_int_equal(render_load_checkpoint(path, "999", &in, &st), ST_INVALID);
+    assert_non_null(strstr(st.msg, "genome 999 is in neither"));
+    assert_int_equal(in.genome.n_nodes, 0);
+    st_clear(&st);
+    assert_int_equal(render_load_checkpoint(path, "12x", &in, &st), ST_USAGE);
+    assert_non_null(strstr(st.msg, "--genome 12x"));
+
+    path_in(path, sizeof path, "bad.h5");
+    write_ckpt(path, g, 1);
+    st_clear(&st);
+    assert_int_equal(render_load_checkpoint(path, "best", &in, &st), ST_FORMAT);
+    assert_non_null(strstr(st.msg, "/champion"));
+    st_clear(&st);
+    path_in(path, sizeof path, "missing.h5");
+    assert_int_not_equal(render_load_checkpoint(path, "best", &in, &st), 0);
+    assert_non_null(strstr(st.msg, "missing.h5"));
+    for (int i = 0; i < 3; i++)
+        genome_free(&g[i]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -266,6 +424,7 @@ int main(void)
         cmocka_unit_test(test_render_gait_colours_expanded_red_contracted_blue_rest_white),
         cmocka_unit_test(test_render_nonfinite_nodes_are_skipped),
         cmocka_unit_test(test_render_unwritable_path_fails_with_one_line),
+        cmocka_unit_test(test_render_load_checkpoint_finds_best_and_ids),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,0 +1,42 @@
+/* render_load.h - the genome `metamorph render` draws, with the context it
+ * was evaluated in: from a checkpoint (the best-ever champion, or a genome
+ * id searched in /population and then /history/champion) or from a genome
+ * text file (common/genome_file.h).
+ *
+ * Genomes are rebuilt from the checkpoint's flat tables (schema in README
+ * "evolve"): node_offset / conn_offset (n + 1 entries), node_id,
+ * node_kind, node_act, conn_innov, conn_in, conn_out, conn_weight,
+ * conn_enabled, genome_id, and (when present) d1, d2, fitness. n_inputs /
+ * n_outputs are the counts of input+bias / output node kinds. Every table
+ * is checked (lengths, offsets monotone and in range, kinds and
+ * activations known, no cycle) before a genome is built.
+ *
+ * Failure contract: 0, or ST_IO / ST_FORMAT / ST_REFUSED (from
+ * common/ckpt), ST_FORMAT (a table that does not fit the schema),
+ * ST_INVALID (the genome id is in neither table), ST_NOMEM, with one line
+ * naming the file and dataset. On failure *in is left empty. */
+#ifndef MM_RENDER_LOAD_H
+#define MM_RENDER_LOAD_H
+
+#include <stdint.h>
+
+#include "common/genome.h"
+#include "common/status.h"
+
+typedef struct RenderInput {
+    Genome genome;
+    char *config_text;  /* owned; the checkpoint's config text, NULL for a genome file */
+    char scenario[32];  /* "water2land" / "land2water"; "" when unknown */
+    int have_scores;    /* 1 when d1, d2, fitness came from the file */
+    double d1, d2, fitness;
+    int64_t generation; /* the checkpoint's completed generations, -1 for a file */
+    char where[64];     /* "/champion", "/population", "/history/champion", "file" */
+} RenderInput;
+
+/* which: "best" (the /champion group) or a decimal genome id. */
+int render_load_checkpoint(const char *path, const char *which, RenderInput *in, Status *st);
+int render_load_genome_file(const char *path, RenderInput *in, Status *st);
+/* Releases the genome and text and zeroes in. Accepts NULL. */
+void render_input_free(RenderInput *in);
+
+#endif
