@@ -10,6 +10,7 @@
 
 #include "common/config.h"
 #include "common/status.h"
+#include "master/master.h"
 #include "master/run_config.h"
 #include "worker/sim/sim.h"
 #include "master/neat/neat.h"
@@ -21,6 +22,7 @@ typedef struct AppConfig {
     RunParams run;
     NeatParams neat;
     SimParams sim;
+    FarmParams farm;
     /* module params are added here */
 
     CfgSection sections[APP_MAX_SECTIONS];
