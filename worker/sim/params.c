@@ -17,10 +17,10 @@ const CfgKey sim_cfg_keys[] = {
     {"k_spring", CFG_DOUBLE, "M/s^2", "1000", 1e-3, 1e9, NULL, F(k_spring), 0,
      "Hooke constant shared by all springs. paper: one shared k, value not stated; 1000 puts "
      "w_max near 140 rad/s, so the stable step (~13 ms) allows ~6 ms steps at safety 0.5"},
-    {"c_spring", CFG_DOUBLE, "M/s", "2", 0, 1e9, NULL, F(c_spring), 0,
-     "damping along each spring. paper: Hooke's law with damping, value not stated; 2 damps the "
-     "highest mode in ~0.1 s (damping ratio ~ 0.1 of the fundamental) without lowering the step "
-     "limit by more than ~5 %"},
+    {"c_spring", CFG_DOUBLE, "M/s", "5", 0, 1e9, NULL, F(c_spring), 0,
+     "damping along each spring. paper: Hooke's law with damping, value not stated; 5 keeps "
+     "random bodies driven near resonance below strain 1 (at 2, 2 of 16 random 6x6 walkers "
+     "tore); it lowers the step limit ~10 % (c_eff = (c/k) lambda_max)"},
     {"k_area", CFG_DOUBLE, "M/(L^2 s^2)", "2000", 0, 1e9, NULL, F(k_area), 0,
      "triangle pressure: f = -k_area (S - S0) dS/dx. paper: equilibrium area S0 per triangle, "
      "stiffness not stated; 2000 makes the area mode as stiff as the springs (body keeps its area "

@@ -1,0 +1,604 @@
+/* test_sim.c - the soft-body simulator against closed forms and
+ * invariants: damped oscillator and observed order, stability limit,
+ * momentum, energy, terminal velocity, Coulomb stopping distance, an
+ * inverted triangle, invalid bodies, stiff and extreme configs, scene steps
+ * bit-identical to the general step, swimming and walking. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "common/rng.h"
+#include "worker/sim/sim.h"
+
+static SimWorld *W;
+static SimParams P;
+
+static int setup(void **state)
+{
+    (void)state;
+    W = sim_world_create(SIM_MAX_NODES, NULL);
+    sim_params_default(&P);
+    return W ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    sim_world_destroy(W);
+    return 0;
+}
+
+static int sanitized(void)
+{
+    const char *s = getenv("MM_SANITIZED");
+    return s && *s && strcmp(s, "0") != 0;
+}
+
+/* Two unit masses joined by one spring along x, stretched by u0. */
+static void two_masses(SimWorld *w, double rest, double u0)
+{
+    double x[2] = {0.0, rest + u0}, y[2] = {0.0, 0.0};
+    int32_t a[1] = {0}, b[1] = {1};
+    double r[1] = {rest};
+    sim_world_clear(w);
+    assert_int_equal(sim_world_set_nodes(w, x, y, 1.0, 2, NULL), 0);
+    assert_int_equal(sim_world_set_springs(w, a, b, r, 1, NULL), 0);
+}
+
+/* Closed form of the relative coordinate u'' + 2 g u' + w0^2 u = 0 with
+ * u(0) = u0, u'(0) = 0: for unit masses w0^2 = 2k, g = c (reduced mass 1/2). */
+static double damped_u(double k, double c, double u0, double t)
+{
+    double w0 = sqrt(2.0 * k), g = c, wd = sqrt(w0 * w0 - g * g);
+    return exp(-g * t) * (u0 * cos(wd * t) + g * u0 / wd * sin(wd * t));
+}
+
+static double oscillator_error(SimIntegrator integ, double h, double T)
+{
+    SimParams p = P;
+    p.k_spring = 50.0;
+    p.c_spring = 1.0;
+    two_masses(W, 1.0, 0.1);
+    int n = (int)llround(T / h);
+    sim_step_general(W, &p, SIM_TERM_SPRING, integ, h, n);
+    double u = W->px[1] - W->px[0] - 1.0;
+    return fabs(u - damped_u(p.k_spring, p.c_spring, 0.1, n * h));
+}
+
+static void test_sim_damped_oscillator_matches_closed_form_and_order(void **state)
+{
+    (void)state;
+    struct {
+        SimIntegrator integ;
+        double h, order, tol_at_h;
+    } cases[] = {
+        /* tol_at_h: the error at the finest step, from the leading term (w0 h)^p
+           with w0 = 10 rad/s over 1 s, times ~2 for the constant. */
+        {SIM_INT_SYMPLECTIC_EULER, 1e-3, 1.0, 2e-3},
+        {SIM_INT_RK4, 1e-2, 4.0, 1e-5},
+        {SIM_INT_BACKWARD_EULER, 1e-3, 1.0, 3e-3},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        double e1 = oscillator_error(cases[i].integ, 4.0 * cases[i].h, 1.0);
+        double e2 = oscillator_error(cases[i].integ, 2.0 * cases[i].h, 1.0);
+        double e3 = oscillator_error(cases[i].integ, cases[i].h, 1.0);
+        double order = log2(e2 / e3);
+        print_message("%s: errors %.3e %.3e %.3e, observed order %.2f (%.2f from coarser)\n",
+                      sim_integrator_name(cases[i].integ), e1, e2, e3, order, log2(e1 / e2));
+        assert_true(e3 < cases[i].tol_at_h);
+        /* observed order within 0.3 of the theoretical: the next term of the error
+           expansion is O(h) smaller, ~0.1-0.2 at these steps */
+        assert_true(fabs(order - cases[i].order) < 0.3);
+    }
+}
+
+/* Runs a perturbed 2-mass oscillator for 200 periods; reports blow-up. */
+static int blows_up(SimIntegrator integ, double c, double h)
+{
+    SimParams p = P;
+    p.k_spring = 1000.0;
+    p.c_spring = c;
+    two_masses(W, 1.0, 0.01);
+    int n = (int)(200.0 * (2.0 * 3.14159265358979323846 / sqrt(2.0 * p.k_spring)) / h);
+    unsigned f = sim_step_general(W, &p, SIM_TERM_SPRING, integ, h, n);
+    double u = fabs(W->px[1] - W->px[0] - 1.0);
+    /* below the limit the amplitude stays within u0 / sqrt(1 - (w h / 2)^2) = 3.2 u0 at
+       0.95 h_crit; above it grows geometrically (x 1e4 and more over 200 periods) */
+    return f != 0 || !(u < 10.0 * 0.01);
+}
+
+static void test_sim_stable_below_and_divergent_above_critical_step(void **state)
+{
+    (void)state;
+    double cs[] = {0.0, 5.0};
+    SimIntegrator ints[] = {SIM_INT_SYMPLECTIC_EULER, SIM_INT_RK4};
+    for (int ic = 0; ic < 2; ic++)
+        for (int ii = 0; ii < 2; ii++) {
+            SimParams p = P;
+            p.k_spring = 1000.0;
+            p.c_spring = cs[ic];
+            p.k_collide = 0.0;
+            two_masses(W, 1.0, 0.01);
+            double hc = sim_critical_dt(W, &p, SIM_SCENE_WATER, ints[ii]);
+            /* 2-mass: w_max = sqrt(2k/m) exactly (power iteration on a rank-1 operator) */
+            double wm = sim_w_max(W, &p, SIM_SCENE_WATER, NULL);
+            assert_true(fabs(wm - sqrt(2.0 * p.k_spring)) < 1e-9 * wm);
+            print_message("%s c=%g: h_crit %.6f s\n", sim_integrator_name(ints[ii]), cs[ic], hc);
+            assert_false(blows_up(ints[ii], cs[ic], 0.95 * hc));
+            assert_true(blows_up(ints[ii], cs[ic], 1.05 * hc));
+        }
+}
+
+static void random_body(SimWorld *w, int rows, int cols, uint64_t seed)
+{
+    Rng r;
+    rng_stream(&r, 42, 0, seed, RNG_PURPOSE_TEST);
+    assert_int_equal(sim_build_lattice(w, &P, rows, cols, 0.15, &r, NULL), 0);
+}
+
+static void momenta(const SimWorld *w, double *px, double *py, double *L)
+{
+    *px = *py = *L = 0.0;
+    for (int i = 0; i < w->n_nodes; i++) {
+        *px += w->mass[i] * w->vx[i];
+        *py += w->mass[i] * w->vy[i];
+        *L += w->mass[i] * (w->px[i] * w->vy[i] - w->py[i] * w->vx[i]);
+    }
+}
+
+static void test_sim_free_body_conserves_momentum(void **state)
+{
+    (void)state;
+    random_body(W, 8, 8, 1);
+    /* give it a spin and a drift so that the momenta are not trivially zero */
+    for (int i = 0; i < W->n_nodes; i++) {
+        W->vx[i] = 0.3 - 0.2 * W->py[i];
+        W->vy[i] = -0.1 + 0.2 * W->px[i];
+    }
+    double p0x, p0y, L0;
+    momenta(W, &p0x, &p0y, &L0);
+    unsigned terms = SIM_TERM_SPRING | SIM_TERM_ACTUATION | SIM_TERM_AREA;
+    unsigned f = sim_step_general(W, &P, terms, SIM_INT_SYMPLECTIC_EULER, 0.005, 2000);
+    assert_int_equal(f, 0);
+    double p1x, p1y, L1;
+    momenta(W, &p1x, &p1y, &L1);
+    print_message("momentum drift %.2e %.2e, angular %.2e (of %.3g)\n", p1x - p0x, p1y - p0y, L1 - L0, L0);
+    /* internal forces cancel pairwise up to rounding: 2000 steps x ~1e-13 per step */
+    assert_true(fabs(p1x - p0x) < 1e-10 && fabs(p1y - p0y) < 1e-10);
+    /* semi-implicit Euler conserves angular momentum exactly for torque-free
+       forces (L_{n+1} = L_n + h sum x_n x F(x_n)); rounding only */
+    assert_true(fabs(L1 - L0) < 1e-10 * (1.0 + fabs(L0)));
+}
+
+static void test_sim_undamped_energy_bounded_without_drift(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.c_spring = 0.0;
+    random_body(W, 6, 6, 2);
+    for (int i = 0; i < W->n_nodes; i++) /* squeeze: potential energy to start */
+        W->px[i] *= 0.97;
+    unsigned terms = SIM_TERM_SPRING | SIM_TERM_AREA;
+    double e0 = sim_energy(W, &p, terms);
+    double h = 0.25 * sim_critical_dt(W, &p, SIM_SCENE_WATER, SIM_INT_SYMPLECTIC_EULER);
+    double max_first = 0.0, max_last = 0.0;
+    for (int k = 0; k < 400; k++) {
+        sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, h, 50);
+        double err = fabs(sim_energy(W, &p, terms) - e0) / e0;
+        if (k < 200)
+            max_first = fmax(max_first, err);
+        else
+            max_last = fmax(max_last, err);
+    }
+    print_message("energy error: max %.3e in first half, %.3e in second half\n", max_first, max_last);
+    /* semi-implicit Euler conserves a shadow energy that differs from E by O(h): for
+       an oscillator |E - E~| / E <= w h / 2, so the error is bounded by w_max h / 2
+       (0.25 here; measured ~0.05-0.06, since most energy sits in slower modes), and
+       it oscillates: the second half is no worse than 1.5x the first (no drift) */
+    double bound = 0.5 * sim_w_max(W, &p, SIM_SCENE_WATER, NULL) * h;
+    assert_true(max_first < bound && max_last < bound);
+    assert_true(max_last < 1.5 * max_first + 1e-12);
+}
+
+static void test_sim_terminal_velocity_under_drag(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    /* a horizontal edge (two unit masses, length 1) falling broadside under gravity:
+       weight 2 m g = C_n len v^2, so v_t = sqrt(2 g / C_n) */
+    two_masses(W, 1.0, 0.0);
+    int32_t a[1] = {0}, b[1] = {1};
+    assert_int_equal(sim_world_set_edges(W, a, b, 1, NULL), 0);
+    unsigned terms = SIM_TERM_SPRING | SIM_TERM_GRAVITY | SIM_TERM_DRAG;
+    sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, 1e-3, 20000);
+    double vt = sqrt(2.0 * p.gravity / p.drag_normal);
+    print_message("terminal velocity %.6f, closed form %.6f\n", -W->vy[0], vt);
+    /* 20 s is > 30 relaxation times (v_t / g = 0.2 s): converged to ~1e-12; the
+       step biases v by O(h) ~ 1e-3 relative at most */
+    assert_true(fabs(-W->vy[0] - vt) < 1e-3 * vt);
+    /* and the tangential coefficient alone sets the speed edge-on */
+    double x[2] = {0.0, 0.0}, y[2] = {0.0, 1.0};
+    sim_world_set_nodes(W, x, y, 1.0, 2, NULL);
+    double r[1] = {1.0};
+    sim_world_set_springs(W, a, b, r, 1, NULL);
+    sim_world_set_edges(W, a, b, 1, NULL);
+    sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, 1e-3, 40000);
+    double vtt = sqrt(2.0 * p.gravity / p.drag_tangential);
+    print_message("edge-on terminal velocity %.6f, closed form %.6f\n", -W->vy[0], vtt);
+    assert_true(fabs(-W->vy[0] - vtt) < 1e-3 * vtt);
+}
+
+static void test_sim_coulomb_block_stopping_distance(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    double mu = 0.5, v0 = 2.0, h = 1e-3;
+    p.friction = mu;
+    /* one node resting at its penetration equilibrium k_g d = m g */
+    double x[1] = {0.0}, y[1] = {-p.gravity / p.k_ground};
+    sim_world_clear(W);
+    sim_world_set_nodes(W, x, y, 1.0, 1, NULL);
+    W->vx[0] = v0;
+    unsigned terms = SIM_TERM_GRAVITY | SIM_TERM_GROUND | SIM_TERM_FRICTION;
+    int steps = 0;
+    while (W->vx[0] > 0.0 && steps < 100000) {
+        sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, h, 1);
+        steps++;
+    }
+    double d = W->px[0], d_exact = v0 * v0 / (2.0 * mu * p.gravity);
+    print_message("stopping distance %.6f, v0^2/(2 mu g) = %.6f (%.3f %%)\n", d, d_exact,
+                  100.0 * (d - d_exact) / d_exact);
+    /* the bound: 1 %; the discretisation error is h v0 / 2 / d ~ 0.1 % */
+    assert_true(fabs(d - d_exact) < 0.01 * d_exact);
+    /* and it stays stopped (static friction sticks exactly) */
+    double xs = W->px[0];
+    sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, h, 1000);
+    assert_true(W->px[0] == xs);
+}
+
+static void test_sim_inverted_triangle_recovers(void **state)
+{
+    (void)state;
+    /* rest triangle (0,0) (1,0) (0.5,0.866): S0 > 0; start with c mirrored below */
+    double x[3] = {0.0, 1.0, 0.5}, y[3] = {0.0, 0.0, -0.6};
+    int32_t a[3] = {0, 1, 2}, b[3] = {1, 2, 0}, ta[1] = {0}, tb[1] = {1}, tc[1] = {2};
+    double rest[3] = {1.0, 1.0, 1.0}, s0[1] = {0.4330127018922193};
+    sim_world_clear(W);
+    sim_world_set_nodes(W, x, y, 1.0, 3, NULL);
+    sim_world_set_springs(W, a, b, rest, 3, NULL);
+    sim_world_set_triangles(W, ta, tb, tc, s0, 1, NULL);
+    assert_true(sim_triangle_area(W, 0, 1, 2) < 0.0);
+    sim_step_general(W, &P, SIM_TERM_SPRING | SIM_TERM_AREA, SIM_INT_SYMPLECTIC_EULER, 0.002, 5000);
+    double S = sim_triangle_area(W, 0, 1, 2);
+    print_message("area after 10 s: %.6f (S0 %.6f)\n", S, s0[0]);
+    /* damped for 10 s (>> 1/c_eff): at rest within 1e-6 */
+    assert_true(fabs(S - s0[0]) < 1e-6);
+}
+
+static void test_sim_invalid_bodies_are_flagged(void **state)
+{
+    (void)state;
+    SimRunResult out;
+    Status st;
+    for (int n = 0; n <= 2; n++) {
+        double x[2] = {0.0, 1.0}, y[2] = {0.0, 0.0};
+        sim_world_clear(W);
+        sim_world_set_nodes(W, x, y, 1.0, n, NULL);
+        assert_int_equal(sim_run_locomotion(W, SIM_SCENE_LAND, &P, NULL, &out, &st), 0);
+        assert_true(out.flags & SIM_FLAG_INVALID_BODY);
+        assert_true(out.distance == 0.0);
+    }
+    /* collinear: a 1 x 5 line has springs but no triangle */
+    assert_int_equal(sim_build_lattice(W, &P, 1, 5, 0.0, NULL, NULL), 0);
+    assert_int_equal(W->n_tris, 0);
+    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_WATER, &P, NULL, &out, &st), 0);
+    assert_true(out.flags & SIM_FLAG_INVALID_BODY);
+    assert_true(out.distance == 0.0);
+    /* the disc scene is not a locomotion scene */
+    random_body(W, 3, 3, 3);
+    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_DISC, &P, NULL, &out, &st), ST_INVALID);
+}
+
+static void test_sim_nonfinite_state_is_flagged_not_crashed(void **state)
+{
+    (void)state;
+    random_body(W, 4, 4, 4);
+    W->vx[3] = NAN;
+    unsigned f = sim_water_step(W, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
+    assert_true(f & SIM_FLAG_NONFINITE);
+    /* a forced step far above the limit with the limit check bypassed (general step):
+       explodes, and is reported as non-finite or strain, never a huge distance */
+    random_body(W, 4, 4, 4);
+    f = sim_water_step(W, &P, SIM_INT_SYMPLECTIC_EULER, 0.2, 200);
+    assert_true(f & (SIM_FLAG_NONFINITE | SIM_FLAG_STRAIN));
+}
+
+static double run_distance(SimScene scene, const SimParams *p, int rows, uint64_t seed, SimRunResult *out)
+{
+    random_body(W, rows, rows, seed);
+    Status st;
+    int rc = sim_run_locomotion(W, scene, p, NULL, out, &st);
+    if (rc)
+        print_message("run: %s\n", st.msg);
+    assert_int_equal(rc, 0);
+    return out->distance;
+}
+
+static void test_sim_stiff_and_extreme_configs(void **state)
+{
+    (void)state;
+    SimRunResult out;
+    Status st;
+    SimParams p = P;
+    p.eval_time = sanitized() ? 1.0 : 3.0;
+    run_distance(SIM_SCENE_LAND, &p, 6, 5, &out);
+    double h_default = out.dt;
+    assert_int_equal(out.flags, 0);
+
+    /* stiff: k x 100 -> the step shrinks by ~sqrt(100) (the area term and ground do not
+       scale, so a bit less); still valid */
+    SimParams s = p;
+    s.k_spring *= 100.0;
+    s.dt_max = 1.0;
+    p.dt_max = 1.0;
+    run_distance(SIM_SCENE_LAND, &p, 6, 5, &out);
+    double h_free = out.dt;
+    run_distance(SIM_SCENE_LAND, &s, 6, 5, &out);
+    print_message("stiff: step %.3g ms vs %.3g ms (default %.3g ms)\n", 1e3 * out.dt, 1e3 * h_free,
+                  1e3 * h_default);
+    assert_int_equal(out.flags, 0);
+    assert_true(out.dt < h_free / 5.0 && out.dt > h_free / 12.0);
+
+    /* c = 0: no damping, still valid and finite */
+    s = p;
+    s.c_spring = 0.0;
+    run_distance(SIM_SCENE_WATER, &s, 6, 5, &out);
+    assert_int_equal(out.flags, 0);
+    assert_true(isfinite(out.distance));
+
+    /* huge c: the step follows the damping limit h < 2/c_rate and the run stays valid */
+    s = p;
+    s.c_spring = 200.0;
+    s.eval_time = 0.5;
+    s.warmup = 0.2;
+    run_distance(SIM_SCENE_WATER, &s, 4, 5, &out);
+    double hc = sim_critical_dt(W, &s, SIM_SCENE_WATER, SIM_INT_SYMPLECTIC_EULER);
+    print_message("huge c: step %.3g ms, limit %.3g ms\n", 1e3 * out.dt, 1e3 * hc);
+    assert_int_equal(out.flags, 0);
+    assert_true(out.dt <= s.dt_safety * hc * (1 + 1e-12));
+
+    /* a forced huge step is refused with the limit named */
+    s = p;
+    s.dt_fixed = 0.1;
+    random_body(W, 6, 6, 5);
+    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_LAND, &s, NULL, &out, &st), ST_CONFIG);
+    print_message("refused: %s\n", st.msg);
+    assert_non_null(strstr(st.msg, "stability limit"));
+
+    /* a period shorter than 20 steps: the chosen step shrinks to T/20; a forced step
+       that would give fewer steps per period is refused */
+    s = p;
+    s.period_min = s.period_max = 0.05;
+    run_distance(SIM_SCENE_WATER, &s, 4, 5, &out);
+    assert_true(out.dt <= 0.05 / 20 * (1 + 1e-12));
+    s.dt_fixed = 0.004;
+    random_body(W, 4, 4, 5);
+    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_WATER, &s, NULL, &out, &st), ST_CONFIG);
+    assert_non_null(strstr(st.msg, "steps_per_period"));
+}
+
+static int same_state(const SimWorld *a, const SimWorld *b)
+{
+    size_t n = (size_t)a->n_nodes * sizeof(double);
+    return a->n_nodes == b->n_nodes && memcmp(a->px, b->px, n) == 0 && memcmp(a->py, b->py, n) == 0 &&
+           memcmp(a->vx, b->vx, n) == 0 && memcmp(a->vy, b->vy, n) == 0;
+}
+
+static void test_sim_scene_steps_bit_identical_to_general(void **state)
+{
+    (void)state;
+    SimWorld *g = sim_world_create(SIM_MAX_NODES, NULL);
+    assert_non_null(g);
+    SimIntegrator ints[] = {SIM_INT_SYMPLECTIC_EULER, SIM_INT_RK4, SIM_INT_BACKWARD_EULER};
+    for (int ii = 0; ii < 3; ii++) {
+        int steps = ints[ii] == SIM_INT_BACKWARD_EULER ? 100 : 600;
+        random_body(W, 8, 8, 6);
+        random_body(g, 8, 8, 6);
+        sim_water_step(W, &P, ints[ii], 0.005, steps);
+        sim_step_general(g, &P, SIM_TERMS_WATER, ints[ii], 0.005, steps);
+        assert_true(same_state(W, g));
+        random_body(W, 8, 8, 6);
+        random_body(g, 8, 8, 6);
+        for (int i = 0; i < W->n_nodes; i++) {
+            W->py[i] += 0.02; /* start just above the ground */
+            g->py[i] += 0.02;
+        }
+        sim_land_step(W, &P, ints[ii], 0.005, steps);
+        sim_step_general(g, &P, SIM_TERMS_LAND, ints[ii], 0.005, steps);
+        assert_true(same_state(W, g));
+    }
+    /* disc scene = general step with springs + viscosity at the disc constants */
+    SimParams q = P;
+    q.k_spring = P.disc_k;
+    q.c_spring = P.disc_c;
+    random_body(W, 8, 8, 7);
+    random_body(g, 8, 8, 7);
+    sim_disc_step(W, &P, 300);
+    sim_step_general(g, &q, SIM_TERMS_DISC, SIM_INT_SYMPLECTIC_EULER, P.disc_dt, 300);
+    assert_true(same_state(W, g));
+    /* and the unused terms really matter when switched on (the test can fail) */
+    random_body(W, 8, 8, 6);
+    random_body(g, 8, 8, 6);
+    sim_water_step(W, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
+    sim_step_general(g, &P, SIM_TERMS_WATER | SIM_TERM_GRAVITY, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
+    assert_false(same_state(W, g));
+    sim_world_destroy(g);
+}
+
+static void test_sim_disc_scene_relaxes_at_default_step(void **state)
+{
+    (void)state;
+    /* a hexagonal patch of discs squeezed by 20 %: overdamped relaxation to rest
+       lengths, no NaN, at the development step */
+    assert_int_equal(sim_build_lattice(W, &P, 7, 7, 0.0, NULL, NULL), 0);
+    for (int i = 0; i < W->n_nodes; i++) {
+        W->px[i] *= 0.8;
+        W->py[i] *= 0.8;
+    }
+    double hc = sim_critical_dt(W, &P, SIM_SCENE_DISC, SIM_INT_SYMPLECTIC_EULER);
+    print_message("disc: dt %.3g s, explicit limit without viscosity %.3g s\n", P.disc_dt, hc);
+    assert_int_equal(sim_disc_step(W, &P, 600), 0);
+    double worst = 0.0;
+    for (int s = 0; s < W->n_springs; s++) {
+        double l = hypot(W->px[W->sb[s]] - W->px[W->sa[s]], W->py[W->sb[s]] - W->py[W->sa[s]]);
+        worst = fmax(worst, fabs(l / W->rest[s] - 1.0));
+    }
+    print_message("disc: worst strain after 600 steps %.2e\n", worst);
+    /* relaxation time ~ viscosity / k_eff ~ 0.2 s << 30 s: at rest to 1e-6 */
+    assert_true(worst < 1e-6);
+}
+
+static void test_sim_w_max_within_gershgorin(void **state)
+{
+    (void)state;
+    random_body(W, 16, 16, 8);
+    double g;
+    double wm = sim_w_max(W, &P, SIM_SCENE_WATER, &g);
+    print_message("256 masses: w_max %.2f rad/s, Gershgorin %.2f, sqrt(k/m) %.2f\n", wm, g,
+                  sqrt(P.k_spring));
+    assert_true(wm <= g);
+    /* NUMERICS-NOTES: springs + area give 3.1-4.5 sqrt(k/m), collisions add to it */
+    assert_true(wm > 2.4 * sqrt(P.k_spring) && wm < 5.0 * sqrt(P.k_spring));
+}
+
+/* Median distance over bodies; water or land with params p. */
+static double median_distance(SimScene scene, const SimParams *p, int nb, int rows)
+{
+    double d[16];
+    SimRunResult out;
+    for (int i = 0; i < nb; i++) {
+        d[i] = run_distance(scene, p, rows, 100 + (uint64_t)i, &out);
+        assert_int_equal(out.flags, 0);
+    }
+    for (int i = 1; i < nb; i++) /* insertion sort */
+        for (int j = i; j > 0 && d[j - 1] > d[j]; j--) {
+            double t = d[j];
+            d[j] = d[j - 1];
+            d[j - 1] = t;
+        }
+    return nb % 2 ? d[nb / 2] : 0.5 * (d[nb / 2 - 1] + d[nb / 2]);
+}
+
+static void test_sim_random_body_swims_by_anisotropic_drag(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    int nb = sanitized() ? 3 : 8;
+    p.eval_time = sanitized() ? 3.0 : 10.0;
+    double aniso = median_distance(SIM_SCENE_WATER, &p, nb, 6);
+    p.drag_tangential = p.drag_normal;
+    double iso = median_distance(SIM_SCENE_WATER, &p, nb, 6);
+    p.drag_normal = p.drag_tangential = 0.0;
+    double none = median_distance(SIM_SCENE_WATER, &p, nb, 6);
+    print_message("water median distance: anisotropic %.4f, isotropic %.4f, no drag %.2e\n", aniso, iso,
+                  none);
+    /* without drag there is no external force: the centre of mass cannot move
+       (rounding only) */
+    assert_true(none < 1e-9);
+    /* with drag the body moves, and anisotropy (C_t << C_n) is what makes it swim:
+       random 6x6 bodies go ~2.4x farther with C_t = C_n/20 than with C_t = C_n
+       (16 bodies: 0.42 vs 0.17 L); the median over 8 must show at least 1.5x */
+    assert_true(aniso > 0.05);
+    assert_true(aniso > 1.5 * iso);
+}
+
+static void test_sim_random_body_walks_by_friction(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    int nb = sanitized() ? 3 : 8;
+    p.eval_time = sanitized() ? 3.0 : 10.0;
+    double walk = median_distance(SIM_SCENE_LAND, &p, nb, 6);
+    p.friction = 0.0;
+    double slide = median_distance(SIM_SCENE_LAND, &p, nb, 6);
+    print_message("land median distance: friction %.4f, frictionless %.2e\n", walk, slide);
+    /* no friction: no horizontal external force, x of the centre of mass is fixed */
+    assert_true(slide < 1e-9);
+    assert_true(walk > 0.2);
+}
+
+static void test_sim_recorder_sees_frames_and_actuation(void **state);
+
+typedef struct Frames {
+    int n;
+    double last_t;
+    int saw_pos, saw_neg;
+} Frames;
+
+static void on_frame(void *user, const SimWorld *w, double t)
+{
+    Frames *f = user;
+    f->n++;
+    f->last_t = t;
+    for (int i = 0; i < w->n_nodes; i++) {
+        f->saw_pos |= w->act[i] > 0.0;
+        f->saw_neg |= w->act[i] < 0.0;
+    }
+}
+
+static void test_sim_recorder_sees_frames_and_actuation(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.warmup = 0.5;
+    p.eval_time = 2.0;
+    random_body(W, 5, 5, 9);
+    Frames fr = {0};
+    SimRecorder rec = {on_frame, &fr, 0.1};
+    SimRunResult out;
+    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_WATER, &p, &rec, &out, NULL), 0);
+    /* frames at 0 and every ~0.1 s (rounded to whole steps) over 2.5 s */
+    print_message("%d frames, last at %.3f s of %.3f s\n", fr.n, fr.last_t, out.sim_seconds);
+    assert_true(fr.n >= 24 && fr.n <= 28);
+    assert_true(fr.saw_pos && fr.saw_neg);
+}
+
+static void test_sim_config_defaults_parse(void **state)
+{
+    (void)state;
+    SimParams p;
+    memset(&p, 0xff, sizeof p);
+    sim_params_default(&p);
+    assert_true(p.k_spring == 1000.0 && p.amplitude == 0.2 && p.integrator_water == 0);
+    assert_true(p.eval_time == 10.0 && p.disc_dt == 0.05);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sim_config_defaults_parse),
+        cmocka_unit_test(test_sim_damped_oscillator_matches_closed_form_and_order),
+        cmocka_unit_test(test_sim_stable_below_and_divergent_above_critical_step),
+        cmocka_unit_test(test_sim_free_body_conserves_momentum),
+        cmocka_unit_test(test_sim_undamped_energy_bounded_without_drift),
+        cmocka_unit_test(test_sim_terminal_velocity_under_drag),
+        cmocka_unit_test(test_sim_coulomb_block_stopping_distance),
+        cmocka_unit_test(test_sim_inverted_triangle_recovers),
+        cmocka_unit_test(test_sim_invalid_bodies_are_flagged),
+        cmocka_unit_test(test_sim_nonfinite_state_is_flagged_not_crashed),
+        cmocka_unit_test(test_sim_stiff_and_extreme_configs),
+        cmocka_unit_test(test_sim_scene_steps_bit_identical_to_general),
+        cmocka_unit_test(test_sim_disc_scene_relaxes_at_default_step),
+        cmocka_unit_test(test_sim_w_max_within_gershgorin),
+        cmocka_unit_test(test_sim_random_body_swims_by_anisotropic_drag),
+        cmocka_unit_test(test_sim_random_body_walks_by_friction),
+        cmocka_unit_test(test_sim_recorder_sees_frames_and_actuation),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
