@@ -3,9 +3,12 @@
  *
  * A DevEmbryo owns every array it needs, sized once at dev_create for
  * params->max_cells live cells (256 in the paper); nothing is allocated
- * while stepping. Cells are discs of one radius in a viscous plane (the
- * disc scene of worker/sim: springs between neighbours, no gravity,
- * pressure or actuation). Neighbours = Delaunay edges of the centres
+ * while stepping. Cells are discs of radius dev.radius (default 0.5 L:
+ * sim.h's length unit is one diameter) and mass sim.node_mass in a viscous
+ * plane: the disc scene of worker/sim (sim_disc_step: damped springs of
+ * rest length 2 radius = sum of radii between neighbours,
+ * implicit medium viscosity, no gravity, pressure or actuation; one step
+ * = sim.disc_dt). Neighbours = Delaunay edges of the centres
  * (worker/delaunay) no longer than link_factor x diameter.
  *
  * The GRN (common/net) is shared by all cells: inputs 0..5 = bias (1),
@@ -45,6 +48,7 @@
 #include "common/config.h"
 #include "common/net.h"
 #include "common/status.h"
+#include "worker/sim/sim.h"
 
 /* GRN input / output slots. */
 enum { DEV_IN_BIAS = 0, DEV_IN_TIME, DEV_IN_X, DEV_IN_Y, DEV_IN_MORPH1, DEV_IN_MORPH2, DEV_N_INPUTS };
@@ -69,16 +73,11 @@ typedef struct DevParams {
     int update_every;          /* steps between GRN updates (paper: 30) */
     int larva_steps;           /* development steps before stage 1 (paper: 600) */
     int adult_steps;           /* further steps before stage 2 (paper: 600) */
-    double radius;             /* cell radius, length units */
+    double radius;             /* cell radius, L (0.5: sim's unit L is one diameter) */
     double link_factor;        /* neighbour links longer than this x diameter dropped (paper: 1.5) */
     double free_factor;        /* division spot occupied within this x diameter */
-    double coord_scale;        /* x, y inputs = offset from the first cell / this, length units */
+    double coord_scale;        /* x, y inputs = offset from the first cell / this, L */
     double sigmoid_slope;      /* GRN sigmoid slope */
-    double dt;                 /* development time step, s */
-    double mass;               /* cell mass, kg */
-    double k_spring;           /* neighbour spring stiffness, N/m */
-    double damping;            /* neighbour spring damping, N s/m */
-    double viscosity;          /* medium drag per cell, N s/m */
     int lazy_triangulation;    /* 1: re-triangulate only when needed (same result) */
 } DevParams;
 
@@ -104,8 +103,9 @@ typedef struct DevCell {
 } DevCell;
 
 /* Creates an embryo of capacity p->max_cells (allocated once) holding one
- * cell at the origin. p is copied. NULL on failure (st set). */
-DevEmbryo *dev_create(const DevParams *p, Status *st);
+ * cell at the origin with orientation 0 (+x). p and sp are copied. NULL on
+ * failure (st set). */
+DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st);
 /* Releases e. Accepts NULL. */
 void dev_destroy(DevEmbryo *e);
 /* Back to one cell at the origin, step 0, counters 0 (created = 1). */
@@ -136,13 +136,14 @@ int dev_nonfinite(const DevEmbryo *e);     /* 1 once a position went non-finite 
 /* Writes the live cells (up to cap) into out, evaluating net once on the
  * current state for period/phase (the state is not changed). Returns the
  * number written. */
-int dev_cells(const DevEmbryo *e, Net *net, DevCell *out, int cap);
+int dev_cells(DevEmbryo *e, Net *net, DevCell *out, int cap);
 /* Positions of live cells (arrays of dev_n_cells entries; valid until the
  * next dev_run / dev_restore). */
 const double *dev_x(const DevEmbryo *e);
 const double *dev_y(const DevEmbryo *e);
 const int32_t *dev_birth(const DevEmbryo *e);
-/* Current neighbour links (a[i] < b[i] cell slots, sorted), count returned. */
+/* Current neighbour links (a[i] < b[i] cell slots, sorted by (a, b)),
+ * count returned. Cell slots are in creation order (0 = oldest live). */
 int dev_links(const DevEmbryo *e, const int32_t **a, const int32_t **b);
 /* Triangulations done since reset, and (when timing is on, off by default:
  * it costs clock reads) the time split in seconds since reset. */
