@@ -12,6 +12,7 @@ int app_config_defaults(AppConfig *app, Status *st)
     int n = 0;
     app->sections[n++] = (CfgSection){"run", run_cfg_keys, run_cfg_n_keys, &app->run};
     app->sections[n++] = (CfgSection){"neat", neat_cfg_keys, neat_cfg_n_keys, &app->neat};
+    app->sections[n++] = (CfgSection){"dev", dev_cfg_keys, dev_cfg_n_keys, &app->dev};
     app->sections[n++] = (CfgSection){"sim", sim_cfg_keys, sim_cfg_n_keys, &app->sim};
     app->sections[n++] = (CfgSection){"farm", farm_cfg_keys, farm_cfg_n_keys, &app->farm};
     /* module sections are added here */

@@ -14,6 +14,7 @@
 #include "master/run_config.h"
 #include "worker/sim/sim.h"
 #include "master/neat/neat.h"
+#include "worker/develop/dev.h"
 
 #define APP_MAX_SECTIONS 16
 #define APP_MAX_SETS 64
@@ -21,6 +22,7 @@
 typedef struct AppConfig {
     RunParams run;
     NeatParams neat;
+    DevParams dev;
     SimParams sim;
     FarmParams farm;
     /* module params are added here */
