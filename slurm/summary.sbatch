@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# summary.sbatch - the job slurm/submit queues after a campaign's array
+# (--dependency=afterok: it starts only when every run succeeded).
+# Writes CAMPAIGN/summary.txt (one line per run: scenario, seed, state,
+# and `metamorph inspect` of its checkpoint) and, when tools/figures.py
+# exists and MM_FIGURES=1, runs it: tools/figures.py CAMPAIGN --out
+# CAMPAIGN/figures. Exits nonzero if a run is not complete or the figures
+# failed.
+#SBATCH --job-name=metamorph-summary
+set -u
+campaign=${MM_CAMPAIGN:?MM_CAMPAIGN is not set (use slurm/submit)}
+# MM_BIN, MM_ROOT, MM_SETUP
+# shellcheck source=/dev/null
+source "$campaign/campaign.conf" || exit 1
+if [ -n "${MM_SETUP:-}" ]; then
+    # shellcheck source=/dev/null
+    source "$MM_SETUP" || exit 1
+fi
+export HDF5_USE_FILE_LOCKING=FALSE
+
+status=0
+out=$campaign/summary.txt
+{
+    echo "# campaign $campaign, $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+    for d in "$campaign"/*/seed-*/; do
+        [ -d "$d" ] || continue
+        d=${d%/}
+        seed=${d##*/seed-}
+        scen=$(basename "$(dirname "$d")")
+        if [ -f "$d/COMPLETE" ]; then
+            state=complete
+        else
+            state=incomplete
+            status=1
+        fi
+        restarts=$(grep -c 'exit 99' "$d/events.log" 2>/dev/null)
+        info=
+        if [ -f "$d/checkpoint.h5" ]; then
+            info=$("$MM_BIN" inspect "$d/checkpoint.h5" 2>&1 | tr '\n' ';')
+        fi
+        echo "$scen seed=$seed $state checkpoints-on-signal=${restarts:-0} $info"
+    done
+} >"$out"
+cat "$out"
+
+fig=$MM_ROOT/tools/figures.py
+if [ "${MM_FIGURES:-1}" = 1 ] && [ -f "$fig" ]; then
+    py=/usr/bin/python3 # Debian's, with h5py and matplotlib (HPC-NOTES)
+    [ -x "$py" ] || py=python3
+    if "$py" "$fig" "$campaign" --out "$campaign/figures"; then
+        echo "summary: figures in $campaign/figures"
+    else
+        echo "summary: tools/figures.py failed" >&2
+        status=1
+    fi
+else
+    echo "summary: no figures (tools/figures.py absent or --no-figures)"
+fi
+exit $status

@@ -1,0 +1,313 @@
+#!/usr/bin/env bash
+# it_slurm.sh BUILD - slurm/ against a real Slurm on this machine.
+#
+# Starts slurmctld + slurmd under a temporary folder (slurm/local-cluster.sh),
+# runs an uninterrupted reference of every (scenario, seed) directly with
+# mpirun (no Slurm), submits a tiny campaign (2 scenarios x 2 seeds,
+# configs/tiny.ini, 2 ranks per run) with slurm/submit, sends every run the
+# batch-shell USR1 that --signal=B:USR1@margin sends at a time limit
+# (`scancel --batch --signal=USR1`, once its first checkpoint exists), skips
+# the ~120 s requeue delay, waits, and checks: every run complete; at least
+# one run checkpointed on the signal (exit 99), was requeued by
+# `scontrol requeue` and resumed with SLURM_RESTART_COUNT >= 1; each final
+# checkpoint byte-identical (cmp) to the reference of its seed; the summary
+# job ran after the array (afterok); a re-submission skips every finished
+# run and changes nothing; every daemon started here is gone afterwards.
+#
+# Uses BUILD/metamorph evolve; while evolve is not built (or with
+# MM_IT_SLURM_STANDIN=1) it uses tests/slurm-standin.sh instead and says so.
+# Every wait is bounded (MM_IT_SLURM_TIMEOUT seconds for the campaign,
+# default 420); the daemons are stopped on every exit path.
+# Prints cmocka-style summary lines for tests/run.sh.
+set -u
+build=${1:-build}
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/.." && pwd)
+# shellcheck source=../tools/mpi-env.sh
+source "$root/tools/mpi-env.sh"
+[ -d "$build" ] || build=$root/$build
+build=$(cd "$build" 2>/dev/null && pwd) || { echo "it_slurm: no build folder $1" >&2; exit 1; }
+
+passed=0
+failed=()
+run_test() { echo "[ RUN      ] $1"; }
+ok() { echo "[       OK ] $1"; passed=$((passed + 1)); }
+bad() { echo "it_slurm: $1: $2"; echo "[  FAILED  ] $1"; failed+=("$1"); }
+finish() {
+    local n=$((passed + ${#failed[@]}))
+    echo "[==========] $n test(s) run."
+    echo "[  PASSED  ] $passed test(s)."
+    if [ ${#failed[@]} -gt 0 ]; then
+        echo "[  FAILED  ] ${#failed[@]} test(s), listed below:"
+        printf '[  FAILED  ] %s\n' "${failed[@]}"
+        exit 1
+    fi
+    exit 0
+}
+
+if [ "$(id -u)" != 0 ]; then
+    echo "it_slurm: skipped: slurmd must run as root and this is uid $(id -u)"
+    echo "[==========] 0 test(s) run."
+    echo "[  PASSED  ] 0 test(s)."
+    exit 0
+fi
+
+tmp=$(mktemp -d /tmp/mm-it-slurm.XXXXXX)
+cluster=$tmp/cluster
+cleanup() {
+    if [ -n "${SLURM_CONF:-}" ] && [ -f "$SLURM_CONF" ]; then
+        scancel --quiet --full "${array_ids[@]:-0}" 2>/dev/null
+    fi
+    bash "$root/slurm/local-cluster.sh" stop "$cluster" >/dev/null 2>&1
+    [ -n "${MM_IT_SLURM_KEEP:-}" ] || rm -rf "$tmp"
+}
+trap cleanup EXIT
+trap 'exit 1' INT TERM
+array_ids=()
+
+# ---- the program -----------------------------------------------------------
+bin=$build/metamorph
+prog=$bin
+if [ -n "${MM_IT_SLURM_STANDIN:-}" ] || "$bin" evolve 2>&1 | grep -q 'not built yet'; then
+    prog=$here/slurm-standin.sh
+    echo "it_slurm: NOTE: using the stand-in tests/slurm-standin.sh (metamorph evolve is not built)"
+fi
+config=$root/configs/tiny.ini
+ranks=2
+scenarios="water2land land2water"
+seeds="1 2"
+
+# ---- references: uninterrupted, no Slurm, same rank count ------------------
+reference() { # SCENARIO SEED GENERATIONS -> ref/SCENARIO/seed-N/checkpoint.h5
+    local d=$tmp/ref/$1/seed-$2
+    rm -rf "$d"
+    mkdir -p "$d"
+    timeout --kill-after=5 120 mpirun -np $ranks "$prog" evolve "$config" --out "$d" \
+        --seed "$2" --generations "$3" --quiet >"$d.log" 2>&1
+}
+
+run_test test_slurm_reference_runs
+# Calibrate the length so that a run is still going when its signal
+# arrives: at least ~4 s between the first checkpoint and the end.
+gens=${MM_IT_SLURM_GENERATIONS:-6}
+t0=$(date +%s.%N)
+reference water2land 1 "$gens"
+rc=$?
+t1=$(date +%s.%N)
+per=$(echo "($t1 - $t0) / $gens" | bc -l)
+if [ -z "${MM_IT_SLURM_GENERATIONS:-}" ]; then
+    want=$(echo "g = 4 / $per + 2; if (g > 200) g = 200; scale = 0; g / 1" | bc -l)
+    if [ "$want" -gt "$gens" ]; then
+        gens=$want
+        reference water2land 1 "$gens"
+        rc=$?
+    fi
+fi
+echo "it_slurm: $gens generations per run (about $(printf '%.2f' "$per") s each)"
+ref_ok=1
+[ $rc = 0 ] || ref_ok=0
+for s in $scenarios; do
+    for n in $seeds; do
+        [ "$s/$n" = water2land/1 ] && continue
+        reference "$s" "$n" "$gens" || ref_ok=0
+    done
+done
+if [ $ref_ok = 1 ]; then ok test_slurm_reference_runs; else
+    bad test_slurm_reference_runs "an uninterrupted run failed: $(tail -n 3 "$tmp"/ref/*/*.log | tr '\n' ' ')"
+    finish
+fi
+
+# ---- the cluster -----------------------------------------------------------
+run_test test_slurm_cluster_starts
+if out=$(bash "$root/slurm/local-cluster.sh" start "$cluster" 2>&1); then
+    export SLURM_CONF=$cluster/slurm.conf
+    ok test_slurm_cluster_starts
+else
+    bad test_slurm_cluster_starts "$out"
+    finish
+fi
+
+camp=$tmp/campaign
+submit() { # extra args...
+    bash "$root/slurm/submit" --campaign "$camp" --scenarios "$scenarios" \
+        --config water2land="$config" --config land2water="$config" \
+        --seeds "${seeds// /,}" --tasks-per-run $ranks --time 00:10:00 \
+        --signal-margin 60 --generations "$gens" --launcher srun \
+        --setup "$root/tools/mpi-env.sh" --bin "$prog" "$@"
+}
+job_field() { # JOBSPEC FIELD -> value from scontrol -o show job (first record)
+    scontrol -o show job "$1" 2>/dev/null | head -1 | tr ' ' '\n' | sed -n "s/^$2=//p"
+}
+rundir() { # INDEX -> run folder of array index INDEX (scenario-major order)
+    local i=$1 ns k=0
+    ns=$(echo $seeds | wc -w)
+    set -- $scenarios
+    shift $((i / ns))
+    k=$((i % ns + 1))
+    echo "$camp/$1/seed-$(echo $seeds | cut -d' ' -f$k)"
+}
+ntask=$(($(echo $scenarios | wc -w) * $(echo $seeds | wc -w)))
+
+# Waits until neither the array nor the summary job is pending or running;
+# sends each run one USR1 (if SIGNAL=1) once its first checkpoint exists;
+# lets requeued tasks start at once instead of after ~120 s.
+wait_campaign() { # ARRAY SUMMARY SIGNAL -> 0, or 1 on timeout
+    local arr=$1 sum=$2 sig=$3 deadline i d st reason
+    deadline=$((SECONDS + ${MM_IT_SLURM_TIMEOUT:-420}))
+    declare -A sent=()
+    while [ $SECONDS -lt $deadline ]; do
+        if [ "$sig" = 1 ]; then
+            # Signal a run once, while its first attempt is RUNNING and
+            # past its first checkpoint (the program's handlers are
+            # installed by then). scancel retries "job can not be altered
+            # now" for minutes, hence the timeout.
+            for i in $(seq 0 $((ntask - 1))); do
+                d=$(rundir "$i")
+                [ -n "${sent[$i]:-}" ] && continue
+                [ -f "$d/checkpoint.h5" ] && [ ! -f "$d/COMPLETE" ] || continue
+                [ "$(tail -n 1 "$d/events.log" 2>/dev/null | grep -c 'restart=0 start: ')" = 1 ] || continue
+                [ "$(timeout 10 squeue -h -j "${arr}_$i" -o '%T' 2>/dev/null)" = RUNNING ] || continue
+                sent[$i]=1
+                timeout 10 scancel --batch --signal=USR1 "${arr}_$i" 2>/dev/null &&
+                    echo "it_slurm: sent USR1 to the batch shell of ${arr}_$i"
+            done
+        fi
+        while read -r id st reason; do
+            [ -n "$id" ] || continue
+            if [ "$st" = PENDING ] && [ "$reason" = "(BeginTime)" ]; then
+                timeout 10 scontrol update jobid="$id" StartTime=now >/dev/null 2>&1
+            fi
+        done < <(timeout 10 squeue -h -o '%i %T %R' 2>/dev/null)
+        if [ -z "$(timeout 10 squeue -h -j "$arr,$sum" -o '%i' 2>/dev/null)" ]; then
+            return 0
+        fi
+        sleep 0.5
+    done
+    echo "it_slurm: timeout; queue:"
+    squeue 2>&1
+    return 1
+}
+
+# ---- the campaign ----------------------------------------------------------
+run_test test_slurm_campaign_runs_finish
+out=$(submit --no-figures 2>&1)
+echo "$out"
+arr=$(echo "$out" | sed -n 's/^array \([0-9]*\):.*/\1/p')
+sum=$(echo "$out" | sed -n 's/^summary \([0-9]*\):.*/\1/p')
+if [ -z "$arr" ] || [ -z "$sum" ]; then
+    bad test_slurm_campaign_runs_finish "submit printed no array/summary id"
+    finish
+fi
+array_ids+=("$arr" "$sum")
+wait_campaign "$arr" "$sum" 1
+waited=$?
+msg=
+for i in $(seq 0 $((ntask - 1))); do
+    d=$(rundir "$i")
+    st=$(job_field "${arr}_$i" JobState)
+    [ "$st" = COMPLETED ] || msg+=" task $i: state '$st';"
+    [ -f "$d/COMPLETE" ] || msg+=" $d: no COMPLETE;"
+    # one completion per run, nothing refused, failed or run twice (a
+    # requeue of the whole array would restart finished tasks)
+    [ "$(grep -c "task=${arr}_$i .* complete\$" "$d/events.log" 2>/dev/null)" = 1 ] ||
+        msg+=" task $i: not exactly one 'complete' event;"
+    ! grep -qE "task=${arr}_$i .*(refused|fail:|skip:)" "$d/events.log" 2>/dev/null ||
+        msg+=" task $i: $(grep -E 'refused|fail:|skip:' "$d/events.log" | head -1);"
+done
+[ $waited = 0 ] || msg+=" campaign did not finish in ${MM_IT_SLURM_TIMEOUT:-420} s;"
+if [ -z "$msg" ]; then ok test_slurm_campaign_runs_finish; else
+    bad test_slurm_campaign_runs_finish "$msg"
+    for f in "$camp"/*/seed-*/events.log; do echo "== $f"; cat "$f"; done
+    for f in "$camp"/*/seed-*/run.log; do echo "== $f"; tail -n 5 "$f"; done
+fi
+
+run_test test_slurm_signal_checkpoints_requeues_resumes
+# A run that took the signal: its events show the forwarded signal, exit
+# 99 and a requeue in attempt 0, then a resume with restart >= 1, then
+# complete; Slurm counts the restart too.
+n_resumed=0
+msg=
+for i in $(seq 0 $((ntask - 1))); do
+    e=$(rundir "$i")/events.log
+    grep -q 'restart=0 checkpointed (exit 99): requeue' "$e" 2>/dev/null || continue
+    if ! grep -q 'restart=0 signal USR1: forwarding' "$e"; then
+        msg+=" task $i: exit 99 without a forwarded signal;"
+        continue
+    fi
+    if ! grep -qE 'restart=[1-9][0-9]* start: resume' "$e"; then
+        msg+=" task $i: requeued but no resume;"
+        continue
+    fi
+    r=$(job_field "${arr}_$i" Restarts)
+    if [ "${r:-0}" -lt 1 ]; then
+        msg+=" task $i: Slurm shows Restarts=${r:-none};"
+        continue
+    fi
+    n_resumed=$((n_resumed + 1))
+done
+echo "it_slurm: $n_resumed of $ntask runs checkpointed on USR1, were requeued and resumed"
+if [ $n_resumed -ge 1 ] && [ -z "$msg" ]; then ok test_slurm_signal_checkpoints_requeues_resumes; else
+    bad test_slurm_signal_checkpoints_requeues_resumes "${msg:- no run was interrupted (runs too short? set MM_IT_SLURM_GENERATIONS)}"
+fi
+
+run_test test_slurm_checkpoints_match_uninterrupted
+msg=
+for s in $scenarios; do
+    for n in $seeds; do
+        cmp -s "$camp/$s/seed-$n/checkpoint.h5" "$tmp/ref/$s/seed-$n/checkpoint.h5" ||
+            msg+=" $s seed $n differs from its uninterrupted run;"
+    done
+done
+if [ -z "$msg" ]; then ok test_slurm_checkpoints_match_uninterrupted; else
+    bad test_slurm_checkpoints_match_uninterrupted "$msg"
+fi
+
+run_test test_slurm_summary_after_array
+# afterok: the summary starts only after the last array task ended.
+msg=
+st=$(job_field "$sum" JobState)
+[ "$st" = COMPLETED ] || msg+=" summary state '$st';"
+[ "$(grep -c ' complete ' "$camp/summary.txt" 2>/dev/null)" = "$ntask" ] ||
+    msg+=" summary.txt does not list $ntask complete runs;"
+sstart=$(date -d "$(job_field "$sum" StartTime)" +%s 2>/dev/null || echo 0)
+for i in $(seq 0 $((ntask - 1))); do
+    tend=$(date -d "$(job_field "${arr}_$i" EndTime)" +%s 2>/dev/null || echo 9999999999)
+    [ "$sstart" -ge "$tend" ] || msg+=" summary started before task $i ended;"
+done
+if [ -z "$msg" ]; then ok test_slurm_summary_after_array; else
+    bad test_slurm_summary_after_array "$msg"
+fi
+
+run_test test_slurm_resubmit_skips_complete
+starts_before=$(cat "$camp"/*/seed-*/events.log | grep -c ' start: ')
+sums_before=$(md5sum "$camp"/*/seed-*/checkpoint.h5)
+out=$(submit --no-figures 2>&1)
+arr2=$(echo "$out" | sed -n 's/^array \([0-9]*\):.*/\1/p')
+sum2=$(echo "$out" | sed -n 's/^summary \([0-9]*\):.*/\1/p')
+msg=
+if [ -z "$arr2" ] || [ -z "$sum2" ]; then
+    msg="re-submit printed no ids: $out"
+else
+    array_ids+=("$arr2" "$sum2")
+    wait_campaign "$arr2" "$sum2" 0 || msg+=" re-submitted campaign did not finish;"
+    [ "$(cat "$camp"/*/seed-*/events.log | grep -c "task=${arr2}_.* skip: already complete")" = "$ntask" ] ||
+        msg+=" not every run was skipped;"
+    [ "$(cat "$camp"/*/seed-*/events.log | grep -c ' start: ')" = "$starts_before" ] ||
+        msg+=" a finished run was started again;"
+    [ "$(md5sum "$camp"/*/seed-*/checkpoint.h5)" = "$sums_before" ] || msg+=" a checkpoint changed;"
+    [ "$(job_field "$sum2" JobState)" = COMPLETED ] || msg+=" second summary did not complete;"
+fi
+if [ -z "$msg" ]; then ok test_slurm_resubmit_skips_complete; else
+    bad test_slurm_resubmit_skips_complete "$msg"
+fi
+
+run_test test_slurm_daemons_stopped
+pids=$(cat "$cluster"/run/*.pid 2>/dev/null)
+bash "$root/slurm/local-cluster.sh" stop "$cluster"
+alive=
+for p in $pids; do kill -0 "$p" 2>/dev/null && alive+=" $p"; done
+if [ -n "$pids" ] && [ -z "$alive" ]; then ok test_slurm_daemons_stopped; else
+    bad test_slurm_daemons_stopped "pids '${pids}' alive '${alive}'"
+fi
+unset SLURM_CONF
+finish

@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# slurm-standin.sh - a stand-in for `metamorph evolve` with the same
+# command line and the same contract on signals, used by tests/it_slurm.sh
+# only while the real evolve is not built (and with MM_IT_SLURM_STANDIN=1):
+#
+#   slurm-standin.sh evolve CONFIG --out DIR [--resume] [--generations N]
+#                    [--seed S] [--quiet]
+#
+# Rank 0 (SLURM_PROCID / OMPI_COMM_WORLD_RANK) "evolves": each generation
+# sleeps MM_STANDIN_SLEEP seconds (default 0.2) and advances a number chain
+# seeded by S, then writes DIR/checkpoint.h5 (a text file: generation and
+# state, written to a temporary file and renamed). The generation count is
+# --generations or [run] generations of CONFIG. SIGUSR1/SIGTERM/SIGINT ->
+# checkpoint after the current generation, exit 99; finished -> exit 0;
+# --resume continues from the checkpoint, so an interrupted and resumed run
+# ends with the same final file as an uninterrupted one. Other ranks exit 0.
+set -u
+rank=${SLURM_PROCID:-${OMPI_COMM_WORLD_RANK:-0}}
+[ "$rank" = 0 ] || exit 0
+[ "${1:-}" = evolve ] || { echo "standin: only 'evolve'" >&2; exit 2; }
+config=${2:?config}
+shift 2
+out= resume=0 gens= seed=1
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --out) out=$2; shift ;;
+    --resume) resume=1 ;;
+    --generations) gens=$2; shift ;;
+    --seed) seed=$2; shift ;;
+    --quiet) ;;
+    *) echo "standin: unknown option $1" >&2; exit 2 ;;
+    esac
+    shift
+done
+[ -n "$out" ] || { echo "standin: --out DIR needed" >&2; exit 2; }
+if [ -z "$gens" ]; then
+    gens=$(awk -F'[=;]' '/^\[/ {s=$0} s=="[run]" && $1 ~ /^[ \t]*generations[ \t]*$/ {gsub(/[ \t]/,"",$2); print $2}' "$config")
+fi
+[ -n "$gens" ] || { echo "standin: $config: no [run] generations" >&2; exit 2; }
+mkdir -p "$out"
+ck=$out/checkpoint.h5
+
+gen=0
+# The state is a 63-bit LCG chain computed in the shell itself: a signal
+# forwarded to the process group would kill a $(...) pipeline half-way.
+state=$(((seed * 6364136223846793005 + 1442695040888963407) & 0x7fffffffffffffff))
+if [ $resume = 1 ]; then
+    [ -f "$ck" ] || { echo "standin: $ck: no checkpoint to resume" >&2; exit 1; }
+    gen=$(awk '$1 == "generation" {print $2}' "$ck")
+    state=$(awk '$1 == "state" {print $2}' "$ck")
+fi
+
+stop=0
+trap 'stop=1' USR1 TERM INT
+write_ck() {
+    printf 'standin checkpoint\nseed %s\ngeneration %s\nstate %s\n' "$seed" "$gen" "$state" >"$ck.tmp"
+    mv "$ck.tmp" "$ck"
+}
+echo "standin: seed $seed from generation $gen to $gens"
+while [ "$gen" -lt "$gens" ]; do
+    sleep "${MM_STANDIN_SLEEP:-0.2}"
+    state=$(((state * 6364136223846793005 + gen + 1442695040888963407) & 0x7fffffffffffffff))
+    gen=$((gen + 1))
+    write_ck
+    if [ $stop = 1 ] && [ "$gen" -lt "$gens" ]; then
+        echo "standin: signal: checkpointed at generation $gen"
+        exit 99
+    fi
+done
+echo "standin: finished at generation $gen"
+exit 0
