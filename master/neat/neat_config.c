@@ -104,9 +104,9 @@ const CfgKey neat_cfg_keys[] = {
     {"compat_change", CFG_DOUBLE, "", "0.2", 0, 1e6, NULL, F(compat_change), 0,
      "threshold step. paper: not stated; MultiNEAT 0.2"},
     {"compat_retries", CFG_INT, "", "10", 0, 1000, NULL, F(compat_retries), 0,
-     "re-speciations per generation, one threshold step each, while the species count is out "
-     "of bounds. paper: not stated; MultiNEAT steps once per generation (0); 10 keeps the "
-     "count within bounds every generation"},
+     "re-speciations per generation while the species count is out of bounds (threshold "
+     "search: doubling steps, then bisection). paper: not stated; MultiNEAT steps once per "
+     "generation (0); 10 keeps the count within bounds every generation"},
     {"min_species", CFG_INT, "species", "5", 1, 1e6, NULL, F(min_species), 0,
      "fewest species wanted. paper: not stated; authors' MultiNEAT 5"},
     {"max_species", CFG_INT, "species", "30", 1, 1e6, NULL, F(max_species), 0,

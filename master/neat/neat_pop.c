@@ -65,7 +65,7 @@ NeatPop *neat_pop_create(const NeatParams *p, int n_inputs, int n_outputs, uint6
             goto nomem;
         pop->genomes[i].id = pop->next_genome_id++;
     }
-    if (neat_speciate(pop) < 0)
+    if (neat_speciate(pop, NULL) < 0)
         goto nomem;
     return pop;
 nomem:
@@ -131,17 +131,24 @@ int neat_pop_advance(NeatPop *pop, const double *fitness, Status *st)
         pop->has_best = 1;
     }
     Genome *next = calloc((size_t)pop->size, sizeof *next);
-    if (!next)
+    int32_t *hint = malloc((size_t)pop->size * sizeof *hint);
+    if (!next || !hint) {
+        free(next);
+        free(hint);
         return st_fail(st, ST_NOMEM, "neat: out of memory for the next generation");
+    }
     Rng rng;
     rng_stream(&rng, pop->run_seed, (uint64_t)pop->generation, 0, RNG_PURPOSE_NEAT);
-    int rc = neat_reproduce(pop, fitness, &rng, next);
+    int rc = neat_reproduce(pop, fitness, &rng, next, hint);
     for (int i = 0; i < pop->size; i++) {
         genome_free(&pop->genomes[i]);
         pop->genomes[i] = next[i];
     }
     free(next);
-    if (rc < 0 || neat_speciate(pop) < 0)
+    if (rc == 0)
+        rc = neat_speciate(pop, hint);
+    free(hint);
+    if (rc < 0)
         return st_fail(st, ST_NOMEM, "neat: out of memory in generation %d (population unusable)",
                        pop->generation);
     pop->generation++;

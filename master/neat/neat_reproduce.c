@@ -81,7 +81,7 @@ static int is_clone(const Genome *c, const Genome *a, const Genome *b, const Gen
     return 0;
 }
 
-int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next)
+int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next, int32_t *hint)
 {
     const NeatParams *p = &pop->p;
     int N = pop->size, S = pop->n_species, rc = -1;
@@ -192,6 +192,10 @@ int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next)
         const int *mem = sorted + s[k].start;
         if (s[k].quota == 0)
             continue;
+        if (genome_copy(&pop->species[k].rep, &pop->genomes[mem[0]]) < 0)
+            goto out;
+        for (int j = pos; j < pos + s[k].quota; j++)
+            hint[j] = pop->species[k].id;
         if (n >= p->elite_min_size) {
             if (genome_copy(&next[pos], &pop->genomes[mem[0]]) < 0)
                 goto out;

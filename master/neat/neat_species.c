@@ -38,13 +38,22 @@ static int add_species(NeatPop *pop, const Genome *rep)
 
 /* One pass at the current threshold; returns the number of non-empty
  * species or -1. member_of[i] = species index of genome i. */
-static int assign(NeatPop *pop, int *member_of, int *count)
+static int assign(NeatPop *pop, const int32_t *hint, int *member_of, int *count)
 {
     for (int i = 0; i < pop->size; i++) {
         const Genome *g = &pop->genomes[i];
         int k = 0;
-        while (k < pop->n_species && !(neat_compat(g, &pop->species[k].rep, &pop->p) < pop->threshold))
-            k++;
+        /* the parent's species first: a champion's copy (distance 0 to its
+         * species' representative, the champion) always stays home */
+        int h = 0;
+        while (hint && h < pop->n_species && pop->species[h].id != hint[i])
+            h++;
+        if (hint && h < pop->n_species && neat_compat(g, &pop->species[h].rep, &pop->p) < pop->threshold)
+            k = h;
+        else
+            while (k < pop->n_species &&
+                   !(neat_compat(g, &pop->species[k].rep, &pop->p) < pop->threshold))
+                k++;
         if (k == pop->n_species && add_species(pop, g) < 0)
             return -1;
         member_of[i] = k;
@@ -57,7 +66,7 @@ static int assign(NeatPop *pop, int *member_of, int *count)
     return n;
 }
 
-int neat_speciate(NeatPop *pop)
+int neat_speciate(NeatPop *pop, const int32_t *hint)
 {
     const NeatParams *p = &pop->p;
     int n_old = pop->n_species;
@@ -67,38 +76,38 @@ int neat_speciate(NeatPop *pop)
     int rc = -1;
     if (!member_of || !count)
         goto out;
+    /* MultiNEAT steps the threshold once per generation (compat_retries
+     * 0). With retries, search within the generation: step in the needed
+     * direction, doubling the step until the count crosses the bounds,
+     * then bisect between the last too-low and too-high thresholds. */
+    double step = p->compat_change, lo = -1, hi = -1;
     for (int attempt = 0;; attempt++) {
         while (pop->n_species > n_old) /* undo the previous attempt */
             neat_species_remove(pop, pop->n_species - 1);
         pop->next_species_id = next_id;
-        int n = assign(pop, member_of, count);
+        int n = assign(pop, hint, member_of, count);
         if (n < 0)
             goto out;
         if (!p->dynamic_compat || (n >= p->min_species && n <= p->max_species))
             break;
         double t = pop->threshold;
-        if (n > p->max_species)
-            t += p->compat_change;
-        else {
-            t -= p->compat_change;
+        if (n > p->max_species) { /* threshold too low */
+            lo = t;
+            t = hi >= 0 ? 0.5 * (lo + hi) : t + step;
+        } else { /* too high */
+            hi = t;
+            t = lo >= 0 ? 0.5 * (lo + hi) : t - step;
             if (t < p->compat_min)
                 t = p->compat_min;
         }
+        if (attempt > 0)
+            step *= 2;
         int stuck = t == pop->threshold;
         pop->threshold = t;
         if (stuck || attempt >= p->compat_retries)
             break;
     }
-    /* representatives: each species' first member; then drop the empty */
-    for (int k = 0; k < pop->n_species; k++) {
-        if (count[k] == 0)
-            continue;
-        int i = 0;
-        while (member_of[i] != k)
-            i++;
-        if (genome_copy(&pop->species[k].rep, &pop->genomes[i]) < 0)
-            goto out;
-    }
+    /* drop the empty species */
     for (int i = 0; i < pop->size; i++)
         pop->species_of[i] = pop->species[member_of[i]].id;
     for (int k = pop->n_species - 1; k >= 0; k--)
