@@ -70,11 +70,10 @@ int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const Si
     }
     SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
     double h;
-    int rc = sim_choose_dt(w, p, scene, integ, &h, st);
+    int rc = sim_choose_dt(w, p, scene, integ, &h, &out->w_max, st);
     if (rc)
         return rc;
     out->dt = h;
-    out->w_max = sim_w_max(w, p, scene, NULL);
     int64_t n_warm = (int64_t)ceil(p->warmup / h - 1e-9);
     int64_t n_eval = (int64_t)ceil(p->eval_time / h - 1e-9);
     int64_t frame_steps = 1;

@@ -172,9 +172,12 @@ typedef struct SimWorld {
     int n_pairs;
     int32_t *onode;        /* outline nodes (ends of outline edges), n_onode of them */
     int n_onode;
+    int32_t *o_order;      /* outline nodes sorted by x at the last rebuild (sweep) */
+    double *o_x;           /* their x, same order */
     double *ref_x, *ref_y; /* positions when the candidate list was built */
     double *fn;            /* ground normal force per node (friction) */
     int pairs_valid;
+    int64_t n_rebuilds;    /* candidate list rebuilds since creation (bench statistic) */
 } SimWorld;
 
 /* Allocates a world for up to cap_nodes nodes (1..4096) and the matching
@@ -227,9 +230,10 @@ double sim_critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, Si
 /* Chooses the step for a run: dt_fixed if set (refused with ST_CONFIG,
  * naming the limit, when above dt_safety-free critical step or when the
  * shortest period would get fewer than steps_per_period steps), else
- * min(dt_safety * h_crit, dt_max, T_min / steps_per_period). */
+ * min(dt_safety * h_crit, dt_max, T_min / steps_per_period). *w_max (may
+ * be NULL) receives the body's highest frequency, rad/s. */
 int sim_choose_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double *dt,
-                  Status *st);
+                  double *w_max, Status *st);
 
 /* Steps. Each advances w->t by nsteps * h and returns 0 or SIM_FLAG_*
  * bits (non-finite state, strain beyond strain_max, checked every 16 steps
@@ -239,6 +243,12 @@ unsigned sim_step_general(SimWorld *w, const SimParams *p, unsigned terms, SimIn
                           int nsteps);
 unsigned sim_water_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
 unsigned sim_land_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
+/* Forces of a term set at the current state into w->fx, w->fy (and the
+ * ground normal forces), without stepping: for benches (per-term cost)
+ * and tests. Actuation uses the oscillator state of the last step.
+ * Cannot fail. */
+void sim_forces(SimWorld *w, const SimParams *p, unsigned terms);
+
 /* Development physics: springs (disc_k, disc_c) between the given
  * neighbours with the given rest lengths (sum of radii), implicit medium
  * viscosity, no gravity, pressure, actuation or collisions; semi-implicit

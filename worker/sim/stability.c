@@ -187,11 +187,13 @@ static double damping_rate(const SimWorld *w, const SimParams *p, SimScene scene
     return rate;
 }
 
-double sim_critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ)
+static double critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ,
+                          double *w_out)
 {
+    double wm = sim_w_max(w, p, scene, NULL);
+    *w_out = wm;
     if (integ == SIM_INT_BACKWARD_EULER)
         return INFINITY;
-    double wm = sim_w_max(w, p, scene, NULL);
     double cr = damping_rate(w, p, scene);
     if (integ == SIM_INT_RK4) {
         /* RK4's stability region reaches 2.83 on the imaginary axis and 2.78 on the
@@ -207,6 +209,14 @@ double sim_critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, Si
     return (sqrt(cr * cr + 4.0 * wm * wm) - cr) / (wm * wm);
 }
 
+double sim_critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ)
+{
+    double wm;
+    if (integ == SIM_INT_BACKWARD_EULER)
+        return INFINITY;
+    return critical_dt(w, p, scene, integ, &wm);
+}
+
 static double shortest_period(const SimWorld *w, const SimParams *p)
 {
     double tm = INFINITY;
@@ -219,17 +229,19 @@ static double shortest_period(const SimWorld *w, const SimParams *p)
 }
 
 int sim_choose_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double *dt,
-                  Status *st)
+                  double *w_max, Status *st)
 {
-    double hc = sim_critical_dt(w, p, scene, integ);
+    double wm;
+    double hc = critical_dt(w, p, scene, integ, &wm);
+    if (w_max)
+        *w_max = wm;
     double hp = scene == SIM_SCENE_DISC ? INFINITY : shortest_period(w, p) / p->steps_per_period;
     if (p->dt_fixed > 0.0) {
         if (p->dt_fixed >= hc)
             return st_fail(st, ST_CONFIG,
                            "[sim] dt_fixed = %g s is above this body's stability limit %g s "
                            "(%s, %s, w_max %.4g rad/s); lower it or set 0 to choose per body",
-                           p->dt_fixed, hc, sim_scene_name(scene), sim_integrator_name(integ),
-                           sim_w_max(w, p, scene, NULL));
+                           p->dt_fixed, hc, sim_scene_name(scene), sim_integrator_name(integ), wm);
         if (p->dt_fixed > hp)
             return st_fail(st, ST_CONFIG,
                            "[sim] dt_fixed = %g s gives the shortest period fewer than "

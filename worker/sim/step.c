@@ -82,18 +82,48 @@ static void set_act(SimWorld *w, double amp)
 static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
 {
     double reach = p->collide_radius + p->collide_skin;
+    /* sweep in x: outline nodes kept sorted by x (insertion sort from the last
+       order, nearly sorted, so ~linear); each edge scans only the nodes inside
+       its x range. Ties keep their previous order, so the result is a pure
+       function of the trajectory. */
+    int no = w->n_onode;
+    int32_t *ord = w->o_order;
+    double *ox = w->o_x;
+    for (int k = 0; k < no; k++)
+        ox[k] = px[ord[k]];
+    for (int k = 1; k < no; k++) {
+        int32_t id = ord[k];
+        double x = ox[k];
+        int j = k - 1;
+        while (j >= 0 && ox[j] > x) {
+            ox[j + 1] = ox[j];
+            ord[j + 1] = ord[j];
+            j--;
+        }
+        ox[j + 1] = x;
+        ord[j + 1] = id;
+    }
     int np = 0;
     for (int e = 0; e < w->n_edges; e++) {
         int a = w->ea[e], b = w->eb[e];
         double ax = px[a], ay = py[a], bx = px[b], by = py[b];
-        double x0 = fmin(ax, bx) - reach, x1 = fmax(ax, bx) + reach;
-        double y0 = fmin(ay, by) - reach, y1 = fmax(ay, by) + reach;
+        /* ternaries, not fmin/fmax: those are library calls without -ffast-math */
+        double x0 = (ax < bx ? ax : bx) - reach, x1 = (ax > bx ? ax : bx) + reach;
+        double y0 = (ay < by ? ay : by) - reach, y1 = (ay > by ? ay : by) + reach;
         double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
         double inv_ee = ee > 0.0 ? 1.0 / ee : 0.0;
-        for (int o = 0; o < w->n_onode; o++) {
-            int i = w->onode[o];
-            double x = px[i], y = py[i];
-            if (i == a || i == b || x < x0 || x > x1 || y < y0 || y > y1)
+        int lo = 0, hi = no; /* first k with ox[k] >= x0 */
+        while (lo < hi) {
+            int mid = (lo + hi) / 2;
+            if (ox[mid] < x0)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        for (int k = lo; k < no && ox[k] <= x1; k++) {
+            int i = ord[k];
+            double x = ox[k], y = py[i];
+            if (i == a || i == b || y < y0 || y > y1)
                 continue;
             double s = ((x - ax) * ex + (y - ay) * ey) * inv_ee;
             s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
@@ -109,6 +139,7 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
     memcpy(w->ref_x, px, (size_t)w->n_nodes * sizeof *px);
     memcpy(w->ref_y, py, (size_t)w->n_nodes * sizeof *py);
     w->pairs_valid = 1;
+    w->n_rebuilds++;
 }
 
 static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py)
@@ -619,6 +650,13 @@ static unsigned run_backward_euler(SimWorld *w, const SimParams *p, unsigned ter
 }
 
 /* ---- public steps ------------------------------------------------------ */
+
+void sim_forces(SimWorld *w, const SimParams *p, unsigned terms)
+{
+    if (terms & SIM_TERM_ACTUATION)
+        set_act(w, ramp_amp(p, w->t)); /* from the oscillator state of the last step */
+    forces(w, p, terms, p->k_spring, p->c_spring, w->px, w->py, w->vx, w->vy, w->fx, w->fy);
+}
 
 static unsigned step_any(SimWorld *w, const SimParams *p, unsigned terms, SimIntegrator integ, double k,
                          double c, double h, int nsteps)
