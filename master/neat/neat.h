@@ -29,7 +29,7 @@ typedef enum NeatMutationScheme {
     NEAT_MUT_ROULETTE = 0,   /* MultiNEAT: one mutation per mutated child, picked
                                 by roulette over the four probabilities */
     NEAT_MUT_INDEPENDENT = 1 /* NEAT 2002: each mutation applied with its own
-                                probability */
+                                probability (structure, then weights) */
 } NeatMutationScheme;
 
 /* Genome-size normalisation N of the compatibility distance. */

@@ -51,8 +51,8 @@ const CfgKey neat_cfg_keys[] = {
     {"mutation_scheme", CFG_ENUM, "", "roulette", 0, 0, "roulette|independent",
      F(mutation_scheme), 0,
      "roulette: one mutation per mutated child, picked in proportion to the p_* values "
-     "(MultiNEAT); independent: each p_* applied on its own (NEAT 2002). paper: not stated; "
-     "MultiNEAT"},
+     "(MultiNEAT); independent: each p_* applied on its own, structure then weights (NEAT "
+     "2002). paper: not stated; MultiNEAT"},
     {"p_mutate_weights", CFG_DOUBLE, "", "0.75", 0, 1, NULL, F(p_mutate_weights), 0,
      "weight mutation probability. paper: not stated; MultiNEAT default 0.75"},
     {"p_add_node", CFG_DOUBLE, "", "0.01", 0, 1, NULL, F(p_add_node), 0,

@@ -199,7 +199,8 @@ int neat_mutate(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *rng)
         }
         return apply(op, 1, g, p, db, rng);
     }
-    /* independent (NEAT 2002): structure first, then weights */
+    /* independent (NEAT 2002): each operator with its own probability,
+     * structure first, then weights */
     int n = 0;
     for (int op = 1; op <= 3; op++)
         if (rng_chance(rng, pr[op])) {

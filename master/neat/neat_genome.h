@@ -25,9 +25,9 @@ int neat_mutate_add_link(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *r
 int neat_mutate_remove_link(Genome *g, Rng *rng);
 int neat_mutate_weights(Genome *g, const NeatParams *p, Rng *rng);
 
-/* One mutation step of the configured scheme (roulette: one operator;
- * independent: each with its probability; a structural operator that finds
- * nothing legal falls back to a weight mutation). Returns the number of
+/* One mutation step of the configured scheme (roulette: one operator, a
+ * structural one that finds nothing legal falling back to weights;
+ * independent: each with its own probability, structure first). Returns the number of
  * operators applied (>= 0) or -1 on allocation failure. */
 int neat_mutate(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *rng);
 
