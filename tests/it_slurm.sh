@@ -151,8 +151,11 @@ ntask=$(($(echo $scenarios | wc -w) * $(echo $seeds | wc -w)))
 # Waits until neither the array nor the summary job is pending or running;
 # sends each run one USR1 (if SIGNAL=1) once its first checkpoint exists;
 # lets requeued tasks start at once instead of after ~120 s.
+# Extra fields for that update (the time-limit test gives the resumed
+# attempt a longer limit): nudge_extra.
+nudge_extra=
 wait_campaign() { # ARRAY SUMMARY SIGNAL -> 0, or 1 on timeout
-    local arr=$1 sum=$2 sig=$3 deadline i d st reason
+    local arr=$1 sum=$2 sig=$3 deadline i d st reason jobs=$1${2:+,$2}
     deadline=$((SECONDS + ${MM_IT_SLURM_TIMEOUT:-420}))
     declare -A sent=()
     while [ $SECONDS -lt $deadline ]; do
@@ -168,17 +171,19 @@ wait_campaign() { # ARRAY SUMMARY SIGNAL -> 0, or 1 on timeout
                 [ "$(tail -n 1 "$d/events.log" 2>/dev/null | grep -c 'restart=0 start: ')" = 1 ] || continue
                 [ "$(timeout 10 squeue -h -j "${arr}_$i" -o '%T' 2>/dev/null)" = RUNNING ] || continue
                 sent[$i]=1
-                timeout 10 scancel --batch --signal=USR1 "${arr}_$i" 2>/dev/null &&
-                    echo "it_slurm: sent USR1 to the batch shell of ${arr}_$i"
+                # in the background: scancel may go on retrying after it
+                # delivered, and the loop must keep watching the others
+                echo "it_slurm: sending USR1 to the batch shell of ${arr}_$i"
+                timeout 10 scancel --batch --signal=USR1 "${arr}_$i" >>"$tmp/scancel.log" 2>&1 &
             done
         fi
         while read -r id st reason; do
             [ -n "$id" ] || continue
             if [ "$st" = PENDING ] && [ "$reason" = "(BeginTime)" ]; then
-                timeout 10 scontrol update jobid="$id" StartTime=now >/dev/null 2>&1
+                timeout 10 scontrol update jobid="$id" StartTime=now $nudge_extra >/dev/null 2>&1
             fi
         done < <(timeout 10 squeue -h -o '%i %T %R' 2>/dev/null)
-        if [ -z "$(timeout 10 squeue -h -j "$arr,$sum" -o '%i' 2>/dev/null)" ]; then
+        if [ -z "$(timeout 10 squeue -h -j "$jobs" -o '%i' 2>/dev/null)" ]; then
             return 0
         fi
         sleep 0.5
@@ -299,6 +304,42 @@ else
 fi
 if [ -z "$msg" ]; then ok test_slurm_resubmit_skips_complete; else
     bad test_slurm_resubmit_skips_complete "$msg"
+fi
+
+run_test test_slurm_time_limit_signal_requeues
+# The real thing: Slurm itself sends --signal=B:USR1@55 to a job with a
+# 1-minute limit (slurmctld checks limits every ~30 s, so it arrives 5-35 s
+# after the start) while the stand-in needs 40 s of work (80 x 0.5 s); the
+# requeued attempt gets a 5-minute limit so that it can finish. Always the
+# stand-in: the real evolve would need a 40-s reference run for this.
+camp_tl=$tmp/campaign-tl
+ref_tl=$tmp/ref-tl
+msg=
+MM_STANDIN_SLEEP=0 "$here/slurm-standin.sh" evolve "$config" --out "$ref_tl" --seed 7 \
+    --generations 80 >/dev/null 2>&1 || msg+=" stand-in reference failed;"
+out=$(MM_STANDIN_SLEEP=0.5 bash "$root/slurm/submit" --campaign "$camp_tl" \
+    --scenarios water2land --config water2land="$config" --seeds 7 --tasks-per-run 1 \
+    --time 1 --signal-margin 55 --generations 80 --launcher srun \
+    --setup "$root/tools/mpi-env.sh" --bin "$here/slurm-standin.sh" --no-summary 2>&1)
+arr3=$(echo "$out" | sed -n 's/^array \([0-9]*\):.*/\1/p')
+if [ -z "$arr3" ]; then
+    msg+=" submit printed no array id: $out"
+else
+    array_ids+=("$arr3")
+    nudge_extra=TimeLimit=5
+    wait_campaign "$arr3" "" 0 || msg+=" did not finish;"
+    nudge_extra=
+    e=$camp_tl/water2land/seed-7/events.log
+    grep -q 'restart=0 signal USR1: forwarding' "$e" 2>/dev/null || msg+=" no USR1 from the time limit in attempt 0;"
+    grep -q 'restart=0 checkpointed (exit 99): requeue' "$e" 2>/dev/null || msg+=" attempt 0 did not checkpoint and requeue;"
+    grep -qE 'restart=[1-9][0-9]* start: resume' "$e" 2>/dev/null || msg+=" no resumed attempt;"
+    [ -f "$camp_tl/water2land/seed-7/COMPLETE" ] || msg+=" not complete;"
+    cmp -s "$camp_tl/water2land/seed-7/checkpoint.h5" "$ref_tl/checkpoint.h5" ||
+        msg+=" final checkpoint differs from the uninterrupted run;"
+fi
+if [ -z "$msg" ]; then ok test_slurm_time_limit_signal_requeues; else
+    bad test_slurm_time_limit_signal_requeues "$msg"
+    cat "$camp_tl"/water2land/seed-7/events.log 2>/dev/null
 fi
 
 run_test test_slurm_daemons_stopped
