@@ -12,6 +12,8 @@ int app_config_defaults(AppConfig *app, Status *st)
     int n = 0;
     app->sections[n++] = (CfgSection){"run", run_cfg_keys, run_cfg_n_keys, &app->run};
     app->sections[n++] = (CfgSection){"neat", neat_cfg_keys, neat_cfg_n_keys, &app->neat};
+    app->sections[n++] = (CfgSection){"body", body_cfg_keys, body_cfg_n_keys, &app->body};
+    app->sections[n++] = (CfgSection){"eval", eval_cfg_keys, eval_cfg_n_keys, &app->eval};
     app->sections[n++] = (CfgSection){"dev", dev_cfg_keys, dev_cfg_n_keys, &app->dev};
     app->sections[n++] = (CfgSection){"sim", sim_cfg_keys, sim_cfg_n_keys, &app->sim};
     app->sections[n++] = (CfgSection){"farm", farm_cfg_keys, farm_cfg_n_keys, &app->farm};

@@ -13,6 +13,8 @@
 #include "master/master.h"
 #include "master/run_config.h"
 #include "worker/sim/sim.h"
+#include "worker/body/body.h"
+#include "worker/evaluate/eval.h"
 #include "master/neat/neat.h"
 #include "worker/develop/dev.h"
 
@@ -22,6 +24,8 @@
 typedef struct AppConfig {
     RunParams run;
     NeatParams neat;
+    BodyParams body;
+    EvalParams eval;
     DevParams dev;
     SimParams sim;
     FarmParams farm;

@@ -7,9 +7,10 @@
 //   make CGAL loop or throw on a bad predicate; we construct no new points.
 // - Triangulation_vertex_base_with_info_2<int>: each vertex keeps the index
 //   of its input point, so the output speaks the caller's indices.
-// - Duplicates are found by us before CGAL sees them (a lexicographic sort
-//   of (x, y, index)): the first index of a repeated position is kept, every
-//   later one is dropped, whatever order CGAL's spatial sort would use.
+// - Duplicates: CGAL merges them, keeping an unspecified one. When the
+//   vertex count shows it did, we redo the triangulation after our own
+//   lexicographic sort of (x, y, index), so the first index of a repeated
+//   position is kept and every later one dropped, whatever CGAL's order.
 // - Collinear inputs (dimension < 2) are answered by sorting the kept points
 //   along the line (lexicographic order is monotone along any line) and
 //   linking neighbours in that order: the n-1 chain edges.
@@ -43,7 +44,8 @@ typedef K::Point_2 Point;
 struct Scratch {
     std::vector<int> order;
     std::vector<std::pair<Point, int>> pts;
-    std::vector<std::pair<int32_t, int32_t>> edges;
+    std::vector<std::pair<int32_t, int32_t>> edges, sorted;
+    std::vector<int> count, fill;
     Dt dt;
 };
 
@@ -63,65 +65,113 @@ bool lex_less(const double *x, const double *y, int a, int b)
     return a < b;
 }
 
-int write_edges(std::vector<std::pair<int32_t, int32_t>> &edges, int32_t *ea, int32_t *eb,
-                int edge_cap, DtResult *out, Status *st)
+// Sorts edges by (a, b) in O(E): a counting sort on a (the smaller
+// index), then an insertion sort of each run on b (a run holds the few
+// neighbours of one vertex with larger index).
+void sort_edges(Scratch &s, int n)
 {
-    std::sort(edges.begin(), edges.end());
-    out->n_edges = (int)edges.size();
+    std::vector<std::pair<int32_t, int32_t>> &e = s.edges;
+    s.count.assign((size_t)n + 1, 0);
+    for (const auto &p : e)
+        s.count[(size_t)p.first + 1]++;
+    for (int i = 0; i < n; i++)
+        s.count[(size_t)i + 1] += s.count[(size_t)i];
+    s.sorted.resize(e.size());
+    s.fill = s.count;
+    for (const auto &p : e)
+        s.sorted[(size_t)s.fill[(size_t)p.first]++] = p;
+    for (int i = 0; i < n; i++) {
+        int lo = s.count[(size_t)i], hi = s.count[(size_t)i + 1];
+        for (int k = lo + 1; k < hi; k++) {
+            std::pair<int32_t, int32_t> v = s.sorted[(size_t)k];
+            int j = k - 1;
+            while (j >= lo && s.sorted[(size_t)j].second > v.second) {
+                s.sorted[(size_t)j + 1] = s.sorted[(size_t)j];
+                j--;
+            }
+            s.sorted[(size_t)j + 1] = v;
+        }
+    }
+}
+
+int write_edges(Scratch &s, int n, int32_t *ea, int32_t *eb, int edge_cap, DtResult *out,
+                Status *st)
+{
+    sort_edges(s, n);
+    out->n_edges = (int)s.sorted.size();
     if (!ea || !eb)
         return 0; // edges not wanted (their count is still reported)
-    if ((int)edges.size() > edge_cap) {
-        st_fail(st, ST_INVALID, "delaunay: %d edges do not fit edge_cap %d", (int)edges.size(),
+    if (out->n_edges > edge_cap) {
+        st_fail(st, ST_INVALID, "delaunay: %d edges do not fit edge_cap %d", out->n_edges,
                 edge_cap);
         return -1;
     }
-    for (size_t i = 0; i < edges.size(); i++) {
-        ea[i] = edges[i].first;
-        eb[i] = edges[i].second;
+    for (size_t i = 0; i < s.sorted.size(); i++) {
+        ea[i] = s.sorted[i].first;
+        eb[i] = s.sorted[i].second;
     }
     return 0;
+}
+
+// Fills s.pts with the points to triangulate, in lexicographic order, the
+// first index of each repeated position kept and later ones counted as
+// dropped.
+void dedup_sorted(const double *x, const double *y, int n, Scratch &s, DtResult *out)
+{
+    s.order.resize((size_t)n);
+    for (int i = 0; i < n; i++)
+        s.order[(size_t)i] = i;
+    std::sort(s.order.begin(), s.order.end(),
+              [x, y](int a, int b) { return lex_less(x, y, a, b); });
+    s.pts.clear();
+    out->n_dropped = 0;
+    int kept = -1;
+    for (int k = 0; k < n; k++) {
+        int i = s.order[(size_t)k];
+        if (kept >= 0 && x[kept] == x[i] && y[kept] == y[i]) {
+            out->n_dropped++;
+            continue;
+        }
+        kept = i;
+        s.pts.emplace_back(Point(x[i], y[i]), i);
+    }
 }
 
 int triangulate(const double *x, const double *y, int n, int32_t *tri, int tri_cap, int32_t *ea,
                 int32_t *eb, int edge_cap, DtResult *out, Status *st)
 {
     Scratch &s = scratch;
-    s.order.resize((size_t)n);
-    for (int i = 0; i < n; i++)
-        s.order[(size_t)i] = i;
-    std::sort(s.order.begin(), s.order.end(),
-              [x, y](int a, int b) { return lex_less(x, y, a, b); });
-
-    // Keep the first index of each distinct position (order is sorted by
-    // (x, y, index), so equal positions are adjacent, lowest index first).
-    s.pts.clear();
-    for (int k = 0; k < n; k++) {
-        int i = s.order[(size_t)k];
-        if (k > 0) {
-            int p = s.order[(size_t)k - 1];
-            if (x[p] == x[i] && y[p] == y[i]) {
-                out->n_dropped++;
-                s.order[(size_t)k] = p; // later duplicates compare against the kept one
-                continue;
-            }
-        }
-        s.pts.emplace_back(Point(x[i], y[i]), i);
-    }
-    int m = (int)s.pts.size();
     s.edges.clear();
-    if (m < 2)
-        return write_edges(s.edges, ea, eb, edge_cap, out, st);
-
+    // Fast path: all n points straight into CGAL (its own spatial sort).
+    // If CGAL merged duplicates (fewer vertices than points), which index
+    // it kept is unspecified, so redo it with our deterministic rule.
+    s.pts.clear();
+    for (int i = 0; i < n; i++)
+        s.pts.emplace_back(Point(x[i], y[i]), i);
     s.dt.clear();
-    s.dt.insert(s.pts.begin(), s.pts.end());
+    if (n >= 2)
+        s.dt.insert(s.pts.begin(), s.pts.end());
+    bool sorted = false;
+    if (n >= 2 && (int)s.dt.number_of_vertices() < n) {
+        dedup_sorted(x, y, n, s, out);
+        sorted = true;
+        s.dt.clear();
+        if (s.pts.size() >= 2)
+            s.dt.insert(s.pts.begin(), s.pts.end());
+    }
+    int m = n - out->n_dropped;
+    if (m < 2)
+        return write_edges(s, n, ea, eb, edge_cap, out, st);
 
     if (s.dt.dimension() < 2) {
-        // Collinear: s.pts is already in lexicographic order = order along the line.
+        // Collinear: lexicographic order is the order along the line.
+        if (!sorted)
+            dedup_sorted(x, y, n, s, out);
         for (int k = 0; k + 1 < m; k++) {
             int a = s.pts[(size_t)k].second, b = s.pts[(size_t)k + 1].second;
             s.edges.emplace_back(std::min(a, b), std::max(a, b));
         }
-        return write_edges(s.edges, ea, eb, edge_cap, out, st);
+        return write_edges(s, n, ea, eb, edge_cap, out, st);
     }
 
     int nt = (int)s.dt.number_of_faces();
@@ -149,7 +199,7 @@ int triangulate(const double *x, const double *y, int n, int32_t *tri, int tri_c
         int b = f->vertex(f->ccw(i))->info();
         s.edges.emplace_back(std::min(a, b), std::max(a, b));
     }
-    return write_edges(s.edges, ea, eb, edge_cap, out, st);
+    return write_edges(s, n, ea, eb, edge_cap, out, st);
 }
 
 } // namespace

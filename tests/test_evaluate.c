@@ -1,0 +1,329 @@
+/* test_evaluate.c - the whole life of a genome: determinism, the cell-cap
+ * penalty, both scenario orders against the specialists (which also shows
+ * that resuming development at step 600 gives the adult of an
+ * uninterrupted run), invalid bodies, hostile genomes, random genomes. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "common/rng.h"
+#include "master/neat/neat.h"
+#include "worker/evaluate/eval.h"
+
+typedef struct Fix {
+    DevParams dev;
+    SimParams sim;
+    BodyParams body;
+    EvalParams eval;
+} Fix;
+
+static int sanitized(void)
+{
+    const char *s = getenv("MM_SANITIZED");
+    return s && *s && strcmp(s, "0");
+}
+
+static void fix_default(Fix *f)
+{
+    dev_params_default(&f->dev);
+    sim_params_default(&f->sim);
+    body_params_default(&f->body);
+    eval_params_default(&f->eval);
+}
+
+static EvalSetup *setup_of(Fix *f)
+{
+    Status st;
+    st_clear(&st);
+    EvalSetup *s = eval_setup_create(&f->dev, &f->sim, &f->body, &f->eval, 1, &st);
+    if (!s)
+        fail_msg("eval_setup_create: %s", st.msg);
+    return s;
+}
+
+static void evaluate(EvalSetup *s, const Genome *g, EvalResult *r)
+{
+    Status st;
+    st_clear(&st);
+    int rc = eval_genome(s, g, 0, r, &st);
+    if (rc)
+        fail_msg("eval_genome: %s", st.msg);
+}
+
+/* The GRN with no links: every output is signed_sigmoid(0) = 0, so no cell
+ * is inhibited (inhibitor <= 0 divides) and none dies (apoptosis > 0
+ * dies): the embryo grows until space or the cap stops it. Extra links
+ * from the bias (input 0) to output j with weight w shift output j. */
+static void make_genome(Genome *g, int64_t id, int n_links, const int *out_slot, const double *w)
+{
+    genome_init(g);
+    assert_int_equal(genome_make_io(g, DEV_N_INPUTS, DEV_N_OUTPUTS, 1, ACT_SIGNED_SIGMOID), 0);
+    g->id = id;
+    for (int k = 0; k < n_links; k++)
+        assert_true(genome_add_conn(g, k + 1, DEV_IN_BIAS, DEV_N_INPUTS + out_slot[k], w[k], 1) >= 0);
+}
+
+/* A genome that grows a two-dimensional body (the division angle turns
+ * with y; angle 0 everywhere would grow a straight, collinear chain) whose
+ * period and phase vary in space. */
+static void make_grower(Genome *g, int64_t id)
+{
+    const int slot[1] = {DEV_OUT_ANGLE};
+    const double w[1] = {0.5};
+    make_genome(g, id, 1, slot, w);
+    assert_true(genome_add_conn(g, 10, DEV_IN_Y, DEV_N_INPUTS + DEV_OUT_ANGLE, 2.0, 1) >= 0);
+}
+
+static void make_patterned(Genome *g, int64_t id)
+{
+    make_grower(g, id);
+    assert_true(genome_add_conn(g, 11, DEV_IN_X, DEV_N_INPUTS + DEV_OUT_PHASE, 2.5, 1) >= 0);
+    assert_true(genome_add_conn(g, 12, DEV_IN_Y, DEV_N_INPUTS + DEV_OUT_PERIOD, -1.5, 1) >= 0);
+}
+
+/* Equal except for the clock: every field but cpu_seconds, bit for bit. */
+static void assert_same_result(const EvalResult *a, const EvalResult *b)
+{
+    EvalResult x = *a, y = *b;
+    x.cpu_seconds = y.cpu_seconds = 0.0;
+    assert_memory_equal(&x, &y, sizeof x);
+}
+
+static void test_evaluate_same_genome_same_bits(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    EvalSetup *s1 = setup_of(&f), *s2 = setup_of(&f);
+    Genome g, h;
+    make_patterned(&g, 5);
+    make_genome(&h, 6, 0, NULL, NULL);
+    EvalResult a, b, c, other;
+    evaluate(s1, &g, &a);
+    evaluate(s1, &h, &other); /* a different genome in between: no state leaks */
+    evaluate(s1, &g, &b);
+    evaluate(s2, &g, &c); /* a fresh work space */
+    assert_same_result(&a, &b);
+    assert_same_result(&a, &c);
+    assert_true(a.genome_id == 5);
+    assert_true(a.cells_larva > 2 && a.cells_adult > 2);
+    assert_true(a.masses_larva > 2 && a.masses_adult > 2);
+    assert_true(isfinite(a.d1) && isfinite(a.d2) && isfinite(a.fitness));
+    assert_true(a.fitness >= 0.0);
+    assert_true(a.cpu_seconds > 0.0);
+    /* the statistics agree with each other */
+    assert_true(a.cells_created >= a.cells_adult);
+    assert_true(a.cells_adult <= a.cells_larva + a.cells_added);
+    assert_true(a.masses_larva <= a.cells_larva && a.masses_adult <= a.cells_adult);
+    assert_true(a.size_ratio == (double)a.cells_adult / (double)a.cells_larva);
+    /* two scenes of warm-up + evaluation, each phase rounded up to whole
+     * steps of at most dt_max: within 4 dt_max above the nominal time */
+    double nominal = 2.0 * (f.sim.warmup + f.sim.eval_time);
+    assert_true(a.flags != 0 ||
+                (a.sim_seconds >= nominal - 1e-9 && a.sim_seconds <= nominal + 4.0 * f.sim.dt_max));
+    genome_free(&g);
+    genome_free(&h);
+    eval_setup_destroy(s1);
+    eval_setup_destroy(s2);
+}
+
+static void test_evaluate_cell_cap_penalty(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    Genome g;
+    make_grower(&g, 1);
+    EvalSetup *s = setup_of(&f);
+    EvalResult free_run, capped;
+    evaluate(s, &g, &free_run);
+    eval_setup_destroy(s);
+    assert_int_equal(free_run.flags, 0);
+    assert_true(free_run.cells_created <= f.dev.max_cells_created);
+    /* fitness = sqrt(d1 d2) exactly when nothing is flagged */
+    assert_true(free_run.fitness > 0.0);
+    assert_true(free_run.fitness == sqrt(free_run.d1 * free_run.d2));
+    /* the same genome with the threshold one below what it created */
+    f.dev.max_cells_created = free_run.cells_created - 1;
+    s = setup_of(&f);
+    evaluate(s, &g, &capped);
+    eval_setup_destroy(s);
+    assert_true(capped.flags & EVAL_FLAG_CELL_LIMIT);
+    assert_true(capped.d1 == free_run.d1 && capped.d2 == free_run.d2);
+    assert_true(capped.fitness == sqrt(capped.d1 * capped.d2) * f.dev.cell_limit_penalty);
+    /* at exactly the threshold: no penalty ("more than 1024") */
+    f.dev.max_cells_created = free_run.cells_created;
+    s = setup_of(&f);
+    evaluate(s, &g, &capped);
+    eval_setup_destroy(s);
+    assert_false(capped.flags & EVAL_FLAG_CELL_LIMIT);
+    genome_free(&g);
+}
+
+/* water2land = (water specialist at the larva stage, land specialist at
+ * the adult stage), bit for bit; land2water the reverse. The adult
+ * specialists never stop at step 600, so equal d2 also proves that the
+ * metamorph's saved-and-restored development gives the same adult. */
+static void test_evaluate_both_orders_match_specialists(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    Genome g;
+    make_patterned(&g, 9);
+    EvalResult r[2], spec_larva[2], spec_adult[2];
+    const int orders[2] = {EVAL_WATER2LAND, EVAL_LAND2WATER};
+    const int first[2] = {EVAL_WATER, EVAL_LAND}, second[2] = {EVAL_LAND, EVAL_WATER};
+    for (int k = 0; k < 2; k++) {
+        f.eval.scenario = orders[k];
+        EvalSetup *s = setup_of(&f);
+        evaluate(s, &g, &r[k]);
+        eval_setup_destroy(s);
+        f.eval.scenario = first[k];
+        f.eval.specialist_stage = EVAL_STAGE_LARVA;
+        s = setup_of(&f);
+        evaluate(s, &g, &spec_larva[k]);
+        eval_setup_destroy(s);
+        f.eval.scenario = second[k];
+        f.eval.specialist_stage = EVAL_STAGE_ADULT;
+        s = setup_of(&f);
+        evaluate(s, &g, &spec_adult[k]);
+        eval_setup_destroy(s);
+        assert_true(r[k].d1 == spec_larva[k].d1);
+        assert_true(r[k].d2 == spec_adult[k].d1);
+        assert_true(spec_adult[k].d1 == spec_adult[k].d2);
+        assert_int_equal(r[k].cells_larva, spec_larva[k].cells_larva);
+        assert_int_equal(r[k].cells_adult, spec_adult[k].cells_adult);
+        assert_int_equal(r[k].cells_created, spec_adult[k].cells_created);
+        assert_int_equal(r[k].masses_larva, spec_larva[k].masses_larva);
+        assert_int_equal(r[k].masses_adult, spec_adult[k].masses_adult);
+        /* a specialist's fitness is its one distance */
+        if (!spec_adult[k].flags)
+            assert_true(spec_adult[k].fitness == spec_adult[k].d1);
+    }
+    /* the orders really differ: the larva swims in one and walks in the other */
+    assert_true(r[0].d1 != r[1].d1 || r[0].d2 != r[1].d2);
+    assert_int_equal(r[0].cells_larva, r[1].cells_larva);
+    genome_free(&g);
+}
+
+static void test_evaluate_single_cell_is_invalid(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    /* inhibitor = signed_sigmoid(5) > 0 everywhere: nobody divides */
+    const int slot[1] = {DEV_OUT_INHIBIT};
+    const double w[1] = {5.0};
+    Genome g;
+    make_genome(&g, 2, 1, slot, w);
+    EvalSetup *s = setup_of(&f);
+    EvalResult r;
+    evaluate(s, &g, &r);
+    assert_int_equal(r.cells_larva, 1);
+    assert_int_equal(r.cells_adult, 1);
+    assert_int_equal(r.cells_created, 1);
+    assert_true(r.flags & EVAL_FLAG_INVALID_LARVA);
+    assert_true(r.flags & EVAL_FLAG_INVALID_ADULT);
+    assert_true(r.d1 == 0.0 && r.d2 == 0.0 && r.fitness == 0.0);
+    assert_int_equal(r.masses_larva, 0);
+    assert_true(r.sim_seconds == 0.0);
+    genome_free(&g);
+    eval_setup_destroy(s);
+}
+
+static void test_evaluate_hostile_genomes_flagged_or_refused(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    EvalSetup *s = setup_of(&f);
+    Status st;
+    EvalResult r;
+    /* a cycle through a hidden node: a flag, not an error */
+    Genome g;
+    make_genome(&g, 3, 0, NULL, NULL);
+    assert_true(genome_add_node(&g, 20, NODE_HIDDEN, ACT_SIGNED_SIGMOID) >= 0);
+    assert_true(genome_add_conn(&g, 1, 20, 20, 1.0, 1) >= 0);
+    st_clear(&st);
+    assert_int_equal(eval_genome(s, &g, 4, &r, &st), 0);
+    assert_true(r.flags & EVAL_FLAG_INVALID_LARVA);
+    assert_true(r.flags & EVAL_FLAG_INVALID_ADULT);
+    assert_true(r.fitness == 0.0);
+    assert_int_equal(r.generation, 4);
+    genome_free(&g);
+    /* huge weights: outputs saturate, nothing goes non-finite */
+    const int slot[4] = {DEV_OUT_PERIOD, DEV_OUT_PHASE, DEV_OUT_ANGLE, DEV_OUT_MORPH1};
+    const double w[4] = {1e300, -1e300, 1e300, 1e308};
+    make_genome(&g, 4, 4, slot, w);
+    evaluate(s, &g, &r);
+    assert_true(isfinite(r.fitness) && r.fitness >= 0.0);
+    genome_free(&g);
+    /* wrong input/output counts: a programming error, refused */
+    genome_init(&g);
+    assert_int_equal(genome_make_io(&g, 3, 2, 1, ACT_SIGNED_SIGMOID), 0);
+    st_clear(&st);
+    assert_int_not_equal(eval_genome(s, &g, 0, &r, &st), 0);
+    assert_true(strstr(st.msg, "expected 6 and 7") != NULL);
+    genome_free(&g);
+    eval_setup_destroy(s);
+    /* a setup bigger than a soft body can hold is refused */
+    f.dev.max_cells = BODY_MAX_NODES + 1;
+    st_clear(&st);
+    assert_null(eval_setup_create(&f.dev, &f.sim, &f.body, &f.eval, 1, &st));
+    assert_true(strstr(st.msg, "max_cells") != NULL);
+}
+
+/* A subset of the 10,000-genome robustness run (bench eval --robust):
+ * random genomes with many mutations, every output finite, every call
+ * returning 0. Fewer genomes under the sanitizers (same checks). */
+static void test_evaluate_random_genomes_finite(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    NeatParams np;
+    Status nst;
+    assert_int_equal(neat_params_default(&np, &nst), 0);
+    EvalSetup *s = setup_of(&f);
+    int n = sanitized() ? 6 : 40;
+    Genome g;
+    genome_init(&g);
+    int valid_bodies = 0;
+    for (int i = 0; i < n; i++) {
+        Status st;
+        st_clear(&st);
+        assert_int_equal(neat_genome_random(&np, DEV_N_INPUTS, DEV_N_OUTPUTS, 1000 + (uint64_t)i,
+                                            40, &g, &st),
+                         0);
+        EvalResult r;
+        evaluate(s, &g, &r);
+        assert_true(isfinite(r.d1) && isfinite(r.d2) && isfinite(r.fitness));
+        assert_true(isfinite(r.size_ratio) && isfinite(r.sim_seconds));
+        assert_true(r.d1 >= 0.0 && r.d2 >= 0.0 && r.fitness >= 0.0);
+        assert_true(r.cells_adult >= 0 && r.cells_adult <= f.dev.max_cells);
+        valid_bodies += !(r.flags & (EVAL_FLAG_INVALID_LARVA | EVAL_FLAG_INVALID_ADULT));
+    }
+    print_message("random genomes: %d of %d with two valid bodies\n", valid_bodies, n);
+    genome_free(&g);
+    eval_setup_destroy(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_evaluate_same_genome_same_bits),
+        cmocka_unit_test(test_evaluate_cell_cap_penalty),
+        cmocka_unit_test(test_evaluate_both_orders_match_specialists),
+        cmocka_unit_test(test_evaluate_single_cell_is_invalid),
+        cmocka_unit_test(test_evaluate_hostile_genomes_flagged_or_refused),
+        cmocka_unit_test(test_evaluate_random_genomes_finite),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,119 @@
+/* eval.h - the whole life of one genome (DESIGN sections 1 and 3; the
+ * paper's "Evolution of metamorphic animats"):
+ *
+ *   develop dev.larva_steps -> save -> body -> scene 1 -> d1
+ *   restore -> develop dev.adult_steps more -> body -> scene 2 -> d2
+ *   f = sqrt(d1 d2), x dev.cell_limit_penalty when more than
+ *   dev.max_cells_created cells were ever created.
+ *
+ * Scenarios ([eval] scenario): water2land (scene 1 water, scene 2 land),
+ * land2water, and the one-stage specialists water and land (the paper's
+ * comparison baseline): develop for [eval] specialist_stage's length
+ * (adult: larva_steps + adult_steps, larva: larva_steps), one scene,
+ * d1 = d2 = its distance, f = that distance (x penalty).
+ *
+ * Bodies: cells have diameter 1 L (sim's length unit), so the soft body
+ * takes the centres as they are; the link rule is dev.link_factor
+ * diameters, as in development; periods and phases come from the
+ * cells' DEV_OUT_PERIOD / DEV_OUT_PHASE outputs (signed, -1..1) mapped to
+ * [0, 1] and then through sim's ranges.
+ *
+ * Flags (common/result.h): an invalid body (fewer than 3 cells, collinear,
+ * no short triangle) sets INVALID_LARVA / INVALID_ADULT and that distance
+ * 0; a non-finite embryo or simulation sets NONFINITE, a strained spring
+ * STRAIN, both making the fitness 0; a genome whose network cannot be
+ * built (a cycle, a link naming a missing node) sets both INVALID flags.
+ * None of these is an error.
+ *
+ * No randomness is used: development and locomotion are deterministic, so
+ * the same genome gives the same bits whatever the rank or the order
+ * (should a stochastic term be added, it must draw from
+ * rng_stream(run_seed, generation, genome id, RNG_PURPOSE_EVAL)).
+ *
+ * Work space: every array is allocated once by eval_setup_create; one
+ * evaluation allocates only inside net_build (the GRN of the genome). An
+ * EvalSetup is used by one thread at a time. */
+#ifndef MM_EVAL_H
+#define MM_EVAL_H
+
+#include <stdint.h>
+
+#include "common/config.h"
+#include "common/genome.h"
+#include "common/result.h"
+#include "common/status.h"
+#include "worker/body/body.h"
+#include "worker/develop/dev.h"
+#include "worker/sim/sim.h"
+
+typedef enum EvalScenario {
+    EVAL_WATER2LAND = 0,
+    EVAL_LAND2WATER = 1,
+    EVAL_WATER = 2, /* specialist */
+    EVAL_LAND = 3   /* specialist */
+} EvalScenario;
+
+typedef enum EvalSpecialistStage { EVAL_STAGE_ADULT = 0, EVAL_STAGE_LARVA = 1 } EvalSpecialistStage;
+
+/* The [eval] section. */
+typedef struct EvalParams {
+    int scenario;         /* EvalScenario */
+    int specialist_stage; /* EvalSpecialistStage */
+} EvalParams;
+
+extern const CfgKey eval_cfg_keys[];
+extern const int eval_cfg_n_keys;
+
+/* The table's defaults. Cannot fail. */
+void eval_params_default(EvalParams *p);
+/* "water2land", "land2water", "water", "land"; "?" otherwise. */
+const char *eval_scenario_name(int scenario);
+
+/* Time split of the evaluations run on a setup since it was created or
+ * eval_times_reset, in wall-clock seconds (CLOCK_MONOTONIC, the clock
+ * development's own split uses). Development includes its triangulations,
+ * also reported on their own when dev_timing is on. */
+typedef struct EvalTimes {
+    double develop, triangulate, body, scene[2], total;
+    int64_t n_eval, n_triangulations;
+} EvalTimes;
+
+typedef struct EvalSetup {
+    /* parameters, borrowed: must outlive the setup */
+    const DevParams *dev;
+    const SimParams *sim;
+    const BodyParams *body;
+    const EvalParams *eval;
+    uint64_t run_seed;
+    /* work space, owned */
+    DevEmbryo *embryo;
+    DevState *saved;
+    DevCell *cells;
+    double *bx, *by, *bu_period, *bu_phase;
+    BodyWork *body_work;
+    BodyMesh *mesh;
+    SimWorld *world;
+    EvalTimes *times;
+    int dev_timing; /* 1: ask development for its own split (costs clock reads per step) */
+} EvalSetup;
+
+/* Allocates the work space for these parameters (dev->max_cells cells,
+ * at most BODY_MAX_NODES). Returns NULL with st set (ST_INVALID: max_cells
+ * above BODY_MAX_NODES or bad dev params; ST_NOMEM). */
+EvalSetup *eval_setup_create(const DevParams *dev, const SimParams *sim, const BodyParams *body,
+                             const EvalParams *eval, uint64_t run_seed, Status *st);
+/* Releases it. Accepts NULL. */
+void eval_setup_destroy(EvalSetup *s);
+/* Zeroes the time split. */
+void eval_times_reset(EvalSetup *s);
+
+/* Evaluates g (DEV_N_INPUTS inputs, DEV_N_OUTPUTS outputs) and fills out
+ * (genome_id = g->id, generation as given). Returns 0 for every genome,
+ * however bad (see Flags above); nonzero only for a programming or
+ * allocation error: wrong input/output counts (ST_INVALID), out of memory
+ * (ST_NOMEM), a Delaunay failure, or a forced sim step refused (ST_CONFIG).
+ * cpu_seconds is the evaluation's wall time (common/result.h). */
+int eval_genome(const EvalSetup *setup, const Genome *g, int32_t generation, EvalResult *out,
+                Status *st);
+
+#endif
