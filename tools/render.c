@@ -278,6 +278,11 @@ static void draw_scene_bg(cairo_t *cr, const RenderOptions *o, const RenderView 
 
 /* ---- writing PNG + SVG with one draw function -------------------------- */
 typedef void (*DrawFn)(cairo_t *cr, const void *ctx);
+/* What a picture's draw function gets: the thing drawn and the options. */
+typedef struct DrawCtx {
+    const void *item;
+    const RenderOptions *o;
+} DrawCtx;
 
 static int write_png(DrawFn fn, const void *ctx, int w, int h, const char *path, Status *st)
 {
@@ -410,15 +415,10 @@ RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int 
     return v;
 }
 
-typedef struct DevCtx {
-    const RenderDevStrip *s;
-    const RenderOptions *o;
-} DevCtx;
-
 static void dev_draw(cairo_t *cr, const void *p)
 {
-    const DevCtx *c = p;
-    const RenderDevStrip *s = c->s;
+    const DrawCtx *c = p;
+    const RenderDevStrip *s = c->item;
     const RenderOptions *o = c->o;
     int w, h;
     render_dev_size(s, o, &w, &h);
@@ -467,7 +467,7 @@ int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char
         return rc;
     int w, h;
     render_dev_size(s, o, &w, &h);
-    DevCtx c = {s, o};
+    DrawCtx c = {s, o};
     return write_both(dev_draw, &c, w, h, png_path, svg_path, st);
 }
 
@@ -494,15 +494,10 @@ RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i)
     return v;
 }
 
-typedef struct GaitCtx {
-    const RenderGait *g;
-    const RenderOptions *o;
-} GaitCtx;
-
 static void gait_draw(cairo_t *cr, const void *p)
 {
-    const GaitCtx *c = p;
-    const RenderGait *g = c->g;
+    const DrawCtx *c = p;
+    const RenderGait *g = c->item;
     const RenderOptions *o = c->o;
     int w, h;
     render_gait_size(g, o, &w, &h);
@@ -543,7 +538,7 @@ int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_pat
         return rc;
     int w, h;
     render_gait_size(g, o, &w, &h);
-    GaitCtx c = {g, o};
+    DrawCtx c = {g, o};
     return write_both(gait_draw, &c, w, h, png_path, svg_path, st);
 }
 
