@@ -149,9 +149,13 @@ def bootstrap_ci(values, n_boot, rng, level=0.95):
         # the k present runs of each row, in run order
         present = np.array([r[~np.isnan(r)] for r in sub])
         idx = rng.integers(0, k, size=(n_boot, k))
-        boots = present[:, idx].mean(axis=2)  # (rows, n_boot)
         mean[rows] = present.mean(axis=1)
-        lo[rows], hi[rows] = np.percentile(boots, q, axis=1)
+        # generations in chunks: (chunk, n_boot, k) stays below ~4e6 values
+        # (2000 generations x 2000 resamples x 20 runs at once is 640 MB)
+        step = max(1, int(4e6 // (n_boot * k)))
+        for a in range(0, len(rows), step):
+            boots = present[a:a + step][:, idx].mean(axis=2)  # (chunk, n_boot)
+            lo[rows[a:a + step]], hi[rows[a:a + step]] = np.percentile(boots, q, axis=1)
     return n, mean, lo, hi
 
 
