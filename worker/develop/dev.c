@@ -36,16 +36,22 @@ struct DevEmbryo {
     int32_t *la, *lb, *la2, *lb2;
     double *rest;
     int springs_dirty, topo_dirty;
+    int links_changed; /* since the last one-piece check */
 
     /* last triangulation and what proves it still Delaunay */
     int n_tri, n_edges, edge_cap, tri_cap;
     int32_t *tri, *ea, *eb;
+    int32_t *estart; /* row starts of the sorted edges by first vertex */
     int tracked;
     int32_t *side_tri, *side_apex; /* 2 per edge */
     int n_quads;
-    int32_t *qa, *qb, *qc, *qd;   /* CCW (a, b, c) and the apex d across edge (a, b) */
+    int32_t *qa, *qb, *qc, *qd;   /* CCW triangle (a, b, c) and the apex d across an edge */
+    int32_t *qe;                  /* that edge's index */
     int n_hull;
     int32_t *hull, *hnext;
+    int32_t *pairs;     /* flip repair: 2 per triangle side */
+    uint8_t *touched;   /* flip repair: triangle changed this round */
+    int32_t *rowb;      /* flip repair: 3 per triangle */
 
     /* scratch */
     double *in, *out;
@@ -124,18 +130,14 @@ static int outside_ok(const double *x, const double *y, int a, int b, int c, int
     return det < -CERT_MARGIN * perm;
 }
 
+/* Index of edge {u, v} in the sorted edge list, through the row starts
+ * estart[] (edges of vertex a are estart[a] .. estart[a+1]-1, about 3). */
 static int find_edge(const DevEmbryo *e, int u, int v)
 {
-    int a = u < v ? u : v, b = u < v ? v : u, lo = 0, hi = e->n_edges - 1;
-    while (lo <= hi) {
-        int mid = lo + (hi - lo) / 2;
-        if (e->ea[mid] == a && e->eb[mid] == b)
-            return mid;
-        if (e->ea[mid] < a || (e->ea[mid] == a && e->eb[mid] < b))
-            lo = mid + 1;
-        else
-            hi = mid - 1;
-    }
+    int a = u < v ? u : v, b = u < v ? v : u;
+    for (int i = e->estart[a]; i < e->estart[a + 1]; i++)
+        if (e->eb[i] == b)
+            return i;
     return -1;
 }
 
@@ -148,6 +150,12 @@ static void build_certificate(DevEmbryo *e, int n, int n_dropped)
     e->n_hull = 0;
     if (n < 3 || e->n_tri == 0 || n_dropped > 0)
         return;
+    for (int i = 0; i <= n; i++)
+        e->estart[i] = 0;
+    for (int i = 0; i < e->n_edges; i++)
+        e->estart[e->ea[i] + 1]++;
+    for (int i = 0; i < n; i++)
+        e->estart[i + 1] += e->estart[i];
     for (int i = 0; i < 2 * e->n_edges; i++)
         e->side_tri[i] = e->side_apex[i] = -1;
     for (int t = 0; t < e->n_tri; t++)
@@ -173,6 +181,7 @@ static void build_certificate(DevEmbryo *e, int n, int n_dropped)
             e->qb[e->n_quads] = e->tri[3 * t0 + 1];
             e->qc[e->n_quads] = e->tri[3 * t0 + 2];
             e->qd[e->n_quads] = e->side_apex[2 * ei + 1];
+            e->qe[e->n_quads] = ei;
             e->n_quads++;
         } else {
             /* boundary edge: its direction in the CCW triangle is the
@@ -204,21 +213,129 @@ static int hull_corner_ok(const double *x, const double *y, int a, int b, int c)
            (x[b] != x[a] || y[b] != y[a]) && (x[c] - x[b]) * (x[b] - x[a]) + (y[c] - y[b]) * (y[b] - y[a]) > 0.0;
 }
 
-static int certificate_holds(const DevEmbryo *e)
+/* Triangles positive and the hull convex: the mesh is a triangulation of
+ * the current centres (a positive mesh with a convex boundary is
+ * embedded). */
+static int mesh_valid(const DevEmbryo *e)
 {
     const double *x = e->w->px, *y = e->w->py;
     for (int t = 0; t < e->n_tri; t++)
         if (!orient_ok(x, y, e->tri[3 * t], e->tri[3 * t + 1], e->tri[3 * t + 2]))
             return 0;
-    for (int q = 0; q < e->n_quads; q++)
-        if (!outside_ok(x, y, e->qa[q], e->qb[q], e->qc[q], e->qd[q]))
-            return 0;
     for (int h = 0; h < e->n_hull; h++) {
-        int u = e->hull[h], v = e->hnext[u], w = e->hnext[v];
+        int u = e->hull[h], v = e->hnext[u], w = v >= 0 ? e->hnext[v] : -1;
         if (v < 0 || w < 0 || !hull_corner_ok(x, y, u, v, w))
             return 0;
     }
     return 1;
+}
+
+static int quads_delaunay(const DevEmbryo *e)
+{
+    const double *x = e->w->px, *y = e->w->py;
+    for (int q = 0; q < e->n_quads; q++)
+        if (!outside_ok(x, y, e->qa[q], e->qb[q], e->qc[q], e->qd[q]))
+            return 0;
+    return 1;
+}
+
+static int certificate_holds(const DevEmbryo *e) { return mesh_valid(e) && quads_delaunay(e); }
+
+/* Sorted unique edges of the triangle list (a counting sort on the first
+ * vertex, then insertion sort within its few entries). */
+static void edges_from_triangles(DevEmbryo *e, int n)
+{
+    int m = 0;
+    for (int i = 0; i <= n; i++)
+        e->estart[i] = 0;
+    for (int t = 0; t < e->n_tri; t++)
+        for (int k = 0; k < 3; k++) {
+            int u = e->tri[3 * t + k], v = e->tri[3 * t + (k + 1) % 3];
+            int a = u < v ? u : v, b = u < v ? v : u;
+            e->pairs[2 * m] = a;
+            e->pairs[2 * m + 1] = b;
+            e->estart[a + 1]++;
+            m++;
+        }
+    for (int i = 0; i < n; i++)
+        e->estart[i + 1] += e->estart[i];
+    int32_t *cur = e->queue; /* n + 1 scratch */
+    for (int i = 0; i < n; i++)
+        cur[i] = e->estart[i];
+    int32_t *row = e->rowb; /* 3 per triangle: every side, duplicates included */
+    for (int p = 0; p < m; p++)
+        row[cur[e->pairs[2 * p]]++] = e->pairs[2 * p + 1];
+    int out = 0;
+    for (int a = 0; a < n; a++) {
+        int lo = e->estart[a], hi = e->estart[a + 1];
+        for (int i = lo + 1; i < hi; i++) /* insertion sort of the row */
+            for (int j = i; j > lo && row[j - 1] > row[j]; j--) {
+                int32_t t = row[j];
+                row[j] = row[j - 1];
+                row[j - 1] = t;
+            }
+        for (int i = lo; i < hi; i++)
+            if ((i == lo || row[i] != row[i - 1]) && out < e->edge_cap) {
+                e->ea[out] = a;
+                e->eb[out] = row[i];
+                out++;
+            }
+    }
+    e->n_edges = out;
+}
+
+/* Lawson's flips: while the mesh is a valid triangulation, an edge that
+ * is not locally Delaunay is flipped (in rounds of flips on disjoint
+ * triangle pairs, each new triangle strictly positive). It stops when the
+ * full certificate holds again -- then the mesh is the unique Delaunay
+ * triangulation, the one CGAL would return, and the sorted edge list is
+ * the same -- or gives up (0) after a few rounds or on any doubtful test,
+ * and the caller triangulates from scratch. */
+static int repair_by_flips(DevEmbryo *e)
+{
+    const double *x = e->w->px, *y = e->w->py;
+    int n = e->w->n_nodes;
+    if (!mesh_valid(e))
+        return 0;
+    for (int round = 0; round < 6; round++) {
+        memset(e->touched, 0, (size_t)e->n_tri);
+        int flips = 0;
+        for (int q = 0; q < e->n_quads; q++) {
+            if (outside_ok(x, y, e->qa[q], e->qb[q], e->qc[q], e->qd[q]))
+                continue;
+            int ei = e->qe[q], t0 = e->side_tri[2 * ei], t1 = e->side_tri[2 * ei + 1];
+            if (e->touched[t0] || e->touched[t1])
+                continue;
+            int u = e->ea[ei], v = e->eb[ei], c = e->side_apex[2 * ei], d = e->side_apex[2 * ei + 1];
+            /* the new diagonal c-d: triangles (c, d, u) and (d, c, v), CCW */
+            int32_t A[3] = {c, d, u}, B[3] = {d, c, v};
+            if (!orient_ok(x, y, A[0], A[1], A[2])) {
+                A[0] = d;
+                A[1] = c;
+            }
+            if (!orient_ok(x, y, B[0], B[1], B[2])) {
+                B[0] = c;
+                B[1] = d;
+            }
+            if (!orient_ok(x, y, A[0], A[1], A[2]) || !orient_ok(x, y, B[0], B[1], B[2]))
+                return 0; /* not a strictly convex quad: doubtful */
+            memcpy(&e->tri[3 * t0], A, sizeof A);
+            memcpy(&e->tri[3 * t1], B, sizeof B);
+            e->touched[t0] = e->touched[t1] = 1;
+            flips++;
+        }
+        if (flips == 0)
+            return 0; /* a failing quad we could not flip */
+        edges_from_triangles(e, n);
+        build_certificate(e, n, 0);
+        if (!e->tracked || !mesh_valid(e))
+            return 0;
+        if (quads_delaunay(e)) {
+            e->times.n_flip_repairs++;
+            return 1;
+        }
+    }
+    return 0;
 }
 
 static int triangulate(DevEmbryo *e, Status *st)
@@ -262,6 +379,7 @@ static void compute_links(DevEmbryo *e)
         e->lb2 = t;
         e->n_links = n;
         e->springs_dirty = 1;
+        e->links_changed = 1;
     }
 }
 
@@ -392,8 +510,13 @@ static int refresh_neighbours(DevEmbryo *e, int force, Status *st)
 {
     int rc = 0;
     TIMED(e, triangulate, {
-        if (force || !e->p.lazy_triangulation || !e->tracked || !certificate_holds(e))
+        if (force || !e->p.lazy_triangulation || !e->tracked)
             rc = triangulate(e, st);
+        else if (!certificate_holds(e)) {
+            e->times.n_certificate_failures++;
+            if (!repair_by_flips(e))
+                rc = triangulate(e, st);
+        }
         if (!rc)
             compute_links(e);
     });
@@ -401,6 +524,10 @@ static int refresh_neighbours(DevEmbryo *e, int force, Status *st)
         return rc;
     if (force)
         e->springs_dirty = 1;
+    /* the pieces can only change when the links did */
+    if (!force && !e->links_changed)
+        return 0;
+    e->links_changed = 0;
     return keep_one_piece(e, st);
 }
 
@@ -579,12 +706,17 @@ DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st)
     e->tri = xcalloc(3 * (size_t)e->tri_cap, sizeof(int32_t), &f);
     e->ea = xcalloc(ec, sizeof(int32_t), &f);
     e->eb = xcalloc(ec, sizeof(int32_t), &f);
+    e->estart = xcalloc(c + 1, sizeof(int32_t), &f);
     e->side_tri = xcalloc(2 * ec, sizeof(int32_t), &f);
     e->side_apex = xcalloc(2 * ec, sizeof(int32_t), &f);
     e->qa = xcalloc(ec, sizeof(int32_t), &f);
     e->qb = xcalloc(ec, sizeof(int32_t), &f);
     e->qc = xcalloc(ec, sizeof(int32_t), &f);
     e->qd = xcalloc(ec, sizeof(int32_t), &f);
+    e->qe = xcalloc(ec, sizeof(int32_t), &f);
+    e->pairs = xcalloc(3 * (size_t)e->tri_cap * 2, sizeof(int32_t), &f);
+    e->touched = xcalloc((size_t)e->tri_cap, 1, &f);
+    e->rowb = xcalloc(3 * (size_t)e->tri_cap, sizeof(int32_t), &f);
     e->hull = xcalloc(c, sizeof(int32_t), &f);
     e->hnext = xcalloc(c, sizeof(int32_t), &f);
     e->in = xcalloc(c * DEV_N_INPUTS, sizeof(double), &f);
@@ -624,8 +756,8 @@ void dev_destroy(DevEmbryo *e)
         return;
     sim_world_destroy(e->w);
     void *arrays[] = {e->theta, e->id,   e->birth, e->m1,        e->m2,    e->la,   e->lb,
-                      e->la2,   e->lb2,  e->rest,  e->tri,       e->ea,    e->eb,   e->side_tri,
-                      e->side_apex, e->qa, e->qb,  e->qc,        e->qd,    e->hull, e->hnext,
+                      e->la2,   e->lb2,  e->rest,  e->tri,       e->ea,    e->eb,   e->estart, e->side_tri,
+                      e->side_apex, e->qa, e->qb,  e->qc,        e->qd,    e->qe, e->pairs, e->touched, e->rowb, e->hull, e->hnext,
                       e->in,    e->out,  e->adj_start, e->adj,   e->comp,  e->queue, e->dying,
                       e->new_theta, e->dx, e->dy,  e->dvx,       e->dvy,   e->dth,  e->dm1,
                       e->dm2,   e->did};
