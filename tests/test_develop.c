@@ -448,16 +448,17 @@ static void hash_state(const DevEmbryo *e, uint64_t *h)
 
 /* Same genome, lazy vs eager triangulation, and a second run: same bits;
  * the lazy run triangulates less. */
-static void test_develop_lazy_triangulation_is_bit_identical_and_determinstic(void **state)
+static void test_develop_lazy_triangulation_is_bit_identical_and_deterministic(void **state)
 {
     (void)state;
     Rng r;
     rng_stream(&r, 12, 0, 0, RNG_PURPOSE_TEST);
+    int64_t total_flips = 0;
     for (int k = 0; k < 3; k++) {
         Genome g;
         assert_true(next_interesting(&r, &g, 40, 0));
         uint64_t h[3] = {CFG_FNV_OFFSET, CFG_FNV_OFFSET, CFG_FNV_OFFSET};
-        int64_t ntri[3];
+        int64_t ntri[3], flips = 0;
         for (int v = 0; v < 3; v++) {
             Fixture f;
             fixture_open(&f, &g, 256);
@@ -467,6 +468,8 @@ static void test_develop_lazy_triangulation_is_bit_identical_and_determinstic(vo
             run(&f, 1200);
             hash_state(f.e, &h[v]);
             ntri[v] = dev_times(f.e).n_triangulations;
+            if (v == 0)
+                flips = dev_times(f.e).n_flip_repairs;
             fixture_close(&f);
         }
         assert_true(h[0] == h[1]); /* lazy == eager, bit for bit */
@@ -475,10 +478,41 @@ static void test_develop_lazy_triangulation_is_bit_identical_and_determinstic(vo
         /* eager triangulates after every step; lazy skips most */
         assert_true(ntri[1] >= 1200);
         assert_true(ntri[0] < ntri[1] / 2);
-        print_message("triangulations lazy %lld, eager %lld\n", (long long)ntri[0],
-                      (long long)ntri[1]);
+        print_message("triangulations lazy %lld (+%lld flip repairs), eager %lld\n",
+                      (long long)ntri[0], (long long)flips, (long long)ntri[1]);
+        total_flips += flips;
         genome_free(&g);
     }
+    assert_true(total_flips > 0); /* the flip-repair path was exercised */
+}
+
+/* The cap on random genomes: with max_cells 48, embryos that reach it stay
+ * there (no birth beyond it, whatever the GRN says) and the counters
+ * balance at every step. */
+static void test_develop_cap_holds_for_random_genomes(void **state)
+{
+    (void)state;
+    Rng r;
+    rng_stream(&r, 14, 0, 0, RNG_PURPOSE_TEST);
+    int at_cap = 0;
+    for (int k = 0; k < 300 && at_cap < 2; k++) {
+        Genome g;
+        random_grn(&g, &r, 2);
+        Fixture f;
+        fixture_open(&f, &g, 48);
+        int hit = 0;
+        for (int s = 0; s < 1200; s++) {
+            run(&f, 1);
+            int n = dev_n_cells(f.e);
+            assert_true(n <= 48);
+            assert_int_equal(n + dev_cells_died(f.e) + dev_cells_detached(f.e), dev_cells_created(f.e));
+            hit |= n == 48;
+        }
+        at_cap += hit;
+        fixture_close(&f);
+        genome_free(&g);
+    }
+    assert_int_equal(at_cap, 2);
 }
 
 static void test_develop_resume_at_600_equals_not_stopping(void **state)
@@ -536,7 +570,8 @@ int main(void)
         cmocka_unit_test(test_develop_apoptosis_never_splits_the_embryo),
         cmocka_unit_test(test_develop_morphogen_input_is_the_neighbour_mean),
         cmocka_unit_test(test_develop_random_genomes_one_piece_and_fresh_neighbours),
-        cmocka_unit_test(test_develop_lazy_triangulation_is_bit_identical_and_determinstic),
+        cmocka_unit_test(test_develop_lazy_triangulation_is_bit_identical_and_deterministic),
+        cmocka_unit_test(test_develop_cap_holds_for_random_genomes),
         cmocka_unit_test(test_develop_resume_at_600_equals_not_stopping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
