@@ -65,6 +65,7 @@ int bench_workprecision(int argc, char **argv);
 int bench_xor(int argc, char **argv);
 int bench_eval(int argc, char **argv);
 int bench_farm(int argc, char **argv);
+int bench_develop(int argc, char **argv); /* bench/bench_develop.c */
 
 /* Exit status of a Status code: config and usage errors exit 2. */
 int app_exit_code(int status_code);

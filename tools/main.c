@@ -19,7 +19,7 @@ static const Command commands[] = {
     {"inspect", cmd_inspect, "inspect FILE.h5"},
     {"export", cmd_export, "export CHECKPOINT [--genome best|ID] --out FILE.genome"},
     {"config", cmd_config, "config [FILE] (--dump | --markdown | --hash)"},
-    {"bench", NULL, "bench (physics | workprecision | xor | eval | farm) [options]"},
+    {"bench", NULL, "bench (physics | workprecision | xor | eval | farm | develop) [options]"},
     {"help", NULL, "help"},
 };
 
@@ -30,6 +30,7 @@ static const Command benches[] = {
     {"xor", bench_xor, "bench xor [--runs N] [--seed S] [--config FILE]"},
     {"eval", bench_eval, "bench eval [CONFIG] [--csv FILE]"},
     {"farm", bench_farm, "bench farm [--csv FILE]"},
+    {"develop", bench_develop, "bench develop [CONFIG] [--csv FILE] [--reps N] [--screen N]"},
 };
 
 #define N_OF(a) ((int)(sizeof(a) / sizeof((a)[0])))
@@ -106,7 +107,7 @@ int main(int argc, char **argv)
         return 2;
     if (strcmp(argv[0], "bench") == 0) {
         if (argc < 2) {
-            fprintf(stderr, "metamorph: bench needs a name: physics, workprecision, xor, eval, farm\n");
+            fprintf(stderr, "metamorph: bench needs a name: physics, workprecision, xor, eval, farm, develop\n");
             return 2;
         }
         return dispatch(benches, N_OF(benches), "benchmark", argc - 1, argv + 1);
