@@ -255,7 +255,7 @@ int genome_file_parse(const char *text, const char *origin, Genome *out, Status 
     while (!rc && save) {
         char *line = save;
         char *nl = strchr(line, '\n');
-        save = nl ? nl + 1 : NULL;
+        save = nl && nl[1] ? nl + 1 : NULL; /* a final newline ends the last line */
         if (nl)
             *nl = '\0';
         p.line++;

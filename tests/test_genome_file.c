@@ -130,7 +130,8 @@ static void test_genome_file_bad_text_one_line(void **state)
     expect_bad("conn 2 5 2 -2 1", "conn 1 5 2 -2 1", ST_FORMAT, "g.txt:11: expected innovations strictly increasing");
     expect_bad("conn 1 0 5 0.5 1", "conn 1 0 5 0.5 2", ST_FORMAT, "enabled flag");
     expect_bad("conn 2 5 2 -2 1", "conn 2 5 2 -2 1\nconn 3 5 5 1 1", ST_FORMAT, "a cycle");
-    expect_bad("conn 2 5 2 -2 1\nend\n", "conn 2 5 2 -2 1\n", ST_FORMAT, "truncated");
+    expect_bad("conn 2 5 2 -2 1\nend\n", "conn 2 5 2 -2 1\n", ST_FORMAT,
+               "g.txt:11: expected an 'end' record, found the end of the file (truncated?)");
     expect_bad("end\n", "end\nnode 6 hidden linear\n", ST_FORMAT, "nothing after 'end'");
     expect_bad("node 2 output signed_sigmoid", "bogus 2", ST_FORMAT,
                "g.txt:8: expected a 'node', 'conn' or 'end' record, found bogus");

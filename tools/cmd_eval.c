@@ -20,9 +20,11 @@
 
 static int usage(const char *msg, const char *arg)
 {
-    fprintf(stderr, "metamorph eval: %s%s%s\n", msg, arg ? ": " : "", arg ? arg : "");
-    fprintf(stderr, "usage: metamorph eval CONFIG (--genome FILE | --random SEED [--mutations K]) "
-                    "[--generation G] [--write-genome FILE]\n");
+    /* one line, as every failure of the CLI */
+    fprintf(stderr,
+            "metamorph eval: %s%s%s (usage: metamorph eval CONFIG (--genome FILE | --random SEED "
+            "[--mutations K]) [--generation G] [--write-genome FILE])\n",
+            msg, arg ? " " : "", arg ? arg : "");
     return 2;
 }
 
