@@ -533,6 +533,84 @@ static void test_sim_random_body_walks_by_friction(void **state)
     assert_true(walk > 0.2);
 }
 
+/* Two 3 x 3 bodies in one world, B thrown at A at 3 L/s: only the
+ * collision term keeps them apart. */
+static void two_bodies(SimWorld *w)
+{
+    SimWorld *t = sim_world_create(16, NULL);
+    assert_non_null(t);
+    assert_int_equal(sim_build_lattice(t, &P, 3, 3, 0.0, NULL, NULL), 0);
+    int n = t->n_nodes, ns = t->n_springs, nt = t->n_tris, ne = t->n_edges;
+    double x[18], y[18], rest[40], s0[20];
+    int32_t sa[40], sb[40], ta[20], tb[20], tc[20], ea[20], eb[20];
+    for (int k = 0; k < 2; k++) {
+        for (int i = 0; i < n; i++) {
+            x[k * n + i] = t->px[i] + 3.5 * k;
+            y[k * n + i] = t->py[i] + 0.6 * k; /* offset: an oblique hit */
+        }
+        for (int s = 0; s < ns; s++) {
+            sa[k * ns + s] = t->sa[s] + k * n;
+            sb[k * ns + s] = t->sb[s] + k * n;
+            rest[k * ns + s] = t->rest[s];
+        }
+        for (int q = 0; q < nt; q++) {
+            ta[k * nt + q] = t->ta[q] + k * n;
+            tb[k * nt + q] = t->tb[q] + k * n;
+            tc[k * nt + q] = t->tc[q] + k * n;
+            s0[k * nt + q] = t->area0[q];
+        }
+        for (int e = 0; e < ne; e++) {
+            ea[k * ne + e] = t->ea[e] + k * n;
+            eb[k * ne + e] = t->eb[e] + k * n;
+        }
+    }
+    sim_world_destroy(t);
+    sim_world_clear(w);
+    assert_int_equal(sim_world_set_nodes(w, x, y, 1.0, 2 * n, NULL), 0);
+    assert_int_equal(sim_world_set_springs(w, sa, sb, rest, 2 * ns, NULL), 0);
+    assert_int_equal(sim_world_set_triangles(w, ta, tb, tc, s0, 2 * nt, NULL), 0);
+    assert_int_equal(sim_world_set_edges(w, ea, eb, 2 * ne, NULL), 0);
+    for (int i = n; i < 2 * n; i++)
+        w->vx[i] = -3.0;
+}
+
+static void test_sim_collision_list_misses_no_contact(void **state)
+{
+    (void)state;
+    SimWorld *b = sim_world_create(SIM_MAX_NODES, NULL);
+    assert_non_null(b);
+    unsigned terms = SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_COLLIDE;
+    SimParams every = P;
+    every.collide_skin = 1e-9; /* rebuilt at (almost) every step: the brute-force answer */
+    two_bodies(W);
+    two_bodies(b);
+    int64_t r0 = W->n_rebuilds, r1 = b->n_rebuilds;
+    sim_step_general(W, &P, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
+    sim_step_general(b, &every, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
+    double worst = 0.0;
+    for (int i = 0; i < W->n_nodes; i++)
+        worst = fmax(worst, fmax(fabs(W->px[i] - b->px[i]), fabs(W->py[i] - b->py[i])));
+    print_message("list rebuilds %ld vs %ld; largest position difference %.2e\n", (long)(W->n_rebuilds - r0),
+                  (long)(b->n_rebuilds - r1), worst);
+    /* same contacts; only the summation order of contact forces may differ
+       (rounding, ~1e-15, grown by a non-chaotic 2 s collision); measured: equal */
+    assert_true(worst < 1e-9);
+    assert_true(W->n_rebuilds - r0 < (b->n_rebuilds - r1) / 4);
+    /* and the collision mattered: without it B passes through A */
+    SimParams off = P;
+    off.k_collide = 0.0;
+    two_bodies(b);
+    sim_step_general(b, &off, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
+    double mean_b_with = 0.0, mean_b_without = 0.0;
+    for (int i = 9; i < 18; i++) {
+        mean_b_with += W->px[i] / 9.0;
+        mean_b_without += b->px[i] / 9.0;
+    }
+    print_message("body B mean x after 2 s: %.3f with collisions, %.3f without\n", mean_b_with, mean_b_without);
+    assert_true(mean_b_with - mean_b_without > 1.0);
+    sim_world_destroy(b);
+}
+
 static void test_sim_recorder_sees_frames_and_actuation(void **state);
 
 typedef struct Frames {
@@ -599,6 +677,7 @@ int main(void)
         cmocka_unit_test(test_sim_random_body_swims_by_anisotropic_drag),
         cmocka_unit_test(test_sim_random_body_walks_by_friction),
         cmocka_unit_test(test_sim_recorder_sees_frames_and_actuation),
+        cmocka_unit_test(test_sim_collision_list_misses_no_contact),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

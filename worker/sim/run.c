@@ -38,18 +38,12 @@ static unsigned run_phase(SimWorld *w, const SimParams *p, SimScene scene, SimIn
     return 0;
 }
 
-int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const SimRecorder *rec,
-                       SimRunResult *out, Status *st)
+/* Resets the world for a run: t = 0, zero velocities, periods clamped,
+ * phases wrapped, land body lifted onto y = 0. 0, or SIM_FLAG_INVALID_BODY. */
+static unsigned run_reset(SimWorld *w, SimScene scene, const SimParams *p)
 {
-    if (!w || !p || !out)
-        return st_fail(st, ST_INVALID, "sim_run_locomotion: NULL argument");
-    if (scene != SIM_SCENE_WATER && scene != SIM_SCENE_LAND)
-        return st_fail(st, ST_INVALID, "sim_run_locomotion: scene %d is not water or land", (int)scene);
-    *out = (SimRunResult){0};
-    if (w->n_nodes < 3 || w->n_tris == 0) {
-        out->flags = SIM_FLAG_INVALID_BODY; /* 0-2 nodes or collinear: no area, no body */
-        return 0;
-    }
+    if (w->n_nodes < 3 || w->n_tris == 0)
+        return SIM_FLAG_INVALID_BODY; /* 0-2 nodes or collinear: no area, no body */
     for (int i = 0; i < w->n_nodes; i++) {
         double t = w->period[i];
         t = t < p->period_min ? p->period_min : (t > p->period_max ? p->period_max : t);
@@ -68,11 +62,13 @@ int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const Si
         for (int i = 0; i < w->n_nodes; i++)
             w->py[i] -= ymin;
     }
-    SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
-    double h;
-    int rc = sim_choose_dt(w, p, scene, integ, &h, &out->w_max, st);
-    if (rc)
-        return rc;
+    return 0;
+}
+
+/* Warm-up + evaluation at step h after run_reset; fills out. */
+static void run_body(SimWorld *w, SimScene scene, const SimParams *p, SimIntegrator integ, double h,
+                     const SimRecorder *rec, SimRunResult *out)
+{
     out->dt = h;
     int64_t n_warm = (int64_t)ceil(p->warmup / h - 1e-9);
     int64_t n_eval = (int64_t)ceil(p->eval_time / h - 1e-9);
@@ -94,11 +90,45 @@ int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const Si
     out->flags = f;
     if (f || !isfinite(x1 - x0) || !isfinite(y1 - y0)) {
         out->flags |= f ? 0u : SIM_FLAG_NONFINITE;
-        return 0; /* invalid: distance 0 */
+        return; /* invalid: distance 0 */
     }
     out->dx = x1 - x0;
     out->dy = y1 - y0;
     out->distance = scene == SIM_SCENE_LAND ? fabs(out->dx) : hypot(out->dx, out->dy);
+}
+
+int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const SimRecorder *rec,
+                       SimRunResult *out, Status *st)
+{
+    if (!w || !p || !out)
+        return st_fail(st, ST_INVALID, "sim_run_locomotion: NULL argument");
+    if (scene != SIM_SCENE_WATER && scene != SIM_SCENE_LAND)
+        return st_fail(st, ST_INVALID, "sim_run_locomotion: scene %d is not water or land", (int)scene);
+    *out = (SimRunResult){0};
+    if ((out->flags = run_reset(w, scene, p)))
+        return 0;
+    SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
+    double h;
+    int rc = sim_choose_dt(w, p, scene, integ, &h, &out->w_max, st);
+    if (rc)
+        return rc;
+    run_body(w, scene, p, integ, h, rec, out);
+    return 0;
+}
+
+int sim_run_locomotion_with(SimWorld *w, SimScene scene, const SimParams *p, SimIntegrator integ, double h,
+                            const SimRecorder *rec, SimRunResult *out, Status *st)
+{
+    if (!w || !p || !out)
+        return st_fail(st, ST_INVALID, "sim_run_locomotion_with: NULL argument");
+    if ((scene != SIM_SCENE_WATER && scene != SIM_SCENE_LAND) || !(h > 0.0) || !isfinite(h))
+        return st_fail(st, ST_INVALID, "sim_run_locomotion_with: scene %d, step %g: expected water or land "
+                       "and a finite step > 0", (int)scene, h);
+    *out = (SimRunResult){0};
+    if ((out->flags = run_reset(w, scene, p)))
+        return 0;
+    out->w_max = sim_w_max(w, p, scene, NULL);
+    run_body(w, scene, p, integ, h, rec, out);
     return 0;
 }
 

@@ -288,6 +288,12 @@ typedef struct SimRunResult {
 int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const SimRecorder *rec,
                        SimRunResult *out, Status *st);
 
+/* As sim_run_locomotion, with this integrator and step and no stability
+ * check: for benches that measure blow-ups (work-precision). ST_INVALID
+ * for a bad scene or step. */
+int sim_run_locomotion_with(SimWorld *w, SimScene scene, const SimParams *p, SimIntegrator integ, double h,
+                            const SimRecorder *rec, SimRunResult *out, Status *st);
+
 /* Bodies for tests and benches (worker/body builds the real ones): a
  * triangular lattice of rows x cols nodes at spacing 1 L, each coordinate
  * jittered uniformly in [-jitter, jitter] L from rng; springs on every

@@ -1,0 +1,349 @@
+/* bench_workprecision.c - `metamorph bench workprecision [--scene water|land]
+ * [--csv FILE] [--png FILE] [--bodies N] [--side S]`: error against run time.
+ *
+ * For each scene, integrator and step (powers of two, some above the
+ * stability limit so blow-ups show), N random bodies (S x S jittered
+ * lattices, random oscillators) run warm-up + evaluation exactly as an
+ * evaluation does. Against a converged reference per body (water: RK4 at
+ * 2^-12 s; land: semi-implicit Euler at 2^-16 s), each row reports the
+ * distance error (median absolute, and median / 95th percentile divided by
+ * the population's spread of reference distances), the RMS error of the
+ * centre-of-mass trajectory (sampled every 1/16 s), Spearman's rank
+ * correlation of distances against the reference, CPU seconds per
+ * simulated second, and how many bodies blew up. The reference is checked
+ * by halving its step, and on land the chaos floor is measured by nudging
+ * the start by 1e-9 L; both are rows of the CSV ("reference_halving",
+ * "chaos_1e-9"). --png runs tools/plot_workprecision.py (python3 +
+ * matplotlib) on the CSV. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "common/rng.h"
+#include "tools/app.h"
+#include "worker/sim/sim.h"
+
+#define WP_MAX_BODIES 64
+#define WP_SAMPLE 0.0625 /* s between trajectory samples (exact for steps 2^-k, k >= 4) */
+#define WP_MAX_SAMPLES 1024
+
+static double cpu_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Percentile q in [0,1] of v[0..n) (sorted copy, nearest rank). */
+static double percentile(const double *v, int n, double q)
+{
+    double s[WP_MAX_BODIES];
+    if (n <= 0)
+        return NAN;
+    memcpy(s, v, sizeof(double) * (size_t)n);
+    qsort(s, (size_t)n, sizeof s[0], cmp_d);
+    int k = (int)ceil(q * n) - 1;
+    k = k < 0 ? 0 : (k >= n ? n - 1 : k);
+    return s[k];
+}
+
+static void ranks(const double *v, int n, double *r)
+{
+    for (int i = 0; i < n; i++) {
+        int less = 0, equal = 0;
+        for (int j = 0; j < n; j++) {
+            less += v[j] < v[i];
+            equal += v[j] == v[i];
+        }
+        r[i] = less + 0.5 * (equal - 1) + 1.0;
+    }
+}
+
+static double spearman(const double *a, const double *b, int n)
+{
+    double ra[WP_MAX_BODIES], rb[WP_MAX_BODIES];
+    if (n < 3)
+        return NAN;
+    ranks(a, n, ra);
+    ranks(b, n, rb);
+    double ma = 0, mb = 0;
+    for (int i = 0; i < n; i++) {
+        ma += ra[i] / n;
+        mb += rb[i] / n;
+    }
+    double sab = 0, saa = 0, sbb = 0;
+    for (int i = 0; i < n; i++) {
+        sab += (ra[i] - ma) * (rb[i] - mb);
+        saa += (ra[i] - ma) * (ra[i] - ma);
+        sbb += (rb[i] - mb) * (rb[i] - mb);
+    }
+    return saa > 0 && sbb > 0 ? sab / sqrt(saa * sbb) : NAN;
+}
+
+typedef struct Traj {
+    int n;
+    double x[WP_MAX_SAMPLES], y[WP_MAX_SAMPLES];
+} Traj;
+
+static void on_frame(void *user, const SimWorld *w, double t)
+{
+    (void)t;
+    Traj *tr = user;
+    if (tr->n < WP_MAX_SAMPLES) {
+        sim_world_com(w, &tr->x[tr->n], &tr->y[tr->n]);
+        tr->n++;
+    }
+}
+
+typedef struct RunOut {
+    double d, cpu_per_sim;
+    int blew;
+    Traj tr;
+} RunOut;
+
+static void body(SimWorld *w, const SimParams *p, int side, int b, double nudge)
+{
+    Rng r;
+    rng_stream(&r, 7, 0, (uint64_t)b, RNG_PURPOSE_BENCH);
+    sim_build_lattice(w, p, side, side, 0.15, &r, NULL);
+    for (int i = 0; i < w->n_nodes && nudge != 0.0; i++)
+        w->px[i] += nudge * (i % 2 ? 1.0 : -1.0);
+}
+
+static void run_one(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double h, int side, int b,
+                    double nudge, RunOut *o)
+{
+    body(w, p, side, b, nudge);
+    o->tr.n = 0;
+    SimRecorder rec = {on_frame, &o->tr, WP_SAMPLE};
+    SimRunResult res;
+    double t0 = cpu_now();
+    sim_run_locomotion_with(w, scene, p, integ, h, &rec, &res, NULL);
+    double cpu = cpu_now() - t0;
+    o->blew = res.flags != 0;
+    o->d = res.distance;
+    o->cpu_per_sim = res.sim_seconds > 0 ? cpu / res.sim_seconds : NAN;
+}
+
+static double traj_rms(const Traj *a, const Traj *b)
+{
+    int n = a->n < b->n ? a->n : b->n;
+    double s = 0.0;
+    for (int i = 0; i < n; i++) {
+        double dx = a->x[i] - b->x[i], dy = a->y[i] - b->y[i];
+        s += dx * dx + dy * dy;
+    }
+    return n > 0 ? sqrt(s / n) : NAN;
+}
+
+typedef struct Row {
+    const char *integ;
+    double dt, err_med, err_rel_med, err_rel_p95, traj_rms, rho, cpu;
+    int blew, n;
+} Row;
+
+static void print_row(FILE *out, const char *scene, const Row *r)
+{
+    printf("%-6s %-17s %10.3g %10.3g %10.3g %10.3g %10.3g %7.4f %10.3g %3d/%d\n", scene, r->integ, r->dt,
+           r->err_med, r->err_rel_med, r->err_rel_p95, r->traj_rms, r->rho, r->cpu, r->blew, r->n);
+    if (out)
+        fprintf(out, "%s,%s,%.10g,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.6g,%d,%d\n", scene, r->integ, r->dt, r->err_med,
+                r->traj_rms, r->cpu, r->blew > 0, r->err_rel_med, r->err_rel_p95, r->rho, r->blew,
+                r->n);
+}
+
+/* Compares runs o[0..nb) against the reference; fills a row. */
+static Row compare(const char *integ, double dt, const RunOut *o, const RunOut *ref, int nb, double spread)
+{
+    Row r = {integ, dt, NAN, NAN, NAN, NAN, NAN, NAN, 0, nb};
+    double err[WP_MAX_BODIES], rms[WP_MAX_BODIES], cpu[WP_MAX_BODIES], d[WP_MAX_BODIES], dr[WP_MAX_BODIES];
+    int k = 0;
+    for (int b = 0; b < nb; b++) {
+        cpu[b] = o[b].cpu_per_sim;
+        if (o[b].blew) {
+            r.blew++;
+            continue;
+        }
+        err[k] = fabs(o[b].d - ref[b].d);
+        rms[k] = traj_rms(&o[b].tr, &ref[b].tr);
+        d[k] = o[b].d;
+        dr[k] = ref[b].d;
+        k++;
+    }
+    r.cpu = percentile(cpu, nb, 0.5);
+    if (k > 0) {
+        r.err_med = percentile(err, k, 0.5);
+        r.err_rel_med = r.err_med / spread;
+        r.err_rel_p95 = percentile(err, k, 0.95) / spread;
+        r.traj_rms = percentile(rms, k, 0.5);
+        r.rho = spearman(d, dr, k);
+    }
+    return r;
+}
+
+static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb, int side, FILE *out)
+{
+    static RunOut ref[WP_MAX_BODIES], o[WP_MAX_BODIES];
+    const char *sn = sim_scene_name(scene);
+    /* reference: smooth water -> RK4 at 2^-12 s (~h_crit/100); contact -> semi-implicit Euler at 2^-16 s */
+    SimIntegrator ref_int = scene == SIM_SCENE_WATER ? SIM_INT_RK4 : SIM_INT_SYMPLECTIC_EULER;
+    double ref_h = scene == SIM_SCENE_WATER ? ldexp(1.0, -12) : ldexp(1.0, -16);
+    double dref[WP_MAX_BODIES];
+    for (int b = 0; b < nb; b++) {
+        run_one(w, p, scene, ref_int, ref_h, side, b, 0.0, &ref[b]);
+        dref[b] = ref[b].d;
+    }
+    double mean = 0.0, var = 0.0;
+    for (int b = 0; b < nb; b++)
+        mean += dref[b] / nb;
+    for (int b = 0; b < nb; b++)
+        var += (dref[b] - mean) * (dref[b] - mean) / (nb - 1);
+    double spread = sqrt(var);
+    printf("%s: %d bodies of %d masses, reference %s at %.3g s: distance mean %.4g L, spread (sd) %.4g L\n", sn,
+           nb, side * side, sim_integrator_name(ref_int), ref_h, mean, spread);
+    /* reference checks on the first few bodies: halving its step, and (both scenes) a 1e-9 nudge */
+    int nc = nb < 4 ? nb : 4;
+    for (int b = 0; b < nc; b++)
+        run_one(w, p, scene, ref_int, 0.5 * ref_h, side, b, 0.0, &o[b]);
+    Row half = compare("reference_halving", 0.5 * ref_h, o, ref, nc, spread);
+    print_row(out, sn, &half);
+    for (int b = 0; b < nc; b++)
+        run_one(w, p, scene, ref_int, ref_h, side, b, 1e-9, &o[b]);
+    Row chaos = compare("chaos_1e-9", ref_h, o, ref, nc, spread);
+    print_row(out, sn, &chaos);
+
+    struct {
+        SimIntegrator integ;
+        int k0, k1; /* steps 2^-k0 .. 2^-k1 */
+    } grid[] = {
+        {SIM_INT_SYMPLECTIC_EULER, 5, 12},
+        {SIM_INT_RK4, 4, 10},
+        {SIM_INT_BACKWARD_EULER, 4, 9},
+    };
+    for (int g = 0; g < 3; g++)
+        for (int k = grid[g].k0; k <= grid[g].k1; k++) {
+            double h = ldexp(1.0, -k);
+            for (int b = 0; b < nb; b++)
+                run_one(w, p, scene, grid[g].integ, h, side, b, 0.0, &o[b]);
+            Row r = compare(sim_integrator_name(grid[g].integ), h, o, ref, nb, spread);
+            print_row(out, sn, &r);
+            fflush(stdout);
+        }
+    /* what an evaluation uses: the per-body chosen step of the default integrator */
+    {
+        double hs[WP_MAX_BODIES];
+        SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
+        for (int b = 0; b < nb; b++) {
+            body(w, p, side, b, 0.0);
+            SimRunResult res;
+            o[b].tr.n = 0;
+            SimRecorder rec = {on_frame, &o[b].tr, WP_SAMPLE};
+            double t0 = cpu_now();
+            sim_run_locomotion(w, scene, p, &rec, &res, NULL);
+            o[b].cpu_per_sim = (cpu_now() - t0) / res.sim_seconds;
+            o[b].d = res.distance;
+            o[b].blew = res.flags != 0;
+            o[b].tr.n = 0; /* chosen steps are not powers of two: samples do not align */
+            hs[b] = res.dt;
+        }
+        Row r = compare("default_auto", percentile(hs, nb, 0.5), o, ref, nb, spread);
+        r.integ = integ == SIM_INT_RK4 ? "default_auto_rk4" : "default_auto";
+        print_row(out, sn, &r);
+    }
+}
+
+int bench_workprecision(int argc, char **argv)
+{
+    const char *csv = NULL, *png = NULL, *scene_arg = NULL;
+    int nb = 24, side = 8;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc)
+            csv = argv[++i];
+        else if (strcmp(argv[i], "--png") == 0 && i + 1 < argc)
+            png = argv[++i];
+        else if (strcmp(argv[i], "--scene") == 0 && i + 1 < argc)
+            scene_arg = argv[++i];
+        else if (strcmp(argv[i], "--bodies") == 0 && i + 1 < argc)
+            nb = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--side") == 0 && i + 1 < argc)
+            side = atoi(argv[++i]);
+        else {
+            fprintf(stderr, "usage: metamorph bench workprecision [--scene water|land] [--csv FILE] [--png FILE] "
+                            "[--bodies N] [--side S]\n");
+            return 2;
+        }
+    }
+    if (scene_arg && strcmp(scene_arg, "water") != 0 && strcmp(scene_arg, "land") != 0) {
+        fprintf(stderr, "metamorph: --scene %s: expected water or land\n", scene_arg);
+        return 2;
+    }
+    if (nb < 3 || nb > WP_MAX_BODIES || side < 3 || side * side > SIM_MAX_NODES) {
+        fprintf(stderr, "metamorph: --bodies must be 3..%d and --side 3..16\n", WP_MAX_BODIES);
+        return 2;
+    }
+    AppConfig app;
+    Status st;
+    if (app_config_load(&app, NULL, &st)) {
+        fprintf(stderr, "metamorph: %s\n", st.msg);
+        app_config_release(&app);
+        return app_exit_code(st.code);
+    }
+    SimParams p = app.sim;
+    app_config_release(&app);
+    char tmp_csv[64] = "";
+    if (png && !csv) {
+        snprintf(tmp_csv, sizeof tmp_csv, "/tmp/metamorph-wp-%ld.csv", (long)time(NULL));
+        csv = tmp_csv;
+    }
+    FILE *out = NULL;
+    if (csv && !(out = fopen(csv, "w"))) {
+        fprintf(stderr, "metamorph: cannot write %s\n", csv);
+        return 1;
+    }
+    if (out)
+        fprintf(out, "scene,integrator,dt,fitness_error,traj_rms_error,cpu_s_per_sim_s,blew_up,"
+                     "fitness_err_med_over_spread,fitness_err_p95_over_spread,rank_corr,bodies_blown,bodies\n");
+    SimWorld *w = sim_world_create(SIM_MAX_NODES, &st);
+    if (!w) {
+        fprintf(stderr, "metamorph: %s\n", st.msg);
+        if (out)
+            fclose(out);
+        return 1;
+    }
+    printf("work-precision: warm-up %.3g s + evaluation %.3g s; errors against the reference\n", p.warmup,
+           p.eval_time);
+    printf("%-6s %-17s %10s %10s %10s %10s %10s %7s %10s %s\n", "scene", "integrator", "dt_s", "err_med_L",
+           "err/sprd", "p95/sprd", "traj_rms_L", "rho", "cpu_s/s", "blown");
+    for (int sc = 0; sc < 2; sc++) {
+        SimScene scene = sc ? SIM_SCENE_LAND : SIM_SCENE_WATER;
+        if (scene_arg && strcmp(scene_arg, sim_scene_name(scene)) != 0)
+            continue;
+        scene_report(w, &p, scene, nb, side, out);
+    }
+    sim_world_destroy(w);
+    if (out)
+        fclose(out);
+    int rc = 0;
+    if (png) {
+        char cmd[8192];
+        snprintf(cmd, sizeof cmd, "/usr/bin/python3 tools/plot_workprecision.py '%s' '%s'", csv, png);
+        rc = system(cmd);
+        if (rc != 0) {
+            fprintf(stderr, "metamorph: plotting failed (%s)\n", cmd);
+            rc = 1;
+        } else {
+            printf("wrote %s\n", png);
+        }
+    }
+    if (tmp_csv[0])
+        remove(tmp_csv);
+    return rc;
+}
