@@ -98,8 +98,11 @@ $(BUILD)/libmetamorph.a: $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/metamorph: $(MAIN_OBJ) $(BUILD)/libmetamorph.a
-	$(CC) $(CFLAGS) -o $@ $(MAIN_OBJ) $(BUILD)/libmetamorph.a $(LDLIBS)
+# The binary links the objects themselves, not the archive: an archive
+# member is not pulled in for a symbol main.o already defines weakly, so
+# the subcommands' strong definitions would be ignored.
+$(BUILD)/metamorph: $(MAIN_OBJ) $(LIB_OBJ)
+	$(CC) $(CFLAGS) -o $@ $(MAIN_OBJ) $(LIB_OBJ) $(LDLIBS)
 
 $(BUILD)/tests/%: tests/%.c $(BUILD)/libmetamorph.a $(FLAGS_STAMP)
 	@mkdir -p $(dir $@)
