@@ -7,12 +7,13 @@
  *    mutations, seeds from RNG_PURPOSE_BENCH), grouped by final (adult)
  *    cell count: ms per evaluation (min, median) and the median split into
  *    development (of which triangulation), body build, scene 1, scene 2.
- * 3. The genome with the most adult cells among them, re-evaluated R
- *    times: its whole-life time, min and median (the issue's target:
- *    <= 30 ms for a 256-cell genome).
+ * 3. The genome with the most adult cells among them (or among up to
+ *    --search S more, developed only, stopping at the first that reaches
+ *    dev.max_cells), re-evaluated R times: its whole-life time, min and
+ *    median (the issue's target: <= 30 ms for a 256-cell genome).
  * --robust N instead evaluates N random genomes and counts failures
  * (nonzero returns) and non-finite outputs; exit status 1 if any.
- * Times are wall-clock (CLOCK_MONOTONIC, as development's own split); the
+ * Times are wall-clock (CLOCK_THREAD_CPUTIME_ID, as development's own split); the
  * machine is noisy, so trust the
  * minimum for cost and the median for typical. Not a test: nothing here
  * gates on a time. */
@@ -23,6 +24,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "common/genome_file.h"
 #include "common/rng.h"
 #include "tools/app.h"
 #include "worker/delaunay.h"
@@ -30,7 +32,7 @@
 static double now_cpu(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -66,6 +68,10 @@ static int parse_int(const char *s, int lo, int hi, int *out)
     *out = (int)v;
     return 0;
 }
+
+/* usage: bench eval [CONFIG] [--genomes N] [--mutations K] [--repeat R]
+ *        [--search S] [--csv FILE] [--robust N] [--genome FILE]
+ *        [--write-best FILE]  (--genome: time that genome only) */
 
 /* ---- 1. Delaunay -------------------------------------------------------- */
 
@@ -103,7 +109,7 @@ static void bench_delaunay(int repeat, FILE *csv)
 
 typedef struct Sample {
     int cells;
-    double total, develop, triangulate, body, scene1, scene2;
+    double total, develop, triangulations, body, scene1, scene2;
 } Sample;
 
 static const int bucket_lo[] = {0, 16, 32, 64, 128, 192, 256};
@@ -117,7 +123,7 @@ static int eval_one(EvalSetup *s, const Genome *g, Sample *out, EvalResult *r, S
     out->cells = r->cells_adult;
     out->total = t->total - before.total;
     out->develop = t->develop - before.develop;
-    out->triangulate = t->triangulate - before.triangulate;
+    out->triangulations = (double)(t->n_triangulations - before.n_triangulations);
     out->body = t->body - before.body;
     out->scene1 = t->scene[0] - before.scene[0];
     out->scene2 = t->scene[1] - before.scene[1];
@@ -133,15 +139,16 @@ static void print_bucket(const char *label, Sample *v, int n, FILE *csv)
     for (int c = 0; c < 6; c++) {
         for (int i = 0; i < n; i++) {
             const Sample *s = &v[i];
-            double x[6] = {s->total, s->develop, s->triangulate, s->body, s->scene1, s->scene2};
-            a[i] = x[c] * 1e3;
+            double x[6] = {s->total, s->develop, s->triangulations * 1e-3, s->body, s->scene1,
+                           s->scene2};
+            a[i] = x[c] * 1e3; /* ms, and the count as it is */
         }
         col[c] = median(a, n);
     }
     for (int i = 0; i < n; i++)
         a[i] = v[i].total * 1e3;
     double mn = minimum(a, n);
-    printf("%-10s %6d %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f\n", label, n, mn, col[0], col[1],
+    printf("%-12s %6d %9.2f %9.2f %9.2f %9.0f %9.2f %9.2f %9.2f\n", label, n, mn, col[0], col[1],
            col[2], col[3], col[4], col[5]);
     if (csv)
         fprintf(csv, "%s,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", label, n, mn, col[0], col[1],
@@ -156,6 +163,23 @@ static int random_genome(const AppConfig *app, uint64_t seed, int mutations, Gen
     rng_stream(&r, seed, 0, 0, RNG_PURPOSE_BENCH);
     return neat_genome_random(&app->neat, DEV_N_INPUTS, DEV_N_OUTPUTS, rng_next(&r), mutations,
                               g, st);
+}
+
+/* Development only (1200 steps), for the search of a full-size genome:
+ * returns the adult cell count, or -1. */
+static int adult_cells(EvalSetup *s, const Genome *g, Status *st)
+{
+    Net net;
+    memset(&net, 0, sizeof net);
+    if (net_build(&net, g, s->dev->sigmoid_slope, s->dev->max_cells, st)) {
+        net_free(&net);
+        return -1;
+    }
+    dev_set_timing(s->embryo, 0);
+    dev_reset(s->embryo);
+    int rc = dev_run(s->embryo, &net, s->dev->larva_steps + s->dev->adult_steps, st);
+    net_free(&net);
+    return rc ? -1 : dev_n_cells(s->embryo);
 }
 
 static int robust(AppConfig *app, EvalSetup *s, int n, int mutations)
@@ -194,14 +218,15 @@ static int robust(AppConfig *app, EvalSetup *s, int n, int mutations)
 
 int bench_eval(int argc, char **argv)
 {
-    const char *config = NULL, *csv_path = NULL;
-    int n_genomes = 200, mutations = 40, repeat = 7, n_robust = 0;
+    const char *config = NULL, *csv_path = NULL, *genome_path = NULL, *best_path = NULL;
+    int n_genomes = 200, mutations = 40, repeat = 7, n_robust = 0, n_search = 20000;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int *target = !strcmp(a, "--genomes")     ? &n_genomes
                       : !strcmp(a, "--mutations") ? &mutations
                       : !strcmp(a, "--repeat")    ? &repeat
                       : !strcmp(a, "--robust")    ? &n_robust
+                      : !strcmp(a, "--search")    ? &n_search
                                                   : NULL;
         if (target) {
             if (i + 1 >= argc || parse_int(argv[i + 1], target == &mutations ? 0 : 1, 100000000,
@@ -210,12 +235,18 @@ int bench_eval(int argc, char **argv)
                 return 2;
             }
             i++;
-        } else if (!strcmp(a, "--csv")) {
+        } else if (!strcmp(a, "--csv") || !strcmp(a, "--genome") || !strcmp(a, "--write-best")) {
             if (i + 1 >= argc) {
-                fprintf(stderr, "metamorph bench eval: --csv expects a file name\n");
+                fprintf(stderr, "metamorph bench eval: %s expects a file name\n", a);
                 return 2;
             }
-            csv_path = argv[++i];
+            const char *v = argv[++i];
+            if (a[2] == 'c')
+                csv_path = v;
+            else if (a[2] == 'g')
+                genome_path = v;
+            else
+                best_path = v;
         } else if (a[0] == '-') {
             fprintf(stderr, "metamorph bench eval: unknown option %s\n", a);
             return 2;
@@ -257,7 +288,7 @@ int bench_eval(int argc, char **argv)
             app_config_release(&app);
             return 2;
         }
-        fprintf(csv, "group,n,min_ms,median_ms,develop_ms,triangulate_ms,body_ms,scene1_ms,"
+        fprintf(csv, "group,n,min_ms,median_ms,develop_ms,triangulations,body_ms,scene1_ms,"
                      "scene2_ms\n");
     }
     printf("bench eval: scenario %s, %d random genomes x %d mutations, repeat %d\n",
@@ -272,6 +303,12 @@ int bench_eval(int argc, char **argv)
     genome_init(&best);
     int best_cells = -1;
     rc = (!smp || !grp) ? ST_NOMEM : 0;
+    if (!rc && genome_path) { /* time this genome only */
+        rc = genome_file_read(genome_path, &best, &st);
+        n_genomes = n_search = 0;
+        if (!rc)
+            best_cells = adult_cells(s, &best, &st);
+    }
     for (int i = 0; i < n_genomes && !rc; i++) {
         EvalResult r;
         rc = random_genome(&app, (uint64_t)i, mutations, &g, &st);
@@ -283,9 +320,9 @@ int bench_eval(int argc, char **argv)
         }
     }
     if (!rc) {
-        printf("\nms per evaluation by adult cell count (medians of the split; wall clock)\n");
-        printf("%-10s %6s %9s %9s %9s %9s %9s %9s %9s\n", "cells", "n", "min", "median", "develop",
-               "(triang)", "body", "scene1", "scene2");
+        printf("\nms per evaluation by adult cell count (medians of the split; thread CPU time; triangs = CGAL calls)\n");
+        printf("%-12s %6s %9s %9s %9s %9s %9s %9s %9s\n", "cells", "n", "min", "median", "develop",
+               "triangs", "body", "scene1", "scene2");
         for (int b = 0; b < N_BUCKETS; b++) {
             int n = 0;
             for (int i = 0; i < n_genomes; i++)
@@ -299,7 +336,22 @@ int bench_eval(int argc, char **argv)
                      b == N_BUCKETS - 1 ? 256 : bucket_lo[b + 1] - 1);
             print_bucket(label, grp, n, csv);
         }
-        print_bucket("all", smp, n_genomes, csv);
+        if (n_genomes)
+            print_bucket("all", smp, n_genomes, csv);
+        /* look further for a genome that fills the cap (development only) */
+        int searched = 0;
+        for (int i = 0; i < n_search && best_cells < app.dev.max_cells && !rc; i++, searched++) {
+            rc = random_genome(&app, (uint64_t)(n_genomes + i), mutations, &g, &st);
+            int c = rc ? -1 : adult_cells(s, &g, &st);
+            if (c > best_cells) {
+                best_cells = c;
+                rc = genome_copy(&best, &g) ? ST_NOMEM : 0;
+            }
+        }
+        if (searched)
+            printf("searched %d more genomes (development only) for a larger adult\n", searched);
+        if (!rc && best_path && (rc = genome_file_write(best_path, &best, &st)) == 0)
+            printf("largest genome written to %s\n", best_path);
         for (int k = 0; k < repeat && !rc; k++) {
             EvalResult r;
             rc = eval_one(s, &best, &grp[k], &r, &st);

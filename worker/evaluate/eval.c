@@ -31,10 +31,10 @@ const char *eval_scenario_name(int scenario)
     return scenario >= 0 && scenario < 4 ? names[scenario] : "?";
 }
 
-static double wall_now(void)
+static double cpu_now(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -126,7 +126,7 @@ static int run_stage(const EvalSetup *s, Net *net, SimScene scene, unsigned inva
         *flags |= EVAL_FLAG_NONFINITE | invalid_flag;
         return 0;
     }
-    double t0 = wall_now();
+    double t0 = cpu_now();
     int n = dev_cells(s->embryo, net, s->cells, s->dev->max_cells);
     for (int i = 0; i < n; i++) {
         s->bx[i] = s->cells[i].x;
@@ -138,7 +138,7 @@ static int run_stage(const EvalSetup *s, Net *net, SimScene scene, unsigned inva
     if (body_build(s->body, s->sim, &be, s->dev->link_factor, s->body_work, s->mesh, st))
         return st->code ? st->code : ST_INVALID;
     int rc = body_fill_world(s->mesh, s->sim, s->world, st);
-    double t1 = wall_now();
+    double t1 = cpu_now();
     s->times->body += t1 - t0;
     if (rc)
         return rc;
@@ -149,7 +149,7 @@ static int run_stage(const EvalSetup *s, Net *net, SimScene scene, unsigned inva
     *masses = s->mesh->n_nodes;
     SimRunResult rr;
     rc = sim_run_locomotion(s->world, scene, s->sim, NULL, &rr, st);
-    s->times->scene[stage] += wall_now() - t1;
+    s->times->scene[stage] += cpu_now() - t1;
     if (rc)
         return rc;
     *sim_s += rr.sim_seconds;
@@ -168,16 +168,16 @@ static int run_stage(const EvalSetup *s, Net *net, SimScene scene, unsigned inva
 
 static int develop(const EvalSetup *s, Net *net, int steps, Status *st)
 {
-    double t0 = wall_now();
+    double t0 = cpu_now();
     int rc = dev_run(s->embryo, net, steps, st);
-    s->times->develop += wall_now() - t0;
+    s->times->develop += cpu_now() - t0;
     return rc ? (st->code ? st->code : ST_INVALID) : 0;
 }
 
 int eval_genome(const EvalSetup *s, const Genome *g, int32_t generation, EvalResult *out,
                 Status *st)
 {
-    double t_start = wall_now();
+    double t_start = cpu_now();
     Status local;
     if (!st)
         st = &local;
@@ -210,7 +210,7 @@ int eval_genome(const EvalSetup *s, const Genome *g, int32_t generation, EvalRes
         net_free(&net);
         out->flags = EVAL_FLAG_INVALID_LARVA | EVAL_FLAG_INVALID_ADULT;
         out->cells_created = 0;
-        out->cpu_seconds = wall_now() - t_start;
+        out->cpu_seconds = cpu_now() - t_start;
         s->times->total += out->cpu_seconds;
         s->times->n_eval++;
         return 0;
@@ -282,13 +282,15 @@ int eval_genome(const EvalSetup *s, const Genome *g, int32_t generation, EvalRes
     out->flags = flags;
 
 done:
-    if (s->dev_timing) {
+    {
+        /* since dev_reset, this evaluation (save/restore keeps the counters) */
         DevTimes dt = dev_times(s->embryo);
-        s->times->triangulate += dt.triangulate;
+        if (s->dev_timing)
+            s->times->triangulate += dt.triangulate;
         s->times->n_triangulations += dt.n_triangulations;
     }
     net_free(&net);
-    out->cpu_seconds = wall_now() - t_start;
+    out->cpu_seconds = cpu_now() - t_start;
     s->times->total += out->cpu_seconds;
     s->times->n_eval++;
     return rc;

@@ -70,9 +70,10 @@ void eval_params_default(EvalParams *p);
 const char *eval_scenario_name(int scenario);
 
 /* Time split of the evaluations run on a setup since it was created or
- * eval_times_reset, in wall-clock seconds (CLOCK_MONOTONIC, the clock
- * development's own split uses). Development includes its triangulations,
- * also reported on their own when dev_timing is on. */
+ * eval_times_reset, in seconds of this thread's CPU time (robust to a
+ * loaded machine). Development includes its triangulations; their count
+ * is n_triangulations, and `triangulate` is development's own (wall-clock)
+ * measure of them when dev_timing is on. */
 typedef struct EvalTimes {
     double develop, triangulate, body, scene[2], total;
     int64_t n_eval, n_triangulations;
@@ -112,7 +113,8 @@ void eval_times_reset(EvalSetup *s);
  * however bad (see Flags above); nonzero only for a programming or
  * allocation error: wrong input/output counts (ST_INVALID), out of memory
  * (ST_NOMEM), a Delaunay failure, or a forced sim step refused (ST_CONFIG).
- * cpu_seconds is the evaluation's wall time (common/result.h). */
+ * cpu_seconds is the evaluation's thread CPU time (on a dedicated worker
+ * core this equals its wall time). */
 int eval_genome(const EvalSetup *setup, const Genome *g, int32_t generation, EvalResult *out,
                 Status *st);
 
