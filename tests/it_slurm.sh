@@ -76,42 +76,65 @@ config=$root/configs/tiny.ini
 ranks=2
 scenarios="water2land land2water"
 seeds="1 2"
+# One config per scenario: tiny.ini, and for land2water tiny.ini with
+# [eval] scenario = land2water (when this binary has that key).
+declare -A cfg=([water2land]=$config [land2water]=$config)
+if [ "$prog" = "$bin" ] && "$bin" config "$config" --dump 2>/dev/null | grep -q '^scenario = '; then
+    cfg[land2water]=$tmp/tiny-land2water.ini
+    awk 'BEGIN {done = 0}
+         /^\[/ {sec = $0}
+         sec == "[eval]" && /^[ \t]*scenario[ \t]*=/ {next}
+         {print}
+         $0 == "[eval]" && !done {print "scenario = land2water"; done = 1}
+         END {if (!done) print "\n[eval]\nscenario = land2water"}' "$config" >"${cfg[land2water]}"
+    "$bin" config "${cfg[land2water]}" --dump 2>/dev/null | grep -q '^scenario = land2water' || {
+        echo "it_slurm: cannot make a land2water variant of $config"
+        exit 1
+    }
+fi
 
 # ---- references: uninterrupted, no Slurm, same rank count ------------------
 reference() { # SCENARIO SEED GENERATIONS -> ref/SCENARIO/seed-N/checkpoint.h5
     local d=$tmp/ref/$1/seed-$2
     rm -rf "$d"
     mkdir -p "$d"
-    timeout --kill-after=5 120 mpirun -np $ranks "$prog" evolve "$config" --out "$d" \
+    timeout --kill-after=5 120 mpirun -np $ranks "$prog" evolve "${cfg[$1]}" --out "$d" \
         --seed "$2" --generations "$3" --quiet >"$d.log" 2>&1
 }
 
 run_test test_slurm_reference_runs
 # Calibrate the length so that a run is still going when its signal
-# arrives: at least ~4 s between the first checkpoint and the end.
+# arrives: about 5 s between the first checkpoint and the end, from the
+# mean generation time in timings.csv (else the whole run's time).
 gens=${MM_IT_SLURM_GENERATIONS:-6}
 t0=$(date +%s.%N)
 reference water2land 1 "$gens"
 rc=$?
 t1=$(date +%s.%N)
-per=$(echo "($t1 - $t0) / $gens" | bc -l)
+per=$(awk -F, 'NR > 1 {s += $2; n++} END {if (n) printf "%.6f", s / n}' \
+    "$tmp/ref/water2land/seed-1/timings.csv" 2>/dev/null)
+[ -n "$per" ] || per=$(echo "($t1 - $t0) / $gens" | bc -l)
 if [ -z "${MM_IT_SLURM_GENERATIONS:-}" ]; then
-    want=$(echo "g = 4 / $per + 2; if (g > 200) g = 200; scale = 0; g / 1" | bc -l)
+    want=$(echo "g = 5 / $per + 2; if (g > 200) g = 200; scale = 0; g / 1" | bc -l)
     if [ "$want" -gt "$gens" ]; then
         gens=$want
         reference water2land 1 "$gens"
         rc=$?
     fi
 fi
-echo "it_slurm: $gens generations per run (about $(printf '%.2f' "$per") s each)"
+echo "it_slurm: $gens generations per run (about $(printf '%.3f' "$per") s each)"
 ref_ok=1
 [ $rc = 0 ] || ref_ok=0
+# the other references side by side (the result does not depend on load)
+ref_pids=()
 for s in $scenarios; do
     for n in $seeds; do
         [ "$s/$n" = water2land/1 ] && continue
-        reference "$s" "$n" "$gens" || ref_ok=0
+        reference "$s" "$n" "$gens" &
+        ref_pids+=($!)
     done
 done
+for p in "${ref_pids[@]}"; do wait "$p" || ref_ok=0; done
 if [ $ref_ok = 1 ]; then ok test_slurm_reference_runs; else
     bad test_slurm_reference_runs "an uninterrupted run failed: $(tail -n 3 "$tmp"/ref/*/*.log | tr '\n' ' ')"
     finish
@@ -130,7 +153,7 @@ fi
 camp=$tmp/campaign
 submit() { # extra args...
     bash "$root/slurm/submit" --campaign "$camp" --scenarios "$scenarios" \
-        --config water2land="$config" --config land2water="$config" \
+        --config water2land="${cfg[water2land]}" --config land2water="${cfg[land2water]}" \
         --seeds "${seeds// /,}" --tasks-per-run $ranks --time 00:10:00 \
         --signal-margin 60 --generations "$gens" --launcher srun \
         --setup "$root/tools/mpi-env.sh" --bin "$prog" "$@"
