@@ -324,6 +324,7 @@ static int get_str_attr(hid_t loc, const char *name, char **out, const char *pat
         char *v = NULL;
         hid_t mt = H5Tcopy(H5T_C_S1);
         H5Tset_size(mt, H5T_VARIABLE);
+        H5Tset_cset(mt, H5Tget_cset(ft)); /* h5py writes UTF-8; HDF5 does not convert */
         if (H5Aread(aid, mt, &v) < 0 || !v)
             rc = st_fail(st, ST_FORMAT, "%s: attribute %s: unreadable", path, name);
         else if (!(*out = strdup(v)))
@@ -336,6 +337,7 @@ static int get_str_attr(hid_t loc, const char *name, char **out, const char *pat
         hid_t mt = H5Tcopy(H5T_C_S1);
         H5Tset_size(mt, n + 1);
         H5Tset_strpad(mt, H5T_STR_NULLTERM);
+        H5Tset_cset(mt, H5Tget_cset(ft));
         char *v = calloc(n + 2, 1);
         if (!v)
             rc = st_fail(st, ST_NOMEM, "%s: out of memory", path);

@@ -296,7 +296,16 @@ static int write_checkpoint(Master *m, Status *st)
     meta.generation = m->gen_done;
     CkptGroup groups[4] = {{"neat", &neat}, {"population", &pop}, {"champion", &champ},
                            {"history", &hist}};
+    /* No signal handler may interrupt a system call inside HDF5 (EINTR is
+     * not retried there): stop requests wait until the file is in place. */
+    sigset_t block, old;
+    sigemptyset(&block);
+    sigaddset(&block, SIGUSR1);
+    sigaddset(&block, SIGTERM);
+    sigaddset(&block, SIGINT);
+    sigprocmask(SIG_BLOCK, &block, &old);
     rc = ckpt_write(r->out_dir, &meta, groups, 4, st);
+    sigprocmask(SIG_SETMASK, &old, NULL);
     if (!rc)
         m->last_ckpt = m->gen_done;
 done:

@@ -1,0 +1,217 @@
+/* cmd_evolve.c - `metamorph evolve CONFIG --out DIR [--resume]
+ * [--generations N] [--seed S] [--quiet] [--set k=v]`: the glue between
+ * the master (master/, NEAT + farm + checkpoints) and the evaluation
+ * (worker/evaluate), the one place that knows both (DESIGN section 2).
+ *
+ * Rank 0 is the master; ranks 1..N-1 serve evaluations; with one rank the
+ * master evaluates in-process. Exit status: 0 finished, 2 bad config /
+ * usage / refused start, 99 checkpointed but not finished (a signal),
+ * 1 other failures. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "common/comm.h"
+#include "common/log.h"
+#include "common/version.h"
+#include "master/master.h"
+#include "tools/app.h"
+#include "worker/evaluate/eval.h"
+#include "worker/worker_loop.h"
+
+static int eval_adapter(void *ctx, const Genome *g, int32_t generation, EvalResult *out,
+                        Status *st)
+{
+    return eval_genome(ctx, g, generation, out, st);
+}
+
+/* A worker whose setup failed answers every task with that failure, so
+ * the master stops the run with the worker's line instead of hanging. */
+static char g_setup_error[1024];
+
+static int eval_unavailable(void *ctx, const Genome *g, int32_t generation, EvalResult *out,
+                            Status *st)
+{
+    (void)ctx, (void)g, (void)generation, (void)out;
+    return st_fail(st, ST_INVALID, "evaluation setup failed: %s", g_setup_error);
+}
+
+typedef struct EvolveArgs {
+    const char *config, *out;
+    int resume, quiet;
+    long generations; /* -1: the config's */
+    const char *seed; /* NULL: the config's */
+} EvolveArgs;
+
+static int parse_args(int argc, char **argv, EvolveArgs *a, Status *st)
+{
+    memset(a, 0, sizeof *a);
+    a->generations = -1;
+    for (int i = 1; i < argc; i++) {
+        const char *s = argv[i];
+        if (strcmp(s, "--resume") == 0)
+            a->resume = 1;
+        else if (strcmp(s, "--quiet") == 0)
+            a->quiet = 1;
+        else if (strcmp(s, "--out") == 0 || strcmp(s, "--generations") == 0 || strcmp(s, "--seed") == 0) {
+            if (i + 1 >= argc)
+                return st_fail(st, ST_USAGE, "evolve: %s needs a value", s);
+            const char *v = argv[++i];
+            if (s[2] == 'o')
+                a->out = v;
+            else if (s[2] == 's')
+                a->seed = v;
+            else {
+                char *end = NULL;
+                errno = 0;
+                a->generations = strtol(v, &end, 10);
+                if (errno || !end || *end || a->generations < 1 || a->generations > 10000000)
+                    return st_fail(st, ST_USAGE, "evolve: --generations: expected an integer in "
+                                   "1..10000000, found '%s'", v);
+            }
+        } else if (s[0] == '-')
+            return st_fail(st, ST_USAGE, "evolve: unknown flag '%s' (expected --out, --resume, "
+                           "--generations, --seed, --quiet, --set)", s);
+        else if (!a->config)
+            a->config = s;
+        else
+            return st_fail(st, ST_USAGE, "evolve: more than one config file ('%s' and '%s')",
+                           a->config, s);
+    }
+    if (!a->config)
+        return st_fail(st, ST_USAGE, "evolve: usage: metamorph evolve CONFIG --out DIR [--resume] "
+                       "[--generations N] [--seed S] [--quiet] [--set k=v]");
+    if (!a->out)
+        return st_fail(st, ST_USAGE, "evolve: --out DIR is required");
+    return 0;
+}
+
+static int exit_code(int code)
+{
+    if (code == ST_OK)
+        return 0;
+    if (code == ST_CONFIG || code == ST_USAGE || code == ST_REFUSED || code == ST_FORMAT)
+        return 2;
+    return 1;
+}
+
+/* mkdir -p */
+static int make_dir(const char *path, Status *st)
+{
+    char p[4096];
+    snprintf(p, sizeof p, "%s", path);
+    for (char *c = p + 1; *c; c++)
+        if (*c == '/') {
+            *c = 0;
+            mkdir(p, 0755);
+            *c = '/';
+        }
+    if (mkdir(p, 0755) != 0 && errno != EEXIST)
+        return st_fail(st, ST_IO, "evolve: cannot create --out %s: %s", path, strerror(errno));
+    struct stat sb;
+    if (stat(p, &sb) != 0 || !S_ISDIR(sb.st_mode))
+        return st_fail(st, ST_IO, "evolve: --out %s is not a folder", path);
+    return 0;
+}
+
+static int run_master(const EvolveArgs *a, AppConfig *app, EvalSetup *setup, Status *st, int *code)
+{
+    char hash[32];
+    snprintf(hash, sizeof hash, "%016llx", (unsigned long long)cfg_identity_hash(&app->set));
+    char *resolved = cfg_dump_string(&app->set, 1);
+    if (!resolved)
+        return st_fail(st, ST_NOMEM, "evolve: out of memory");
+    MasterRun r;
+    memset(&r, 0, sizeof r);
+    r.out_dir = a->out;
+    r.resume = a->resume;
+    r.stop_generation = a->generations > 0 ? (int)a->generations : app->run.generations;
+    r.checkpoint_every = app->run.checkpoint_every;
+    r.quiet = app->run.quiet;
+    r.seed = app->run.seed;
+    r.neat = &app->neat;
+    r.n_inputs = DEV_N_INPUTS;
+    r.n_outputs = DEV_N_OUTPUTS;
+    r.farm = &app->farm;
+    r.config_hash = hash;
+    r.config_text = app->text ? app->text : "";
+    r.config_resolved = resolved;
+    r.git_rev = mm_git_rev();
+    r.scenario = eval_scenario_name(app->eval.scenario);
+    r.eval = setup ? eval_adapter : NULL;
+    r.eval_ctx = setup;
+    master_install_signal_handlers();
+    MasterOutcome outcome = MASTER_FINISHED;
+    int rc = master_run(&r, &outcome, st);
+    free(resolved);
+    *code = rc ? exit_code(rc) : outcome == MASTER_STOPPED ? 99 : 0;
+    return rc;
+}
+
+int cmd_evolve(int argc, char **argv)
+{
+    Status st;
+    st_clear(&st);
+    int rc = comm_init(&argc, &argv, &st);
+    if (rc) {
+        fprintf(stderr, "metamorph: %s\n", st.msg);
+        return 1;
+    }
+    int rank = comm_rank(), size = comm_size();
+    if (rank > 0)
+        worker_ignore_signals(); /* before anything slow: the master decides */
+    EvolveArgs a;
+    AppConfig app;
+    EvalSetup *setup = NULL;
+    int code = 0;
+    memset(&app, 0, sizeof app);
+    rc = parse_args(argc, argv, &a, &st);
+    if (!rc)
+        rc = app_config_load(&app, a.config, &st);
+    if (!rc && a.seed) {
+        char set[128];
+        snprintf(set, sizeof set, "run.seed=%s", a.seed);
+        rc = cfg_apply_override(&app.set, set, &st);
+        if (rc)
+            snprintf(st.msg, sizeof st.msg, "evolve: --seed: expected an unsigned integer, found '%s'",
+                     a.seed);
+    }
+    if (!rc && a.quiet)
+        app.run.quiet = 1;
+    /* Every rank reads the same file and arguments, so a bad config fails
+     * everywhere the same way; only rank 0 says so. */
+    if (!rc && (size == 1 || rank > 0)) {
+        setup = eval_setup_create(&app.dev, &app.sim, &app.body, &app.eval, app.run.seed, &st);
+        if (!setup)
+            rc = st.code ? st.code : ST_INVALID;
+    }
+    if (rank == 0) {
+        if (!rc)
+            rc = make_dir(a.out, &st);
+        if (!rc)
+            rc = run_master(&a, &app, setup, &st, &code);
+        else {
+            master_stop_workers();
+            code = exit_code(rc);
+        }
+        if (rc)
+            fprintf(stderr, "metamorph: %s\n", st.msg);
+    } else if (!rc) {
+        rc = worker_loop(eval_adapter, setup, app.farm.poll_us, NULL, &st);
+        if (rc)
+            log_error("%s", st.msg);
+        code = rc ? 1 : 0;
+    } else {
+        /* The master fails the same way and sends STOP; wait for it. */
+        Status ws;
+        snprintf(g_setup_error, sizeof g_setup_error, "%s", st.msg);
+        worker_loop(eval_unavailable, NULL, 1000, NULL, &ws);
+        code = exit_code(rc);
+    }
+    eval_setup_destroy(setup);
+    app_config_release(&app);
+    comm_finalize();
+    return code;
+}

@@ -1,0 +1,70 @@
+/* cmd_inspect.c - `metamorph inspect FILE.h5`: what a checkpoint holds
+ * (format, generation, config hash, best fitness, population size,
+ * history length), after checking its seal. Exit 0, 2 for a file that is
+ * not an intact checkpoint, 1 when it cannot be read. */
+#include <stdio.h>
+#include <string.h>
+
+#include "common/ckpt.h"
+#include "tools/app.h"
+
+static int inspect_exit(int code) { return code == ST_IO || code == ST_NOMEM ? 1 : 2; }
+
+int cmd_inspect(int argc, char **argv)
+{
+    if (argc != 2 || argv[1][0] == '-') {
+        fprintf(stderr, "metamorph inspect: usage: metamorph inspect FILE.h5\n");
+        return 2;
+    }
+    const char *path = argv[1];
+    Status st;
+    st_clear(&st);
+    CkptMeta m;
+    CkptFile *f = ckpt_open(path, &m, &st);
+    if (!f) {
+        fprintf(stderr, "metamorph: %s\n", st.msg);
+        return inspect_exit(st.code);
+    }
+    Bundle pop, champ, hist;
+    bundle_init(&pop);
+    bundle_init(&champ);
+    bundle_init(&hist);
+    int rc = ckpt_read_group(f, "population", &pop, &st);
+    if (!rc)
+        rc = ckpt_read_group(f, "champion", &champ, &st);
+    if (!rc)
+        rc = ckpt_read_group(f, "history", &hist, &st);
+    const BundleArray *fit = rc ? NULL : bundle_get(&champ, "fitness", BUNDLE_F64);
+    const BundleArray *hg = rc ? NULL : bundle_get(&hist, "generation", BUNDLE_I64);
+    int n_pop = rc ? -1 : ckpt_genomes_count(&pop, "", &st);
+    if (!rc && (!fit || fit->n != 1 || !hg || n_pop < 0))
+        rc = st.code ? st.code : st_fail(&st, ST_FORMAT, "%s: /champion/fitness or /history/generation "
+                                         "missing", path);
+    if (rc) {
+        fprintf(stderr, "metamorph: %s\n", st.msg);
+    } else {
+        const double *pf = bundle_get(&pop, "fitness", BUNDLE_F64)
+                               ? bundle_get(&pop, "fitness", BUNDLE_F64)->data
+                               : NULL;
+        double best_now = 0;
+        for (int i = 0; pf && i < n_pop; i++)
+            if (pf[i] > best_now)
+                best_now = pf[i];
+        printf("file             %s\n", path);
+        printf("format           %s %lld\n", m.format, (long long)m.format_version);
+        printf("generation       %lld\n", (long long)m.generation);
+        printf("config hash      %s\n", m.config_hash);
+        printf("scenario         %s\n", m.scenario);
+        printf("git revision     %s\n", m.git_rev);
+        printf("best fitness     %.17g\n", *(const double *)fit->data);
+        printf("best last gen    %.17g\n", best_now);
+        printf("population size  %d\n", n_pop);
+        printf("history length   %zu\n", hg->n);
+    }
+    bundle_free(&pop);
+    bundle_free(&champ);
+    bundle_free(&hist);
+    ckpt_close(f);
+    ckpt_meta_free(&m);
+    return rc ? inspect_exit(rc) : 0;
+}
