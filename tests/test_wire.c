@@ -29,6 +29,14 @@ static void sample_genome(Genome *g)
     assert_true(genome_add_conn(g, 2, 41, 12, 5e-310, 1) >= 0); /* subnormal */
 }
 
+/* g = the sample, h empty, buf/len = g's image (caller frees all three). */
+static void encode_sample(Genome *g, Genome *h, uint8_t **buf, size_t *len)
+{
+    sample_genome(g);
+    genome_init(h);
+    assert_int_equal(wire_genome_encode_alloc(g, buf, len, NULL), 0);
+}
+
 static void assert_genomes_equal(const Genome *a, const Genome *b)
 {
     assert_int_equal(a->id, b->id);
@@ -55,11 +63,9 @@ static void test_wire_genome_round_trip(void **state)
 {
     (void)state;
     Genome g, h;
-    sample_genome(&g);
-    genome_init(&h);
     uint8_t *buf;
     size_t len;
-    assert_int_equal(wire_genome_encode_alloc(&g, &buf, &len, NULL), 0);
+    encode_sample(&g, &h, &buf, &len);
     assert_int_equal(len, 40 + 6 * 15 + 25 * 4);
     assert_int_equal(wire_genome_decode(&h, buf, len, NULL), 0);
     assert_genomes_equal(&g, &h);
@@ -111,11 +117,9 @@ static void test_wire_genome_every_flipped_byte_refused(void **state)
 {
     (void)state;
     Genome g, h;
-    sample_genome(&g);
-    genome_init(&h);
     uint8_t *buf;
     size_t len;
-    assert_int_equal(wire_genome_encode_alloc(&g, &buf, &len, NULL), 0);
+    encode_sample(&g, &h, &buf, &len);
     for (size_t i = 0; i < len; i++)
         for (int bit = 0; bit < 8; bit++) {
             buf[i] ^= (uint8_t)(1u << bit);
@@ -148,11 +152,9 @@ static void test_wire_genome_absurd_and_malformed_refused(void **state)
 {
     (void)state;
     Genome g, h;
-    sample_genome(&g);
-    genome_init(&h);
     uint8_t *buf;
     size_t len;
-    assert_int_equal(wire_genome_encode_alloc(&g, &buf, &len, NULL), 0);
+    encode_sample(&g, &h, &buf, &len);
     uint8_t *w = malloc(len);
     struct {
         size_t off;

@@ -427,7 +427,23 @@ static int reach_count(DevEmbryo *e, const uint8_t *skip, int start)
     return tail;
 }
 
-/* Keeps the cells with keep[i] != 0 (order preserved); appends nothing. */
+/* Writes every per-cell field of slot k. */
+static void put_cell(DevEmbryo *e, int k, double x, double y, double vx, double vy, double theta,
+                     double m1, double m2, int32_t id, int32_t birth)
+{
+    SimWorld *w = e->w;
+    w->px[k] = x;
+    w->py[k] = y;
+    w->vx[k] = vx;
+    w->vy[k] = vy;
+    e->theta[k] = theta;
+    e->m1[k] = m1;
+    e->m2[k] = m2;
+    e->id[k] = id;
+    e->birth[k] = birth;
+}
+
+/* Drops the cells with drop[i] != 0 (order kept); appends nothing. */
 static void compact(DevEmbryo *e, const uint8_t *drop)
 {
     SimWorld *w = e->w;
@@ -441,15 +457,8 @@ static void compact(DevEmbryo *e, const uint8_t *drop)
             }
             continue;
         }
-        w->px[k] = w->px[i];
-        w->py[k] = w->py[i];
-        w->vx[k] = w->vx[i];
-        w->vy[k] = w->vy[i];
-        e->theta[k] = e->theta[i];
-        e->id[k] = e->id[i];
-        e->birth[k] = e->birth[i];
-        e->m1[k] = e->m1[i];
-        e->m2[k] = e->m2[i];
+        put_cell(e, k, w->px[i], w->py[i], w->vx[i], w->vy[i], e->theta[i], e->m1[i], e->m2[i],
+                 e->id[i], e->birth[i]);
         k++;
     }
     w->n_nodes = k;
@@ -648,15 +657,8 @@ static int grn_update(DevEmbryo *e, Net *net)
         compact(e, e->dying);
     int k = w->n_nodes;
     for (int j = 0; j < n_born; j++, k++) {
-        w->px[k] = e->dx[j];
-        w->py[k] = e->dy[j];
-        w->vx[k] = e->dvx[j];
-        w->vy[k] = e->dvy[j];
-        e->theta[k] = e->dth[j];
-        e->m1[k] = e->dm1[j];
-        e->m2[k] = e->dm2[j];
-        e->id[k] = e->next_id++;
-        e->birth[k] = e->step;
+        put_cell(e, k, e->dx[j], e->dy[j], e->dvx[j], e->dvy[j], e->dth[j], e->dm1[j], e->dm2[j],
+                 e->next_id++, e->step);
     }
     w->n_nodes = k;
     return 1;
