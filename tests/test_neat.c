@@ -27,8 +27,6 @@ static NeatParams defaults(void)
     return p;
 }
 
-static int sanitized(void) { return getenv("MM_SANITIZED") != NULL; }
-
 /* Structural invariants every NEAT genome keeps: io layout, conns strictly
  * sorted by innovation, each (in, out) once, links between existing nodes
  * that do not end in an input, weights within the clamp, acyclic. */
@@ -309,7 +307,8 @@ static void test_neat_crossover_repairs_cycle(void **state)
  * and crossovers between random pool members with random fitness) on a
  * pool of 16 genomes; after every one the genome is checked. Genomes over
  * 80 genes are replaced by a fresh initial genome to keep the checks
- * cheap. The count is not scaled under sanitizers. */
+ * cheap. The count is not scaled under sanitizers (the whole file takes
+ * about 3 s of CPU under ASan+UBSan). */
 static void test_neat_random_ops_never_cycle(void **state)
 {
     (void)state;
@@ -664,7 +663,6 @@ static void test_neat_genome_random_deterministic_and_valid(void **state)
 
 int main(void)
 {
-    (void)sanitized;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_neat_innovation_reuse),
         cmocka_unit_test(test_neat_crossover_alignment),

@@ -115,8 +115,8 @@ int neat_pop_generation(const NeatPop *pop);
 const Genome *neat_pop_genome(const NeatPop *pop, int i);
 /* fitness[i] >= 0 (finite) of genome i, in genome order: update best-ever
  * and species statistics, share fitness, reproduce, speciate the new
- * generation. Returns 0, ST_INVALID for bad fitness, ST_NOMEM. The
- * population is unchanged on failure. */
+ * generation. Returns 0; ST_INVALID for bad fitness (population
+ * unchanged); ST_NOMEM (population unusable: destroy it). */
 int neat_pop_advance(NeatPop *pop, const double *fitness, Status *st);
 int neat_pop_n_species(const NeatPop *pop);
 /* Best genome ever given to advance (NULL before the first advance) and its
