@@ -8,6 +8,7 @@
 #                                      daemons, wait until the node is idle
 #   slurm/local-cluster.sh stop DIR    stop the daemons started in DIR
 #   slurm/local-cluster.sh env DIR     print `export SLURM_CONF=...`
+#   slurm/local-cluster.sh stepds DIR  pids of this cluster's slurmstepd
 #
 # Then: export SLURM_CONF=DIR/slurm.conf; sinfo; slurm/submit ...
 #
@@ -41,6 +42,13 @@ pick_port() { # a free pair PORT, PORT+1 in 20000..59999
     return 1
 }
 
+our_stepds() { # DIR -> pids of the slurmstepd processes of the cluster in DIR
+    local pid
+    for pid in $(pgrep -x slurmstepd 2>/dev/null); do
+        ls -l "/proc/$pid/fd" 2>/dev/null | grep -q " $1/" && echo "$pid"
+    done
+}
+
 pid_alive() { [ -n "${1:-}" ] && kill -0 "$1" 2>/dev/null; }
 
 write_conf() { # DIR PORT
@@ -50,7 +58,7 @@ write_conf() { # DIR PORT
     [ "${mem:-0}" -gt 256 ] || mem=256
     cat >"$dir/slurm.conf" <<EOF
 # Written by slurm/local-cluster.sh; a throw-away one-node cluster.
-ClusterName=mmlocal$port
+ClusterName=mmlocal
 SlurmctldHost=localhost
 SlurmctldPort=$port
 SlurmdPort=$((port + 1))
@@ -106,6 +114,9 @@ cmd_start() {
     else
         port=$(pick_port) || die "no free TCP port pair found"
     fi
+    # A fresh cluster each time (slurmctld -i ignores the old state anyway).
+    rm -rf "${dir:?}/state" "${dir:?}/spool"
+    mkdir -p "$dir/state" "$dir/spool"
     write_conf "$dir" "$port"
     export SLURM_CONF=$dir/slurm.conf
     local sbin=/usr/sbin
@@ -127,9 +138,30 @@ cmd_start() {
     die "node not idle after 30 s (state '${state:-none}'; see $dir/log/)"
 }
 
+kill_tree() { # PID: SIGKILL it and every descendant
+    local c
+    for c in $(pgrep -P "$1" 2>/dev/null); do kill_tree "$c"; done
+    kill -KILL "$1" 2>/dev/null
+}
+
 cmd_stop() {
-    local dir=$1 f pid i left=0
+    local dir=$1 f pid i left=0 jobs
     [ -d "$dir" ] || die "no such folder $dir"
+    dir=$(cd "$dir" && pwd)
+    # Cancel the cluster's jobs first, so that slurmd's steps end their
+    # programs themselves (at most 15 s).
+    if [ -f "$dir/run/slurmctld.pid" ] && pid_alive "$(cat "$dir/run/slurmctld.pid")"; then
+        export SLURM_CONF=$dir/slurm.conf
+        jobs=$(timeout 10 squeue -h -o '%A' 2>/dev/null | tr '\n' ' ')
+        if [ -n "${jobs// /}" ]; then
+            # shellcheck disable=SC2086
+            timeout 10 scancel --quiet --full $jobs 2>/dev/null
+            for i in $(seq 1 30); do
+                [ -z "$(timeout 5 squeue -h -o '%A' 2>/dev/null)" ] && break
+                sleep 0.5
+            done
+        fi
+    fi
     for f in slurmd slurmctld; do
         [ -f "$dir/run/$f.pid" ] || continue
         pid=$(cat "$dir/run/$f.pid")
@@ -145,12 +177,10 @@ cmd_stop() {
         fi
         pid_alive "$pid" && left=1
     done
-    # Job steps a killed slurmd left behind (slurmstepd) belong to this
-    # cluster only if their spool folder is ours.
-    for pid in $(pgrep -x slurmstepd 2>/dev/null); do
-        if tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null | grep -q "$dir"; then
-            kill -KILL "$pid" 2>/dev/null
-        fi
+    # Job steps a killed slurmd left behind: a slurmstepd is this
+    # cluster's if it holds a file under DIR open (its log, its spool).
+    for pid in $(our_stepds "$dir"); do
+        kill_tree "$pid"
     done
     [ $left = 0 ] || die "a daemon of $dir survived SIGKILL"
     return 0
@@ -160,6 +190,7 @@ cmd_stop() {
 case "$1" in
 start) cmd_start "$2" ;;
 stop) cmd_stop "$2" ;;
+stepds) our_stepds "$(cd "$2" && pwd)" ;;
 env) echo "export SLURM_CONF=$(cd "$2" && pwd)/slurm.conf" ;;
 *) die "unknown command '$1' (start, stop, env)" ;;
 esac

@@ -370,6 +370,12 @@ pids=$(cat "$cluster"/run/*.pid 2>/dev/null)
 bash "$root/slurm/local-cluster.sh" stop "$cluster"
 alive=
 for p in $pids; do kill -0 "$p" 2>/dev/null && alive+=" $p"; done
+for i in $(seq 1 20); do # a job step takes a moment to exit
+    stepds=$(bash "$root/slurm/local-cluster.sh" stepds "$cluster")
+    [ -z "$stepds" ] && break
+    sleep 0.5
+done
+[ -z "$stepds" ] || alive+=" slurmstepd $stepds"
 if [ -n "$pids" ] && [ -z "$alive" ]; then ok test_slurm_daemons_stopped; else
     bad test_slurm_daemons_stopped "pids '${pids}' alive '${alive}'"
 fi
