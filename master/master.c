@@ -12,9 +12,8 @@
 
 #include "common/ckpt.h"
 #include "common/comm.h"
-#include "common/farm_msg.h"
 #include "common/log.h"
-#include "common/wire.h"
+#include "master/farm_mpi.h"
 #include "master/sched.h"
 
 #define F(x) offsetof(FarmParams, x)
@@ -546,45 +545,9 @@ static int prepare(Master *m, int *fresh, Status *st)
 
 /* ---- one generation ------------------------------------------------- */
 
-static int t_send(void *ctx, int worker, int task, Status *st)
+static const Genome *pop_genome(void *ctx, int task)
 {
-    Master *m = ctx;
-    size_t len = 0;
-    int rc = farm_msg_task_encode(neat_pop_genome(m->pop, task), m->cur_gen, &m->buf, &m->cap, &len, st);
-    return rc ? rc : comm_send(worker + 1, COMM_TAG_TASK, m->buf, len, st);
-}
-
-static int t_recv(void *ctx, int *worker, EvalResult *res, int *got, Status *st)
-{
-    Master *m = ctx;
-    int src = -1, tag = 0;
-    size_t n = 0;
-    int rc = comm_wait(20000, m->r->farm->poll_us, got, &src, &tag, &n, st);
-    if (rc || !*got)
-        return rc;
-    *got = 0;
-    if (n + 1 > m->cap) {
-        uint8_t *b = realloc(m->buf, n + 1);
-        if (!b)
-            return st_fail(st, ST_NOMEM, "master: out of memory for a %zu-byte message", n);
-        m->buf = b;
-        m->cap = n + 1;
-    }
-    if ((rc = comm_recv(src, tag, m->buf, n, st)))
-        return rc;
-    if (tag == COMM_TAG_ERROR) {
-        m->buf[n] = 0;
-        return st_fail(st, ST_INVALID, "worker rank %d: %s", src, (char *)m->buf);
-    }
-    if (tag != COMM_TAG_RESULT) {
-        log_warn("master: unexpected message (tag %d, %zu bytes) from rank %d ignored", tag, n, src);
-        return 0;
-    }
-    if ((rc = wire_result_decode(res, m->buf, n, st)))
-        return rc;
-    *worker = src - 1;
-    *got = 1;
-    return 0;
+    return neat_pop_genome(((const Master *)ctx)->pop, task);
 }
 
 static int find_prev(const Master *m, int64_t id)
@@ -690,9 +653,18 @@ static int evaluate(Master *m, Status *st)
                 m->res[i].cpu_seconds = comm_now() - t0;
         }
     } else {
-        SchedOps ops = {m, t_send, t_recv};
-        SchedStats stats;
-        rc = sched_run(m->sched, &ops, m->n, m->ids, m->cost, m->cur_gen, m->res, &stats, st);
+        FarmMpi fm;
+        memset(&fm, 0, sizeof fm);
+        fm.genome = pop_genome;
+        fm.ctx = m;
+        fm.generation = m->cur_gen;
+        fm.poll_us = m->r->farm->poll_us;
+        fm.buf = m->buf; /* reuse one buffer across generations */
+        fm.cap = m->cap;
+        SchedOps ops = farm_mpi_ops(&fm);
+        rc = sched_run(m->sched, &ops, m->n, m->ids, m->cost, m->cur_gen, m->res, NULL, st);
+        m->buf = fm.buf;
+        m->cap = fm.cap;
     }
     if (rc)
         return rc;
