@@ -10,24 +10,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "bench/bench_util.h"
 #include "common/rng.h"
 #include "tools/app.h"
 #include "worker/sim/sim.h"
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 typedef struct Timing {
     double min, median; /* us per step (or per force evaluation) */
@@ -35,7 +22,7 @@ typedef struct Timing {
 
 static Timing summarize(double *us, int rep)
 {
-    qsort(us, (size_t)rep, sizeof us[0], cmp_d);
+    qsort(us, (size_t)rep, sizeof us[0], bench_cmp_double);
     return (Timing){us[0], us[rep / 2]};
 }
 
@@ -87,12 +74,12 @@ static Timing time_steps(SimWorld *w, const SimParams *p, const Saved *s, SimSce
     int64_t r0 = w->n_rebuilds;
     for (int k = 0; k < rep; k++) {
         restore(w, s);
-        double t0 = now_s();
+        double t0 = bench_cpu_seconds();
         if (scene == SIM_SCENE_LAND)
             sim_land_step(w, p, SIM_INT_SYMPLECTIC_EULER, h, steps);
         else
             sim_water_step(w, p, SIM_INT_SYMPLECTIC_EULER, h, steps);
-        us[k] = (now_s() - t0) / steps * 1e6;
+        us[k] = (bench_cpu_seconds() - t0) / steps * 1e6;
     }
     *rebuilds_per_step = (double)(w->n_rebuilds - r0) / ((double)rep * steps);
     return summarize(us, rep);
@@ -106,13 +93,13 @@ static Timing time_term(SimWorld *w, const SimParams *p, const Saved *s, unsigne
     double us[64];
     for (int k = 0; k < rep; k++) {
         restore(w, s);
-        double t0 = now_s();
+        double t0 = bench_cpu_seconds();
         for (int c = 0; c < calls; c++) {
             if (force_rebuild)
                 w->pairs_valid = 0;
             sim_forces(w, p, term);
         }
-        us[k] = (now_s() - t0) / calls * 1e6;
+        us[k] = (bench_cpu_seconds() - t0) / calls * 1e6;
     }
     return summarize(us, rep);
 }
@@ -227,9 +214,9 @@ int bench_physics(int argc, char **argv)
             Rng r;
             rng_stream(&r, 1, 0, 16, RNG_PURPOSE_BENCH);
             sim_build_lattice(w, &p, 16, 16, 0.15, &r, NULL);
-            double t0 = now_s();
+            double t0 = bench_cpu_seconds();
             sim_run_locomotion(w, scene, &p, NULL, &res, NULL);
-            double t = now_s() - t0;
+            double t = bench_cpu_seconds() - t0;
             best = t < best ? t : best;
         }
         printf("whole %s run, 256 masses, %.3g s simulated: %ld steps of %.3g ms, %.2f ms CPU (min)\n",

@@ -10,7 +10,9 @@
  * the population's spread of reference distances), the RMS error of the
  * centre-of-mass trajectory (sampled every 1/16 s), Spearman's rank
  * correlation of distances against the reference, CPU seconds per
- * simulated second, and how many bodies blew up. The reference is checked
+ * simulated second, and how many bodies blew up (flagged invalid here but
+ * not in the reference; a body invalid in the reference, e.g. torn past
+ * sim.strain_max, is left out of its row). The reference is checked
  * by halving its step, and on land the chaos floor is measured by nudging
  * the start by 1e-9 L; both are rows of the CSV ("reference_halving",
  * "chaos_1e-9"). --png runs tools/plot_workprecision.py (python3 +
@@ -21,6 +23,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench/bench_util.h"
 #include "common/rng.h"
 #include "tools/app.h"
 #include "worker/sim/sim.h"
@@ -29,19 +32,6 @@
 #define WP_SAMPLE 0.0625 /* s between trajectory samples (exact for steps 2^-k, k >= 4) */
 #define WP_MAX_SAMPLES 1024
 
-static double cpu_now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 /* Percentile q in [0,1] of v[0..n) (sorted copy, nearest rank). */
 static double percentile(const double *v, int n, double q)
 {
@@ -49,7 +39,7 @@ static double percentile(const double *v, int n, double q)
     if (n <= 0)
         return NAN;
     memcpy(s, v, sizeof(double) * (size_t)n);
-    qsort(s, (size_t)n, sizeof s[0], cmp_d);
+    qsort(s, (size_t)n, sizeof s[0], bench_cmp_double);
     int k = (int)ceil(q * n) - 1;
     k = k < 0 ? 0 : (k >= n ? n - 1 : k);
     return s[k];
@@ -125,9 +115,9 @@ static void run_one(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrat
     o->tr.n = 0;
     SimRecorder rec = {on_frame, &o->tr, WP_SAMPLE};
     SimRunResult res;
-    double t0 = cpu_now();
+    double t0 = bench_cpu_seconds();
     sim_run_locomotion_with(w, scene, p, integ, h, &rec, &res, NULL);
-    double cpu = cpu_now() - t0;
+    double cpu = bench_cpu_seconds() - t0;
     o->blew = res.flags != 0;
     o->d = res.distance;
     o->cpu_per_sim = res.sim_seconds > 0 ? cpu / res.sim_seconds : NAN;
@@ -164,10 +154,13 @@ static void print_row(FILE *out, const char *scene, const Row *r)
 static Row compare(const char *integ, double dt, const RunOut *o, const RunOut *ref, int nb, double spread)
 {
     Row r = {integ, dt, NAN, NAN, NAN, NAN, NAN, NAN, 0, nb};
-    double err[WP_MAX_BODIES], rms[WP_MAX_BODIES], cpu[WP_MAX_BODIES], d[WP_MAX_BODIES], dr[WP_MAX_BODIES];
-    int k = 0;
+    double err[WP_MAX_BODIES] = {0}, rms[WP_MAX_BODIES] = {0}, cpu[WP_MAX_BODIES] = {0};
+    double d[WP_MAX_BODIES] = {0}, dr[WP_MAX_BODIES] = {0};
+    int k = 0, nv = 0;
     for (int b = 0; b < nb; b++) {
-        cpu[b] = o[b].cpu_per_sim;
+        if (ref[b].blew)
+            continue; /* invalid in the reference too (a torn body): not a blow-up, left out */
+        cpu[nv++] = o[b].cpu_per_sim;
         if (o[b].blew) {
             r.blew++;
             continue;
@@ -178,7 +171,8 @@ static Row compare(const char *integ, double dt, const RunOut *o, const RunOut *
         dr[k] = ref[b].d;
         k++;
     }
-    r.cpu = percentile(cpu, nb, 0.5);
+    r.n = nv;
+    r.cpu = percentile(cpu, nv, 0.5);
     if (k > 0) {
         r.err_med = percentile(err, k, 0.5);
         r.err_rel_med = r.err_med / spread;
@@ -202,13 +196,17 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
         dref[b] = ref[b].d;
     }
     double mean = 0.0, var = 0.0;
+    int nv = 0;
     for (int b = 0; b < nb; b++)
-        mean += dref[b] / nb;
+        nv += !ref[b].blew;
     for (int b = 0; b < nb; b++)
-        var += (dref[b] - mean) * (dref[b] - mean) / (nb - 1);
+        mean += ref[b].blew ? 0.0 : dref[b] / nv;
+    for (int b = 0; b < nb; b++)
+        var += ref[b].blew ? 0.0 : (dref[b] - mean) * (dref[b] - mean) / (nv - 1);
     double spread = sqrt(var);
-    printf("%s: %d bodies of %d masses, reference %s at %.3g s: distance mean %.4g L, spread (sd) %.4g L\n", sn,
-           nb, side * side, sim_integrator_name(ref_int), ref_h, mean, spread);
+    printf("%s: %d bodies of %d masses (%d invalid in the reference), reference %s at %.3g s: distance mean "
+           "%.4g L, spread (sd) %.4g L\n",
+           sn, nb, side * side, nb - nv, sim_integrator_name(ref_int), ref_h, mean, spread);
     /* reference checks on the first few bodies: halving its step, and (both scenes) a 1e-9 nudge */
     int nc = nb < 4 ? nb : 4;
     for (int b = 0; b < nc; b++)
@@ -246,9 +244,9 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
             SimRunResult res;
             o[b].tr.n = 0;
             SimRecorder rec = {on_frame, &o[b].tr, WP_SAMPLE};
-            double t0 = cpu_now();
+            double t0 = bench_cpu_seconds();
             sim_run_locomotion(w, scene, p, &rec, &res, NULL);
-            o[b].cpu_per_sim = (cpu_now() - t0) / res.sim_seconds;
+            o[b].cpu_per_sim = (bench_cpu_seconds() - t0) / res.sim_seconds;
             o[b].d = res.distance;
             o[b].blew = res.flags != 0;
             o[b].tr.n = 0; /* chosen steps are not powers of two: samples do not align */

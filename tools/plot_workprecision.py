@@ -85,7 +85,7 @@ def main():
         ax.set_ylabel("CPU s per simulated s (one core)")
         ax.set_title("%s: %s bodies" % (scene, sr[0]["bodies"]))
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(sys.argv[2], dpi=110)
     return 0

@@ -55,6 +55,20 @@ static void osc_rotate(SimWorld *w)
     }
 }
 
+/* osc_rotate fused with set_act(amp): one pass per step instead of two. */
+static void osc_rotate_act(SimWorld *w, double amp)
+{
+    double *s = w->osc_s, *c = w->osc_c, *act = w->act;
+    const double *rc = w->rot_c, *rs = w->rot_s;
+    for (int i = 0; i < w->n_nodes; i++) {
+        double s1 = s[i] * rc[i] + c[i] * rs[i];
+        double c1 = c[i] * rc[i] - s[i] * rs[i];
+        s[i] = s1;
+        c[i] = c1;
+        act[i] = amp * s1;
+    }
+}
+
 /* A ramped linearly from 0 at t = 0 to A at t = warmup. */
 static double ramp_amp(const SimParams *p, double t)
 {
@@ -352,10 +366,11 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
         osc_tables(w, h);
     }
     unsigned flags = 0;
+    if (terms & SIM_TERM_ACTUATION)
+        set_act(w, ramp_amp(p, w->t));
     for (int step = 0; step < nsteps; step++) {
-        if (terms & SIM_TERM_ACTUATION)
-            set_act(w, ramp_amp(p, w->t));
         forces(w, p, terms, k, c, px, py, vx, vy, fx, fy);
+        /* kick, friction projection and drift fused into one pass per node */
         if (terms & SIM_TERM_VISCOUS) {
             const double hg = h * p->disc_viscosity;
             for (int i = 0; i < n; i++) {
@@ -363,26 +378,42 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
                 double d = 1.0 / (1.0 + hg * im);
                 vx[i] = (vx[i] + h * fx[i] * im) * d;
                 vy[i] = (vy[i] + h * fy[i] * im) * d;
+                px[i] += h * vx[i];
+                py[i] += h * vy[i];
+            }
+        } else if (terms & SIM_TERM_FRICTION) {
+            const double mu_h = p->friction * h;
+            const double *fn = w->fn;
+            for (int i = 0; i < n; i++) {
+                double im = w->inv_mass[i];
+                double u = vx[i] + h * fx[i] * im;
+                double v = vy[i] + h * fy[i] * im;
+                double dv = mu_h * fn[i] * im; /* as friction_project */
+                double au = fabs(u);
+                double nu = au > dv ? au - dv : 0.0;
+                u = u < 0.0 ? -nu : nu;
+                vx[i] = u;
+                vy[i] = v;
+                px[i] += h * u;
+                py[i] += h * v;
             }
         } else {
             for (int i = 0; i < n; i++) {
                 double im = w->inv_mass[i];
                 vx[i] += h * fx[i] * im;
                 vy[i] += h * fy[i] * im;
+                px[i] += h * vx[i];
+                py[i] += h * vy[i];
             }
-        }
-        if (terms & SIM_TERM_FRICTION)
-            friction_project(w, p, h, w->fn, vx);
-        for (int i = 0; i < n; i++) {
-            px[i] += h * vx[i];
-            py[i] += h * vy[i];
         }
         w->t += h;
         if (terms & SIM_TERM_ACTUATION) {
-            if ((step + 1) % SIM_OSC_RESYNC == 0)
+            if ((step + 1) % SIM_OSC_RESYNC == 0) {
                 osc_sync(w, w->t);
-            else
-                osc_rotate(w);
+                set_act(w, ramp_amp(p, w->t));
+            } else {
+                osc_rotate_act(w, ramp_amp(p, w->t));
+            }
         }
         if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
             /* the disc scene's springs change with development: only finiteness */
@@ -391,8 +422,6 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
                 break;
         }
     }
-    if (terms & SIM_TERM_ACTUATION)
-        set_act(w, ramp_amp(p, w->t));
     return flags;
 }
 
