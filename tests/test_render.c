@@ -17,8 +17,13 @@
 #include "common/bundle.h"
 #include "common/ckpt.h"
 #include "common/genome.h"
+#include "common/genome_file.h"
 #include "tools/render.h"
 #include "tools/render_load.h"
+#include "common/rng.h"
+#include "tools/app.h"
+#include "tools/render_life.h"
+#include "worker/evaluate/eval.h"
 
 static char tmpdir[256];
 
@@ -326,25 +331,25 @@ static void put_tables(Bundle *b, const char *pre, const Genome *gs, int n, int 
     assert_int_equal(put(b, pre, "fitness", BUNDLE_F64, fit, (size_t)n), 0);
 }
 
+/* Equal genomes print the same genome file (weights as %.17g: exact). */
+static char *genome_text(const Genome *g)
+{
+    char *buf = NULL;
+    size_t n = 0;
+    FILE *f = open_memstream(&buf, &n);
+    assert_non_null(f);
+    Status st;
+    assert_int_equal(genome_file_fprint(f, g, "memory", &st), 0);
+    assert_int_equal(fclose(f), 0);
+    return buf;
+}
+
 static void assert_same_genome(const Genome *a, const Genome *b)
 {
-    assert_int_equal(a->id, b->id);
-    assert_int_equal(a->n_inputs, b->n_inputs);
-    assert_int_equal(a->n_outputs, b->n_outputs);
-    assert_int_equal(a->n_nodes, b->n_nodes);
-    assert_int_equal(a->n_conns, b->n_conns);
-    for (int i = 0; i < a->n_nodes; i++) {
-        assert_int_equal(a->nodes[i].id, b->nodes[i].id);
-        assert_int_equal(a->nodes[i].kind, b->nodes[i].kind);
-        assert_int_equal(a->nodes[i].act, b->nodes[i].act);
-    }
-    for (int i = 0; i < a->n_conns; i++) {
-        assert_int_equal(a->conns[i].innov, b->conns[i].innov);
-        assert_int_equal(a->conns[i].in, b->conns[i].in);
-        assert_int_equal(a->conns[i].out, b->conns[i].out);
-        assert_true(a->conns[i].weight == b->conns[i].weight); /* stored as float64: exact */
-        assert_int_equal(a->conns[i].enabled, b->conns[i].enabled);
-    }
+    char *ta = genome_text(a), *tb = genome_text(b);
+    assert_string_equal(ta, tb);
+    free(ta);
+    free(tb);
 }
 
 static void write_ckpt(const char *path, const Genome *g, int corrupt)
@@ -416,6 +421,120 @@ static void test_render_load_checkpoint_finds_best_and_ids(void **state)
         genome_free(&g[i]);
 }
 
+/* ---- the whole life of a fixed genome ---------------------------------- */
+/* Fully connected 6 -> 7, weights uniform(-2, 2) from the test stream of
+ * `seed`. Seed 12 grows 56 larval cells and adds 52 during metamorphosis
+ * under the default config (checked below, not assumed). */
+static void fixed_genome(Genome *g, uint64_t seed)
+{
+    Rng r;
+    rng_stream(&r, seed, 0, 0, RNG_PURPOSE_TEST);
+    genome_init(g);
+    assert_int_equal(genome_make_io(g, 6, 7, 1, ACT_SIGNED_SIGMOID), 0);
+    g->id = (int64_t)seed;
+    int64_t innov = 0;
+    for (int i = 0; i < 6; i++)
+        for (int o = 0; o < 7; o++)
+            assert_true(genome_add_conn(g, innov++, i, 6 + o, rng_range(&r, -2.0, 2.0), 1) >= 0);
+}
+
+/* Pixels of one colour class inside a rectangle. */
+static int count_px(cairo_surface_t *s, int x0, int y0, int w, int h, int (*is)(Px))
+{
+    int n = 0;
+    for (int y = y0; y < y0 + h; y++)
+        for (int x = x0; x < x0 + w; x++)
+            n += is(pixel(s, x + 0.5, y + 0.5));
+    return n;
+}
+
+static void test_render_life_draws_the_evaluated_individual(void **state)
+{
+    (void)state;
+    AppConfig app;
+    Status st;
+    st_clear(&st);
+    assert_int_equal(app_config_defaults(&app, &st), 0);
+    Genome g;
+    fixed_genome(&g, 12);
+
+    /* what the evaluator says about this genome */
+    EvalSetup *es = eval_setup_create(&app.dev, &app.sim, &app.body, &app.eval, 1, &st);
+    assert_non_null(es);
+    EvalResult er;
+    assert_int_equal(eval_genome(es, &g, 0, &er, &st), 0);
+    eval_setup_destroy(es);
+    if (er.flags || er.cells_added < 1 || er.masses_larva < 3 || er.masses_adult < 3)
+        fail_msg("fixed genome 12 no longer develops two valid bodies with cells added in "
+                 "metamorphosis under the default config (flags %x, added %d): pick another seed",
+                 er.flags, er.cells_added);
+
+    RenderJob job;
+    render_job_default(&job);
+    path_in(job.out_dir, sizeof job.out_dir, "life");
+    assert_int_equal(mkdir(job.out_dir, 0777), 0);
+    job.panel_px = 120;
+    job.max_frames = 4;
+    job.video = 0;
+    RenderSummary *sum = calloc(1, sizeof *sum);
+    assert_non_null(sum);
+    int rc = render_life(&app, &g, &job, sum, &st);
+    if (rc)
+        fail_msg("%s", st.msg);
+
+    /* the pictures show the evaluated individual: same distances, bit for bit */
+    if (sum->stage[0].distance != er.d1 || sum->stage[1].distance != er.d2)
+        fail_msg("render d1 %.17g d2 %.17g, eval d1 %.17g d2 %.17g", sum->stage[0].distance,
+                 sum->stage[1].distance, er.d1, er.d2);
+    assert_true(sum->stage[0].distance == er.d1);
+    assert_true(sum->stage[1].distance == er.d2);
+    /* the recorded run (the pictures) is the same trajectory up to
+       round-off of chunked stepping: 1e-9 relative is 1000x the measured
+       difference (~1e-12) and far below anything visible */
+    for (int k = 0; k < 2; k++) {
+        double d = sum->stage[k].distance, dr = sum->stage[k].rec_distance;
+        if (!(fabs(d - dr) <= 1e-9 * (1.0 + fabs(d))))
+            fail_msg("stage %d: recorded run distance %.17g, unrecorded %.17g", k, dr, d);
+    }
+    assert_int_equal(sum->stage[0].cells, er.cells_larva);
+    assert_int_equal(sum->stage[1].cells, er.cells_adult);
+    assert_int_equal(sum->cells_created, er.cells_created);
+
+    char p[4200];
+    /* development strip: 8 panels (steps 150 .. 1200), cells row + body row */
+    snprintf(p, sizeof p, "%s/development.png", job.out_dir);
+    cairo_surface_t *dev = load_png(p, 8 * 120, 24 + 2 * 120);
+    /* step 150 is larval: blue cells, no red at all; step 1200 has the cells
+       added after step 600, drawn red */
+    assert_int_equal(count_px(dev, 0, 24, 120, 120, is_red), 0);
+    assert_true(count_px(dev, 0, 24, 120, 120, is_blue) > 20);
+    assert_true(count_px(dev, 7 * 120, 24, 120, 120, is_red) > 20);
+    cairo_surface_destroy(dev);
+    snprintf(p, sizeof p, "%s/development.svg", job.out_dir);
+    assert_true(file_size(p) > 1000);
+    const char *names[2] = {"larva", "adult"};
+    for (int k = 0; k < 2; k++) {
+        snprintf(p, sizeof p, "%s/%s_gait.png", job.out_dir, names[k]);
+        cairo_surface_t *gs = load_png(p, 6 * 120, 24 + 120);
+        /* an actuated body shows expanded and contracted regions */
+        assert_true(count_px(gs, 0, 24, 6 * 120, 120, is_red) > 0);
+        assert_true(count_px(gs, 0, 24, 6 * 120, 120, is_blue) > 0);
+        cairo_surface_destroy(gs);
+        snprintf(p, sizeof p, "%s/%s_gait.svg", job.out_dir, names[k]);
+        assert_true(file_size(p) > 1000);
+        assert_true(sum->stage[k].frames >= 1 && sum->stage[k].frames <= 4);
+        snprintf(p, sizeof p, "%s/frames/%s_%04d.png", job.out_dir, names[k],
+                 sum->stage[k].frames - 1);
+        cairo_surface_destroy(load_png(p, 240, 180));
+        snprintf(p, sizeof p, "%s/frames/%s_%04d.png", job.out_dir, names[k],
+                 sum->stage[k].frames);
+        assert_int_equal(file_size(p), -1); /* no more than counted */
+    }
+    free(sum);
+    genome_free(&g);
+    app_config_release(&app);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -425,6 +544,7 @@ int main(void)
         cmocka_unit_test(test_render_nonfinite_nodes_are_skipped),
         cmocka_unit_test(test_render_unwritable_path_fails_with_one_line),
         cmocka_unit_test(test_render_load_checkpoint_finds_best_and_ids),
+        cmocka_unit_test(test_render_life_draws_the_evaluated_individual),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

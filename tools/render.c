@@ -14,6 +14,13 @@
 #define RENDER_TAU 6.283185307179586 /* 2 pi; M_PI is not C11 */
 #define RENDER_FILL 0.85 /* fraction of a panel the largest shape spans */
 
+/* Text goes through cairo's toy font API, i.e. fontconfig, whose
+ * process-lifetime caches are never freed (by design; only FcFini frees
+ * them, and fontconfig is not ours to link). LeakSanitizer reads this hook
+ * in sanitizer builds; in other builds it is an unused function. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void) { return "leak:libfontconfig.so\n"; }
+
 void render_options_default(RenderOptions *o)
 {
     o->panel_px = 200;

@@ -1,0 +1,509 @@
+/* render_life.c - develop, build, run and draw one genome (render_life.h). */
+#include "tools/render_life.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "common/net.h"
+#include "tools/render.h"
+#include "worker/body/body.h"
+#include "worker/develop/dev.h"
+#include "worker/evaluate/eval.h"
+#include "worker/sim/sim.h"
+
+#define SUB 4 /* recorded frames per snapshot interval (video smoothness) */
+#define MAX_RECORD 6000 /* frames kept per stage (ring): 6000 x 256 nodes x 24 B = 37 MB */
+
+void render_job_default(RenderJob *j)
+{
+    memset(j, 0, sizeof *j);
+    j->n_snaps = 6;
+    j->max_frames = 300;
+    j->panel_px = 200;
+    j->svg = 1;
+    j->video = 1;
+}
+
+/* ---- a copy of a body at rest (for the development strip's previews) --- */
+typedef struct BodyCopy {
+    int n, n_tris, n_edges;
+    double x[BODY_MAX_NODES], y[BODY_MAX_NODES];
+    int32_t birth[BODY_MAX_NODES];
+    int32_t tri[3 * BODY_MAX_TRIS], edge[2 * BODY_MAX_SPRINGS];
+} BodyCopy;
+
+static void copy_mesh(const BodyMesh *m, const DevCell *cells, BodyCopy *c)
+{
+    c->n = m->n_nodes, c->n_tris = m->n_tris, c->n_edges = m->n_outline;
+    for (int i = 0; i < m->n_nodes; i++) {
+        c->x[i] = m->px[i], c->y[i] = m->py[i];
+        c->birth[i] = cells[m->cell[i]].birth;
+    }
+    for (int t = 0; t < m->n_tris; t++)
+        c->tri[3 * t] = m->ta[t], c->tri[3 * t + 1] = m->tb[t], c->tri[3 * t + 2] = m->tc[t];
+    for (int e = 0; e < m->n_outline; e++)
+        c->edge[2 * e] = m->oa[e], c->edge[2 * e + 1] = m->ob[e];
+}
+
+static RenderBody body_of_copy(const BodyCopy *c)
+{
+    RenderBody b = {c->n, c->x, c->y, c->n_tris, c->tri, NULL, c->n_edges, c->edge, c->birth};
+    return b;
+}
+
+/* ---- locomotion recording: a ring of the latest frames ----------------- */
+typedef struct Rec {
+    int n;              /* nodes */
+    int cap, count;     /* ring capacity, frames recorded in total */
+    double *t;          /* cap */
+    double *x, *y, *a;  /* cap * n */
+} Rec;
+
+static void rec_frame(void *user, const SimWorld *w, double t)
+{
+    Rec *r = user;
+    int k = r->count % r->cap;
+    r->t[k] = t;
+    memcpy(r->x + (size_t)k * r->n, w->px, (size_t)r->n * sizeof(double));
+    memcpy(r->y + (size_t)k * r->n, w->py, (size_t)r->n * sizeof(double));
+    memcpy(r->a + (size_t)k * r->n, w->act, (size_t)r->n * sizeof(double));
+    r->count++;
+}
+
+/* Ring slot of the i-th oldest frame still held. */
+static int rec_slot(const Rec *r, int i)
+{
+    int held = r->count < r->cap ? r->count : r->cap;
+    int first = r->count - held;
+    return (first + i) % r->cap;
+}
+
+static void rec_free(Rec *r)
+{
+    free(r->t), free(r->x), free(r->y), free(r->a);
+    memset(r, 0, sizeof *r);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Median of the node periods, clamped as sim_run_locomotion clamps them. */
+static double motion_period(const SimWorld *w, const SimParams *p)
+{
+    double v[SIM_MAX_NODES];
+    int n = w->n_nodes < SIM_MAX_NODES ? w->n_nodes : SIM_MAX_NODES;
+    for (int i = 0; i < n; i++) {
+        double t = w->period[i];
+        v[i] = !(t >= p->period_min) ? p->period_min : (t > p->period_max ? p->period_max : t);
+    }
+    qsort(v, (size_t)n, sizeof v[0], cmp_double);
+    return n ? (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2])) : p->period_min;
+}
+
+/* Per-triangle colour value of one frame: (2/3)(a_a + a_b + a_c). */
+static void tri_values(const SimWorld *w, const double *act, double *out)
+{
+    for (int t = 0; t < w->n_tris; t++)
+        out[t] = (2.0 / 3.0) * (act[w->ta[t]] + act[w->tb[t]] + act[w->tc[t]]);
+}
+
+typedef struct Ctx {
+    const AppConfig *app;
+    const RenderJob *job;
+    RenderSummary *sum;
+    RenderOptions opt;
+    int32_t tri[3 * SIM_CAP_TRIS(SIM_MAX_NODES)];
+    int32_t edge[2 * BODY_MAX_SPRINGS];
+    double strain[32][SIM_CAP_TRIS(SIM_MAX_NODES)]; /* per snapshot */
+} Ctx;
+
+static void add_file(RenderSummary *s, const char *path)
+{
+    if (s->n_files < (int)(sizeof s->files / sizeof s->files[0]))
+        snprintf(s->files[s->n_files++], RENDER_PATH_MAX, "%s", path);
+}
+
+static int path_join(char *out, const char *dir, const char *name, Status *st)
+{
+    int n = snprintf(out, RENDER_PATH_MAX, "%s/%s", dir, name);
+    if (n < 0 || n >= RENDER_PATH_MAX)
+        return st_fail(st, ST_INVALID, "render: output path %s/%s is too long", dir, name);
+    return 0;
+}
+
+/* Writes the gait picture and the numbered frames of one recorded stage.
+ * The world still holds the stage's body (triangles, edges). */
+static int draw_stage(Ctx *c, const SimWorld *w, const Rec *r, int stage, SimScene scene,
+                      const SimRunResult *rr, RenderStageInfo *info, Status *st)
+{
+    const char *name = stage == 0 ? "larva" : "adult";
+    const char *env = scene == SIM_SCENE_LAND ? "land" : "water";
+    RenderOptions o = c->opt;
+    o.land = scene == SIM_SCENE_LAND;
+    o.ground_y = 0.0;
+    for (int t = 0; t < w->n_tris; t++)
+        c->tri[3 * t] = w->ta[t], c->tri[3 * t + 1] = w->tb[t], c->tri[3 * t + 2] = w->tc[t];
+    for (int e = 0; e < w->n_edges; e++)
+        c->edge[2 * e] = w->ea[e], c->edge[2 * e + 1] = w->eb[e];
+    int held = r->count < r->cap ? r->count : r->cap;
+    int ns = c->job->n_snaps;
+    if (held < 1)
+        return 0;
+    /* the last cycle: ns snapshots SUB recorded frames apart, ending at the
+       last frame */
+    RenderBody snaps[32];
+    double times[32];
+    for (int i = 0; i < ns; i++) {
+        int back = (ns - 1 - i) * SUB;
+        int k = rec_slot(r, held - 1 - (back < held ? back : held - 1));
+        tri_values(w, r->a + (size_t)k * r->n, c->strain[i]);
+        snaps[i] = (RenderBody){r->n, r->x + (size_t)k * r->n, r->y + (size_t)k * r->n,
+                                w->n_tris, c->tri, c->strain[i], w->n_edges, c->edge, NULL};
+        times[i] = r->t[k];
+    }
+    char title[64], png[RENDER_PATH_MAX], svg[RENDER_PATH_MAX], file[64];
+    snprintf(title, sizeof title, "%s (%s)", name, env);
+    /* direction of motion: land distance is along the ground only */
+    double dir_x = rr->dx, dir_y = o.land ? 0.0 : rr->dy;
+    RenderGait g = {ns, snaps, times, dir_x, dir_y, title};
+    snprintf(file, sizeof file, "%s_gait.png", name);
+    int rc = path_join(png, c->job->out_dir, file, st);
+    snprintf(file, sizeof file, "%s_gait.svg", name);
+    if (!rc)
+        rc = path_join(svg, c->job->out_dir, file, st);
+    if (!rc)
+        rc = render_gait(&g, &o, png, c->job->svg ? svg : NULL, st);
+    if (rc)
+        return rc;
+    add_file(c->sum, png);
+    if (c->job->svg)
+        add_file(c->sum, svg);
+
+    /* numbered frames: every stride-th recorded frame, the camera at one
+       scale following the body */
+    if (c->job->max_frames <= 0)
+        return 0;
+    char dir[RENDER_PATH_MAX];
+    rc = path_join(dir, c->job->out_dir, "frames", st);
+    if (rc)
+        return rc;
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST)
+        return st_fail(st, ST_IO, "%s: cannot create folder: %s", dir, strerror(errno));
+    int stride = (held + c->job->max_frames - 1) / c->job->max_frames;
+    int fw = 2 * c->opt.panel_px, fh = (3 * c->opt.panel_px) / 2;
+    RenderBody first = {r->n, r->x + (size_t)rec_slot(r, 0) * r->n,
+                        r->y + (size_t)rec_slot(r, 0) * r->n, w->n_tris, c->tri, NULL,
+                        w->n_edges, c->edge, NULL};
+    RenderView v;
+    v.scale = 0.6 * render_fit_scale(&first, 1, o.cell_radius, fh);
+    v.px = 0.5 * fw, v.py = 0.5 * fh;
+    double *val = c->strain[0];
+    for (int i = 0; i < held; i += stride) {
+        int k = rec_slot(r, i);
+        const double *x = r->x + (size_t)k * r->n, *y = r->y + (size_t)k * r->n;
+        double cx = 0.0, cy = 0.0;
+        for (int j = 0; j < r->n; j++)
+            cx += x[j], cy += y[j];
+        v.cx = r->n ? cx / r->n : 0.0;
+        v.cy = o.land ? 0.35 * fh / v.scale : (r->n ? cy / r->n : 0.0);
+        tri_values(w, r->a + (size_t)k * r->n, val);
+        RenderBody b = {r->n, x, y, w->n_tris, c->tri, val, w->n_edges, c->edge, NULL};
+        char label[96];
+        snprintf(label, sizeof label, "%s (%s)  t = %.2f s", name, env, r->t[k]);
+        snprintf(file, sizeof file, "frames/%s_%04d.png", name, info->frames);
+        rc = path_join(png, c->job->out_dir, file, st);
+        if (!rc)
+            rc = render_body_frame(&b, &o, &v, fw, fh, dir_x, dir_y, label, png, st);
+        if (rc)
+            return rc;
+        info->frames++;
+    }
+    return 0;
+}
+
+/* Encodes DIR/frames/NAME_%04d.png into DIR/NAME.mp4 when ffmpeg exists.
+ * A failing ffmpeg is a warning, not an error: the frames are there. */
+static void encode_video(Ctx *c, const char *name, double fps)
+{
+    if (!c->job->video || system("command -v ffmpeg >/dev/null 2>&1") != 0)
+        return;
+    char cmd[3 * RENDER_PATH_MAX], out[RENDER_PATH_MAX];
+    int n = snprintf(out, sizeof out, "%s/%s.mp4", c->job->out_dir, name);
+    if (n < 0 || n >= (int)sizeof out || strchr(c->job->out_dir, '\''))
+        return;
+    snprintf(cmd, sizeof cmd,
+             "ffmpeg -loglevel error -y -framerate %.3f -i '%s/frames/%s_%%04d.png' "
+             "-pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '%s'",
+             fps, c->job->out_dir, name, out);
+    if (system(cmd) == 0)
+        add_file(c->sum, out);
+    else
+        fprintf(stderr, "metamorph: render: ffmpeg failed for %s (frames kept)\n", out);
+}
+
+/* Builds the body of the embryo's current state (as eval does), runs it
+ * in scene with recording, draws it. */
+static int run_stage(Ctx *c, EvalSetup *s, Net *net, SimScene scene, int stage, BodyCopy *copy,
+                     Status *st)
+{
+    RenderStageInfo *info = &c->sum->stage[stage];
+    int n = dev_cells(s->embryo, net, s->cells, s->dev->max_cells);
+    info->cells = n;
+    if (dev_nonfinite(s->embryo)) {
+        info->why = "non-finite embryo";
+        return 0;
+    }
+    for (int i = 0; i < n; i++) {
+        s->bx[i] = s->cells[i].x;
+        s->by[i] = s->cells[i].y;
+        s->bu_period[i] = body_unit(s->cells[i].period, -1.0, 1.0);
+        s->bu_phase[i] = body_unit(s->cells[i].phase, -1.0, 1.0);
+    }
+    BodyEmbryo be = {n, s->bx, s->by, s->bu_period, s->bu_phase};
+    if (body_build(s->body, s->sim, &be, s->dev->link_factor, s->body_work, s->mesh, st))
+        return st->code ? st->code : ST_INVALID;
+    int rc = body_fill_world(s->mesh, s->sim, s->world, st);
+    if (rc)
+        return rc;
+    if (!s->mesh->valid) {
+        info->why = body_reason_name(s->mesh->reason);
+        return 0;
+    }
+    copy_mesh(s->mesh, s->cells, copy);
+    SimParams sp = *s->sim;
+    double T = motion_period(s->world, &sp);
+    info->period = T;
+    double every = T / (c->job->n_snaps * SUB);
+    Rec r = {0};
+    r.n = s->world->n_nodes;
+    double total = sp.warmup + sp.eval_time;
+    double est = total / every * 1.5 + 4.0;
+    r.cap = est > MAX_RECORD ? MAX_RECORD : (int)est;
+    r.t = malloc((size_t)r.cap * sizeof *r.t);
+    r.x = malloc((size_t)r.cap * r.n * sizeof *r.x);
+    r.y = malloc((size_t)r.cap * r.n * sizeof *r.y);
+    r.a = malloc((size_t)r.cap * r.n * sizeof *r.a);
+    if (!r.t || !r.x || !r.y || !r.a) {
+        rec_free(&r);
+        return st_fail(st, ST_NOMEM, "render: out of memory for %d frames", r.cap);
+    }
+    /* The run the evaluator makes (no recorder), for the distance; then
+       the same body again with the recorder for the pictures. Recording
+       splits the stepping into chunks, which sim does not guarantee to be
+       bit-identical (measured: ~1e-12 relative), so the distance shown is
+       the unrecorded one and the recorded one is reported beside it. */
+    SimRunResult rr, rr_rec;
+    rc = sim_run_locomotion(s->world, scene, s->sim, NULL, &rr, st);
+    if (!rc)
+        rc = body_fill_world(s->mesh, s->sim, s->world, st);
+    SimRecorder rec = {rec_frame, &r, every};
+    if (!rc)
+        rc = sim_run_locomotion(s->world, scene, s->sim, &rec, &rr_rec, st);
+    if (!rc) {
+        info->valid = !(rr.flags & SIM_FLAG_INVALID_BODY);
+        info->distance = rr.distance;
+        info->rec_distance = rr_rec.distance;
+        info->dx = rr.dx, info->dy = rr.dy;
+        info->flags = rr.flags;
+        if (!info->valid)
+            info->why = "invalid body";
+        else
+            rc = draw_stage(c, s->world, &r, stage, scene, &rr, info, st);
+    }
+    double fps = every > 0.0 && r.count > 0 ? 1.0 / every : 25.0;
+    int held = r.count < r.cap ? r.count : r.cap;
+    int stride = c->job->max_frames > 0 ? (held + c->job->max_frames - 1) / c->job->max_frames : 1;
+    rec_free(&r);
+    if (!rc && info->frames > 0)
+        encode_video(c, stage == 0 ? "larva" : "adult", fps / (stride > 0 ? stride : 1));
+    return rc;
+}
+
+/* Copies the embryo's live cells into frame storage x, y, b and points
+ * out at it. */
+static void grab_cells(const DevEmbryo *e, double *x, double *y, int32_t *b, RenderCells *out)
+{
+    int n = dev_n_cells(e);
+    memcpy(x, dev_x(e), (size_t)n * sizeof *x);
+    memcpy(y, dev_y(e), (size_t)n * sizeof *y);
+    memcpy(b, dev_birth(e), (size_t)n * sizeof *b);
+    *out = (RenderCells){n, x, y, b};
+}
+
+int render_job_check(const RenderJob *j, const AppConfig *app, Status *st)
+{
+    int total_steps = app->dev.larva_steps + app->dev.adult_steps;
+    if (j->n_snaps < 1 || j->n_snaps > 32)
+        return st_fail(st, ST_USAGE, "--snaps %d: expected 1..32", j->n_snaps);
+    if (j->max_frames < 0 || j->max_frames > 100000)
+        return st_fail(st, ST_USAGE, "--frames %d: expected 0..100000", j->max_frames);
+    if (j->panel_px < 16 || j->panel_px > 2000)
+        return st_fail(st, ST_USAGE, "--panel %d: expected 16..2000 px", j->panel_px);
+    if (j->n_times < 0 || j->n_times > RENDER_MAX_TIMES)
+        return st_fail(st, ST_USAGE, "--times: expected 1..%d steps", RENDER_MAX_TIMES);
+    for (int i = 0; i < j->n_times; i++) {
+        if (j->times[i] < 0 || j->times[i] > total_steps || (i && j->times[i] <= j->times[i - 1]))
+            return st_fail(st, ST_USAGE,
+                           "--times: step %d: expected increasing steps in 0..%d "
+                           "(dev.larva_steps + dev.adult_steps)",
+                           j->times[i], total_steps);
+    }
+    return 0;
+}
+
+static int write_summary(const Ctx *c, const Genome *g, const char *scen, Status *st)
+{
+    char path[RENDER_PATH_MAX];
+    int rc = path_join(path, c->job->out_dir, "render.txt", st);
+    if (rc)
+        return rc;
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return st_fail(st, ST_IO, "%s: cannot write: %s", path, strerror(errno));
+    fprintf(f, "genome %lld\nscenario %s\ncells_created %d\n", (long long)g->id, scen,
+            c->sum->cells_created);
+    for (int k = 0; k < 2; k++) {
+        const RenderStageInfo *i = &c->sum->stage[k];
+        fprintf(f, "%s cells %d body %s distance %.17g dx %.17g dy %.17g flags 0x%x period %.17g "
+                   "frames %d recorded_distance %.17g\n",
+                k ? "adult" : "larva", i->cells, i->valid ? "ok" : (i->why ? i->why : "none"),
+                i->distance, i->dx, i->dy, i->flags, i->period, i->frames, i->rec_distance);
+    }
+    if (fclose(f) != 0)
+        return st_fail(st, ST_IO, "%s: cannot write: %s", path, strerror(errno));
+    add_file(c->sum, path);
+    return 0;
+}
+
+int render_life(const AppConfig *app, const Genome *g, const RenderJob *job, RenderSummary *sum,
+                Status *st)
+{
+    memset(sum, 0, sizeof *sum);
+    const DevParams *dp = &app->dev;
+    int L = dp->larva_steps, A = dp->adult_steps;
+    int rc = render_job_check(job, app, st);
+    if (rc)
+        return rc;
+    if (g->n_inputs != DEV_N_INPUTS || g->n_outputs != DEV_N_OUTPUTS)
+        return st_fail(st, ST_INVALID, "render: genome %lld has %d inputs and %d outputs, expected %d and %d",
+                       (long long)g->id, (int)g->n_inputs, (int)g->n_outputs, DEV_N_INPUTS,
+                       DEV_N_OUTPUTS);
+    int scen = app->eval.scenario;
+    int specialist = scen == EVAL_WATER || scen == EVAL_LAND;
+    SimScene scene1 = (scen == EVAL_WATER2LAND || scen == EVAL_WATER) ? SIM_SCENE_WATER : SIM_SCENE_LAND;
+    SimScene scene2 = scen == EVAL_WATER2LAND ? SIM_SCENE_LAND : SIM_SCENE_WATER;
+    if (specialist)
+        scene2 = scene1;
+
+    RenderJob j = *job;
+    if (j.n_times == 0) { /* four larval and four metamorphosis panels */
+        j.n_times = 8;
+        for (int i = 0; i < 4; i++) {
+            j.times[i] = L * (i + 1) / 4;
+            j.times[4 + i] = L + A * (i + 1) / 4;
+        }
+        if (specialist) {
+            j.n_times = 4;
+            for (int i = 0; i < 4; i++)
+                j.times[i] = (L + A) * (i + 1) / 4;
+        }
+    }
+    Ctx *c = calloc(1, sizeof *c);
+    EvalSetup *s = eval_setup_create(&app->dev, &app->sim, &app->body, &app->eval, app->run.seed, st);
+    size_t cap = (size_t)dp->max_cells;
+    double *fx = malloc((size_t)j.n_times * cap * sizeof *fx);
+    double *fy = malloc((size_t)j.n_times * cap * sizeof *fy);
+    int32_t *fb = malloc((size_t)j.n_times * cap * sizeof *fb);
+    BodyCopy *copies = calloc(2, sizeof *copies);
+    RenderDevFrame frames[RENDER_MAX_TIMES];
+    Net net;
+    memset(&net, 0, sizeof net);
+    if (!s) {
+        rc = st && st->code ? st->code : ST_INVALID;
+        goto done;
+    }
+    if (!c || !fx || !fy || !fb || !copies) {
+        rc = st_fail(st, ST_NOMEM, "render: out of memory");
+        goto done;
+    }
+    c->app = app, c->job = &j, c->sum = sum;
+    render_options_default(&c->opt);
+    c->opt.panel_px = j.panel_px;
+    c->opt.cell_radius = dp->radius;
+    c->opt.larva_steps = L;
+    c->opt.strain_full = app->sim.amplitude > 0.0 ? app->sim.amplitude : 0.2;
+    Status nst;
+    st_clear(&nst);
+    rc = net_build(&net, g, dp->sigmoid_slope, dp->max_cells, &nst);
+    if (rc) {
+        rc = st_fail(st, rc == ST_NOMEM ? ST_NOMEM : ST_INVALID, "render: genome %lld: %s",
+                     (long long)g->id, nst.msg);
+        goto done;
+    }
+    dev_reset(s->embryo);
+    /* development in segments ending on the strip's steps; the stage
+       bodies at larva_steps and at the end, exactly as eval_genome */
+    int fi = 0, n_stages = specialist ? 1 : 2;
+    int stage_at[2] = {L, L + A};
+    if (specialist && s->eval->specialist_stage == EVAL_STAGE_ADULT)
+        stage_at[0] = L + A;
+    for (int k = 0; k < n_stages; k++) {
+        for (;;) {
+            while (fi < j.n_times && j.times[fi] == dev_step(s->embryo)) {
+                RenderDevFrame *f = &frames[fi];
+                f->step = j.times[fi];
+                grab_cells(s->embryo, fx + fi * cap, fy + fi * cap, fb + fi * cap, &f->cells);
+                fi++;
+            }
+            int now = dev_step(s->embryo);
+            if (now >= stage_at[k])
+                break;
+            int next = fi < j.n_times && j.times[fi] < stage_at[k] ? j.times[fi] : stage_at[k];
+            if (dev_run(s->embryo, &net, next - now, st)) {
+                rc = st->code ? st->code : ST_INVALID;
+                goto done;
+            }
+        }
+        dev_save(s->embryo, s->saved);
+        rc = run_stage(c, s, &net, k == 0 ? scene1 : scene2, k, &copies[k], st);
+        if (rc)
+            goto done;
+        dev_restore(s->embryo, s->saved); /* as eval: the state of the stage's end */
+    }
+    sum->cells_created = dev_cells_created(s->embryo);
+
+    RenderBody bodies[2];
+    for (int k = 0; k < 2; k++)
+        bodies[k] = body_of_copy(&copies[k]);
+    RenderDevStrip strip = {fi, frames, copies[0].n ? &bodies[0] : NULL,
+                            n_stages > 1 && copies[1].n ? &bodies[1] : NULL};
+    if (n_stages == 1) { /* a specialist's one body goes under the last panel */
+        strip.adult_body = strip.larva_body;
+        strip.larva_body = NULL;
+    }
+    char png[RENDER_PATH_MAX], svg[RENDER_PATH_MAX];
+    rc = path_join(png, j.out_dir, "development.png", st);
+    if (!rc)
+        rc = path_join(svg, j.out_dir, "development.svg", st);
+    if (!rc && fi > 0)
+        rc = render_dev_strip(&strip, &c->opt, png, j.svg ? svg : NULL, st);
+    if (!rc && fi > 0) {
+        add_file(sum, png);
+        if (j.svg)
+            add_file(sum, svg);
+    }
+    if (!rc)
+        rc = write_summary(c, g, eval_scenario_name(scen), st);
+done:
+    net_free(&net);
+    eval_setup_destroy(s);
+    free(fx), free(fy), free(fb), free(copies), free(c);
+    return rc;
+}

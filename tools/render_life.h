@@ -1,0 +1,87 @@
+/* render_life.h - one genome's life, drawn: develops it exactly as
+ * worker/evaluate does (same EvalSetup work space, same steps), records
+ * cells at chosen development steps and the soft bodies over their
+ * locomotion runs, and writes into a folder:
+ *
+ *   development.png/.svg   the development strip (paper Figs. 4/5)
+ *   larva_gait.png/.svg    one motion cycle of the larva (Figs. 2/3, left)
+ *   adult_gait.png/.svg    one motion cycle of the adult (right)
+ *   frames/larva_NNNN.png, frames/adult_NNNN.png   numbered video frames
+ *   larva.mp4, adult.mp4   when `ffmpeg` is on PATH (frames kept as well)
+ *   render.txt             what was drawn: genome, scenario, cells, d1, d2
+ *
+ * The distances are those of sim_run_locomotion on the same bodies, so
+ * they equal eval_genome's d1/d2 bit for bit (tests/test_render.c checks
+ * it). The pictures come from a second, recorded run of the same body:
+ * recording steps in chunks, which sim does not promise to be
+ * bit-identical, so that run's distance is reported beside it. A stage without a valid body (too few cells, ...) gets no gait
+ * picture and no frames; render.txt says why.
+ *
+ * Motion cycle: the median oscillation period T of the body's nodes
+ * (clamped to [sim] period_min..period_max as the simulator does);
+ * snapshots are n_snaps moments spaced T / n_snaps over the last cycle of
+ * the run. Colours of the soft body: a triangle's value is the mean
+ * actuated rest-length change of its three springs, (2/3)(a1 + a2 + a3)
+ * with a_i = SimWorld.act of its nodes (> 0 expanded: red; < 0
+ * contracted: blue; 0 at rest: white), fully saturated at sim.amplitude. */
+#ifndef MM_RENDER_LIFE_H
+#define MM_RENDER_LIFE_H
+
+#include <stdint.h>
+
+#include "common/genome.h"
+#include "common/status.h"
+#include "tools/app.h"
+
+#define RENDER_MAX_TIMES 32
+#define RENDER_PATH_MAX 4096
+
+typedef struct RenderJob {
+    char out_dir[RENDER_PATH_MAX]; /* must exist */
+    int n_times;                   /* development strip steps; 0: the default 8 */
+    int times[RENDER_MAX_TIMES];   /* increasing, 0..larva_steps + adult_steps */
+    int n_snaps;                   /* gait snapshots per cycle (default 6) */
+    int max_frames;                /* numbered frames per stage (default 300; 0: none) */
+    int panel_px;                  /* panel side (default 200) */
+    int svg;                       /* 1: also SVG (default 1) */
+    int video;                     /* 1: run ffmpeg when installed (default 1) */
+} RenderJob;
+
+/* Fills the defaults above (out_dir empty). */
+void render_job_default(RenderJob *j);
+
+typedef struct RenderStageInfo {
+    int cells;       /* live cells at the end of the stage */
+    int valid;       /* a soft body was built and run */
+    const char *why; /* body_reason_name when not valid */
+    double distance; /* sim distance (0 when invalid or flagged), of the run
+                        without recorder: the evaluator's d1 / d2 */
+    double rec_distance; /* the same run with the recorder (the pictures' run);
+                            equal up to round-off (chunked stepping) */
+    double dx, dy;   /* centre-of-mass displacement after warm-up */
+    unsigned flags;  /* SIM_FLAG_* of the run */
+    double period;   /* s, the motion cycle used for the snapshots */
+    int frames;      /* numbered frames written */
+} RenderStageInfo;
+
+typedef struct RenderSummary {
+    RenderStageInfo stage[2]; /* larva, adult */
+    int cells_created;
+    int n_files;
+    char files[16][RENDER_PATH_MAX]; /* pictures written, for printing */
+} RenderSummary;
+
+/* Checks the job against app (steps within dev.larva_steps +
+ * dev.adult_steps, increasing; counts in range). 0 or ST_USAGE. */
+int render_job_check(const RenderJob *j, const AppConfig *app, Status *st);
+
+/* Develops g under app's [dev] [body] [sim] [eval] sections (scenario:
+ * app->eval.scenario; specialists are drawn as one stage) and writes the
+ * pictures of job into job->out_dir. Returns 0, or ST_INVALID (genome
+ * without 6 inputs / 7 outputs, bad job), ST_IO (a picture cannot be
+ * written), ST_NOMEM, or an evaluation error, with one line in st. A
+ * genome whose network cannot be built (cycle) is ST_INVALID. */
+int render_life(const AppConfig *app, const Genome *g, const RenderJob *job, RenderSummary *sum,
+                Status *st);
+
+#endif
