@@ -229,9 +229,9 @@ int bench_eval(int argc, char **argv)
                       : !strcmp(a, "--search")    ? &n_search
                                                   : NULL;
         if (target) {
-            if (i + 1 >= argc || parse_int(argv[i + 1], target == &mutations ? 0 : 1, 100000000,
-                                           target)) {
-                fprintf(stderr, "metamorph bench eval: %s expects a positive integer\n", a);
+            int lo = (target == &mutations || target == &n_search) ? 0 : 1;
+            if (i + 1 >= argc || parse_int(argv[i + 1], lo, 100000000, target)) {
+                fprintf(stderr, "metamorph bench eval: %s expects an integer >= %d\n", a, lo);
                 return 2;
             }
             i++;
