@@ -148,8 +148,14 @@ static void build_certificate(DevEmbryo *e, int n, int n_dropped)
     e->tracked = 0;
     e->n_quads = 0;
     e->n_hull = 0;
-    if (n < 3 || e->n_tri == 0 || n_dropped > 0)
+    if (n_dropped > 0)
         return;
+    if (n <= 2) {
+        e->tracked = 1; /* 0 or 1 edge: stays so while two centres differ */
+        return;
+    }
+    if (e->n_tri == 0)
+        return; /* collinear: triangulated every step */
     for (int i = 0; i <= n; i++)
         e->estart[i] = 0;
     for (int i = 0; i < e->n_edges; i++)
@@ -219,6 +225,8 @@ static int hull_corner_ok(const double *x, const double *y, int a, int b, int c)
 static int mesh_valid(const DevEmbryo *e)
 {
     const double *x = e->w->px, *y = e->w->py;
+    if (e->w->n_nodes == 2 && x[0] == x[1] && y[0] == y[1])
+        return 0; /* CGAL would drop the duplicate */
     for (int t = 0; t < e->n_tri; t++)
         if (!orient_ok(x, y, e->tri[3 * t], e->tri[3 * t + 1], e->tri[3 * t + 2]))
             return 0;
