@@ -56,7 +56,7 @@ typedef struct NeatParams {
     double interspecies_rate;    /* P(the second parent from another species) */
     double multipoint_rate;      /* P(multipoint rather than averaging crossover) */
     double disabled_inherit;     /* P(a gene disabled in either parent stays disabled) */
-    int elite_min_size;          /* a species' champion is copied unchanged when it has >= this many members */
+    int elite_min_size;          /* a species' champion is copied unchanged when it gets >= this many offspring */
     double clone_distance;       /* a child closer than this to a parent or sibling is mutated again */
     /* mutation */
     int mutation_scheme;         /* NeatMutationScheme */

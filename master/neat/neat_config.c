@@ -43,8 +43,9 @@ const CfgKey neat_cfg_keys[] = {
      "P(a matching gene disabled in either parent stays disabled). paper: not stated; NEAT "
      "2002: 0.75"},
     {"elite_min_size", CFG_INT, "genomes", "1", 1, 1e6, NULL, F(elite_min_size), 0,
-     "a species' champion is copied unchanged when the species has at least this many members. "
-     "paper: not stated; MultiNEAT copies every champion (1); NEAT 2002: 6"},
+     "a species' champion is copied unchanged when the species gets at least this many "
+     "offspring. paper: not stated; MultiNEAT copies every champion (1); NEAT 2002's code: 6 "
+     "(more than 5 expected offspring)"},
     {"clone_distance", CFG_DOUBLE, "", "1e-5", 0, 1e3, NULL, F(clone_distance), 0,
      "a child within this compatibility distance of a parent or sibling is mutated again (no "
      "exact clones). paper: not stated; MultiNEAT 1e-5"},

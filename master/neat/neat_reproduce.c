@@ -196,7 +196,7 @@ int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next, int3
             goto out;
         for (int j = pos; j < pos + s[k].quota; j++)
             hint[j] = pop->species[k].id;
-        if (n >= p->elite_min_size) {
+        if (s[k].quota >= p->elite_min_size) {
             if (genome_copy(&next[pos], &pop->genomes[mem[0]]) < 0)
                 goto out;
             next[pos++].id = pop->next_genome_id++;
