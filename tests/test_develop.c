@@ -559,6 +559,32 @@ static void test_develop_resume_at_600_equals_not_stopping(void **state)
     dev_destroy(NULL);
 }
 
+static void test_develop_refuses_a_grn_of_the_wrong_shape(void **state)
+{
+    (void)state;
+    Genome g, small;
+    empty_grn(&g);
+    genome_init(&small);
+    assert_int_equal(genome_make_io(&small, 3, 2, 1, ACT_SIGNED_SIGMOID), 0);
+    Fixture f;
+    fixture_open(&f, &g, 16);
+    Net wrong;
+    Status st;
+    assert_int_equal(net_build(&wrong, &small, 1.0, 16, NULL), 0);
+    assert_int_equal(dev_run(f.e, &wrong, 30, &st), -1);
+    assert_int_equal(st.code, ST_INVALID);
+    DevCell c[4];
+    assert_int_equal(dev_cells(f.e, &wrong, c, 4), 0);
+    net_free(&wrong);
+    assert_int_equal(net_build(&wrong, &g, 1.0, 8, NULL), 0); /* batch below max_cells */
+    assert_int_equal(dev_run(f.e, &wrong, 30, &st), -1);
+    assert_int_equal(dev_step(f.e), 0); /* nothing ran */
+    net_free(&wrong);
+    fixture_close(&f);
+    genome_free(&g);
+    genome_free(&small);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -573,6 +599,7 @@ int main(void)
         cmocka_unit_test(test_develop_lazy_triangulation_is_bit_identical_and_deterministic),
         cmocka_unit_test(test_develop_cap_holds_for_random_genomes),
         cmocka_unit_test(test_develop_resume_at_600_equals_not_stopping),
+        cmocka_unit_test(test_develop_refuses_a_grn_of_the_wrong_shape),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -810,6 +810,13 @@ void dev_set_timing(DevEmbryo *e, int on) { e->timing = on; }
 
 int dev_run(DevEmbryo *e, Net *net, int n_steps, Status *st)
 {
+    if (net->n_inputs != DEV_N_INPUTS || net->n_outputs != DEV_N_OUTPUTS || net->cap < e->cap) {
+        st_fail(st, ST_INVALID,
+                "dev_run: the GRN has %d inputs, %d outputs, batch capacity %d; development needs "
+                "%d, %d and >= %d (dev.max_cells)",
+                net->n_inputs, net->n_outputs, net->cap, DEV_N_INPUTS, DEV_N_OUTPUTS, e->cap);
+        return -1;
+    }
     double t_start = e->timing ? now_s() : 0.0;
     DevTimes before = e->times;
     int rc = 0;
@@ -969,7 +976,7 @@ int dev_links(const DevEmbryo *e, const int32_t **a, const int32_t **b)
 int dev_cells(DevEmbryo *e, Net *net, DevCell *out, int cap)
 {
     int n = e->w->n_nodes;
-    if (n == 0)
+    if (n == 0 || net->n_inputs != DEV_N_INPUTS || net->n_outputs != DEV_N_OUTPUTS || net->cap < n)
         return 0;
     double ax = e->ax, ay = e->ay; /* grn_eval may move the anchor: keep state unchanged */
     build_adjacency(e);

@@ -113,7 +113,9 @@ void dev_reset(DevEmbryo *e);
 /* Runs n_steps steps with net (built with DEV_N_INPUTS inputs and
  * DEV_N_OUTPUTS outputs, batch capacity >= max_cells). A GRN update
  * happens before the physics of every step s with s % update_every == 0.
- * Returns 0, or -1 with st set if the triangulation fails. */
+ * Returns 0, or -1 with st set (ST_INVALID) when net has other input or
+ * output counts or a smaller batch capacity, or when the triangulation
+ * fails. */
 int dev_run(DevEmbryo *e, Net *net, int n_steps, Status *st);
 /* Observer called after every update (NULL: none). */
 void dev_set_observer(DevEmbryo *e, DevUpdateFn fn, void *user);
@@ -135,7 +137,9 @@ int dev_cells_detached(const DevEmbryo *e); /* removed by the one-piece rule so 
 int dev_nonfinite(const DevEmbryo *e);     /* 1 once a position went non-finite */
 /* Writes the live cells (up to cap) into out, evaluating net once on the
  * current state for period/phase (the state is not changed). Returns the
- * number written. */
+ * number written (0 for a net of the wrong shape, as dev_run refuses).
+ * period/phase are in (-1, 1) for sigmoid outputs, unbounded if a genome
+ * made an output linear: clamp them. */
 int dev_cells(DevEmbryo *e, Net *net, DevCell *out, int cap);
 /* Positions of live cells (arrays of dev_n_cells entries; valid until the
  * next dev_run / dev_restore). */
