@@ -113,6 +113,21 @@ void eval_times_reset(EvalSetup *s)
     memset(s->times, 0, sizeof *s->times);
 }
 
+int eval_build_body(const EvalSetup *s, Net *net, Status *st)
+{
+    int n = dev_cells(s->embryo, net, s->cells, s->dev->max_cells);
+    for (int i = 0; i < n; i++) {
+        s->bx[i] = s->cells[i].x;
+        s->by[i] = s->cells[i].y;
+        s->bu_period[i] = body_unit(s->cells[i].period, -1.0, 1.0);
+        s->bu_phase[i] = body_unit(s->cells[i].phase, -1.0, 1.0);
+    }
+    BodyEmbryo be = {n, s->bx, s->by, s->bu_period, s->bu_phase};
+    if (body_build(s->body, s->sim, &be, s->dev->link_factor, s->body_work, s->mesh, st))
+        return st && st->code ? st->code : ST_INVALID;
+    return body_fill_world(s->mesh, s->sim, s->world, st);
+}
+
 /* Builds the body of the embryo's current state and runs one scene.
  * Writes the distance, the node count, and ORs flags (invalid_flag for an
  * invalid body). Returns 0, or a StatusCode for a programming error. */
@@ -127,17 +142,7 @@ static int run_stage(const EvalSetup *s, Net *net, SimScene scene, unsigned inva
         return 0;
     }
     double t0 = cpu_now();
-    int n = dev_cells(s->embryo, net, s->cells, s->dev->max_cells);
-    for (int i = 0; i < n; i++) {
-        s->bx[i] = s->cells[i].x;
-        s->by[i] = s->cells[i].y;
-        s->bu_period[i] = body_unit(s->cells[i].period, -1.0, 1.0);
-        s->bu_phase[i] = body_unit(s->cells[i].phase, -1.0, 1.0);
-    }
-    BodyEmbryo be = {n, s->bx, s->by, s->bu_period, s->bu_phase};
-    if (body_build(s->body, s->sim, &be, s->dev->link_factor, s->body_work, s->mesh, st))
-        return st->code ? st->code : ST_INVALID;
-    int rc = body_fill_world(s->mesh, s->sim, s->world, st);
+    int rc = eval_build_body(s, net, st);
     double t1 = cpu_now();
     s->times->body += t1 - t0;
     if (rc)

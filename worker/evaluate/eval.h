@@ -108,6 +108,14 @@ void eval_setup_destroy(EvalSetup *s);
 /* Zeroes the time split. */
 void eval_times_reset(EvalSetup *s);
 
+/* The soft body of s->embryo's current state (cells read with dev_cells
+ * and net, which must be g's network): fills s->cells (dev_n_cells of
+ * them), s->mesh and s->world (emptied when the mesh is invalid; check
+ * s->mesh->valid). The one path from embryo to body, for the evaluator
+ * and the renderer alike. Returns 0, or a StatusCode for a programming
+ * error (Delaunay failure, a world too small). Does not touch the embryo. */
+int eval_build_body(const EvalSetup *s, Net *net, Status *st);
+
 /* Evaluates g (DEV_N_INPUTS inputs, DEV_N_OUTPUTS outputs) and fills out
  * (genome_id = g->id, generation as given). Returns 0 for every genome,
  * however bad (see Flags above); nonzero only for a programming or
