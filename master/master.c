@@ -21,9 +21,9 @@ const CfgKey farm_cfg_keys[] = {
     {"queue_depth", CFG_INT, "tasks", "2", 1, 64, NULL, F(queue_depth), CFG_NOT_IDENTITY,
      "tasks a worker holds at once: one running, the rest queued ahead so it never waits for "
      "the master. paper: not stated (no farm); 2 = one queued ahead"},
-    {"poll_us", CFG_INT, "us", "200", 1, 1e6, NULL, F(poll_us), CFG_NOT_IDENTITY,
+    {"poll_us", CFG_INT, "us", "50", 1, 1e6, NULL, F(poll_us), CFG_NOT_IDENTITY,
      "sleep between message probes of an idle master or worker (no busy spinning on "
-     "oversubscribed nodes). paper: not stated; 200 us adds < 1 % to 20 ms evaluations"},
+     "oversubscribed nodes). paper: not stated; 50 us: bench farm at 32 workers loses ~4 % to latency at 200 us, ~1-2 % at 50 us, for ~20k cheap probes/s on the master"},
 };
 #undef F
 const int farm_cfg_n_keys = (int)(sizeof farm_cfg_keys / sizeof farm_cfg_keys[0]);

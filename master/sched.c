@@ -161,11 +161,17 @@ int sched_run(Sched *s, const SchedOps *ops, int n_tasks, const int64_t *ids, co
 
     int next = 0;
     /* Round-robin fill: the biggest tasks start first, one per worker,
-     * then the queued-ahead ones. */
+     * then the queued-ahead ones. A task is queued behind another only
+     * while more tasks are unsent than there are workers: near the end of
+     * a generation a queued task would wait on a busy worker while
+     * another one idles, so the last tasks go only to idle workers. */
     for (int d = 0; d < s->depth && next < n_tasks; d++)
-        for (int w = 0; w < s->n_workers && next < n_tasks; w++)
+        for (int w = 0; w < s->n_workers && next < n_tasks; w++) {
+            if (d > 0 && n_tasks - next <= s->n_workers)
+                break;
             if ((rc = give(s, ops, w, s->order[next++], &stats, st)))
                 goto out;
+        }
 
     while (stats.accepted < n_tasks) {
         int worker = -1, got = 0;
@@ -202,8 +208,11 @@ int sched_run(Sched *s, const SchedOps *ops, int n_tasks, const int64_t *ids, co
         s->held[worker]--;
         s->in_flight--;
         stats.accepted++;
-        if (next < n_tasks && (rc = give(s, ops, worker, s->order[next++], &stats, st)))
-            goto out;
+        /* Top this worker up to depth (only to 1 near the end, see above). */
+        while (next < n_tasks && s->held[worker] < s->depth &&
+               (s->held[worker] == 0 || n_tasks - next > s->n_workers))
+            if ((rc = give(s, ops, worker, s->order[next++], &stats, st)))
+                goto out;
     }
     rc = 0;
 out:

@@ -9,7 +9,9 @@
  * Policy: tasks go out biggest expected cost first (ties: lower index);
  * every worker holds up to `depth` tasks (depth >= 2: one running, at
  * least one queued ahead), and the moment a result comes back its worker
- * gets the next task. Results are stored by genome id into out[task], so
+ * gets the next task. Near the end (no more unsent tasks than workers) a
+ * task goes only to a worker holding none, so no task waits behind a busy
+ * worker while another one idles. Results are stored by genome id into out[task], so
  * the caller applies them in genome order whatever the arrival order. A
  * result is rejected (logged, counted, never stored) when its generation
  * is not this one (stale), its genome id is unknown, it was already

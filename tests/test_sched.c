@@ -29,6 +29,8 @@ typedef struct Fake {
     int max_held;
     int send_log[MAX_T]; /* task of the k-th send */
     int n_sent;
+    int n_total;
+    int late_queued; /* tasks queued behind a busy worker near the end */
     const int64_t *ids;
     int32_t gen;
     int bogus_left; /* bogus results still to inject */
@@ -41,6 +43,8 @@ static int fake_send(void *ctx, int worker, int task, Status *st)
     Fake *f = ctx;
     if (f->n_sent == f->fail_at_send)
         return st_fail(st, ST_MPI, "fake: send %d fails", f->n_sent);
+    if (f->n_held[worker] > 0 && f->n_total - f->n_sent <= f->n_workers)
+        f->late_queued++;
     f->held[worker][f->n_held[worker]++] = task;
     if (f->n_held[worker] > f->max_held)
         f->max_held = f->n_held[worker];
@@ -94,6 +98,7 @@ static int fake_recv(void *ctx, int *worker, EvalResult *res, int *got, Status *
 static void fake_init(Fake *f, int n_workers, const int64_t *ids, int32_t gen, uint64_t seed)
 {
     memset(f, 0, sizeof *f);
+    f->n_total = MAX_T; /* set to the task count by the tests that check it */
     rng_stream(&f->rng, seed, 0, 0, RNG_PURPOSE_TEST);
     f->n_workers = n_workers;
     f->ids = ids;
@@ -123,6 +128,7 @@ static void test_sched_results_stored_by_id_whatever_the_order(void **state)
         make_tasks(n, ids, cost, (uint64_t)trial);
         Fake f;
         fake_init(&f, nw, ids, 5, (uint64_t)trial);
+        f.n_total = n;
         SchedOps ops = {&f, fake_send, fake_recv};
         Status st;
         st_clear(&st);
@@ -138,6 +144,7 @@ static void test_sched_results_stored_by_id_whatever_the_order(void **state)
         assert_int_equal(stats.sent, n);
         assert_int_equal(stats.accepted, n);
         assert_int_equal(sched_in_flight(s), 0);
+        assert_int_equal(f.late_queued, 0); /* the tail goes to idle workers only */
         for (int w = 0; w < nw; w++)
             assert_int_equal(f.n_held[w], 0);
         sched_destroy(s);
