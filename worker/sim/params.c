@@ -2,10 +2,10 @@
  * locomotion and development physics, with unit, default and reason.
  *
  * Unit system: length L = one cell diameter, mass M = one cell, time s.
- * The defaults were chosen so that a 256-mass body steps at ~6 ms
- * (w_max ~ 4.5 sqrt(k/m) = 140 rad/s at k = 1000: h_crit ~ 13 ms for
- * semi-implicit Euler, x dt_safety 0.5), which keeps a 10 s scene near
- * 1700 steps, i.e. a few ms of CPU (README "physics"). */
+ * The defaults were chosen so that a 256-mass body steps at 7-8 ms
+ * (w_max ~ 3.5 sqrt(k/m) = 110-120 rad/s at k = 1000 with the area term:
+ * h_crit ~ 15 ms for semi-implicit Euler, x dt_safety 0.5), which keeps a
+ * 11 s scene near 1400-1500 steps, ~10-15 ms of CPU (README "physics"). */
 #include "sim_internal.h"
 
 #include <stddef.h>
@@ -16,7 +16,8 @@ const CfgKey sim_cfg_keys[] = {
      "mass of every point mass. paper: uniform, value not stated; 1 defines the mass unit"},
     {"k_spring", CFG_DOUBLE, "M/s^2", "1000", 1e-3, 1e9, NULL, F(k_spring), 0,
      "Hooke constant shared by all springs. paper: one shared k, value not stated; 1000 puts "
-     "w_max near 140 rad/s, so the stable step (~13 ms) allows ~6 ms steps at safety 0.5"},
+     "w_max near 110-120 rad/s (256 masses), so the stable step (~15 ms) gives 7-8 ms steps at "
+     "safety 0.5"},
     {"c_spring", CFG_DOUBLE, "M/s", "5", 0, 1e9, NULL, F(c_spring), 0,
      "damping along each spring. paper: Hooke's law with damping, value not stated; 5 keeps "
      "random bodies driven near resonance below strain 1 (at 2, 2 of 16 random 6x6 walkers "

@@ -174,6 +174,8 @@ typedef struct SimWorld {
     int n_onode;
     int32_t *o_order;      /* outline nodes sorted by x at the last rebuild (sweep) */
     double *o_x;           /* their x, same order */
+    int32_t *o_order_y;    /* outline nodes sorted by y */
+    double *o_y;           /* their y, same order */
     double *ref_x, *ref_y; /* positions when the candidate list was built */
     double *fn;            /* ground normal force per node (friction) */
     int pairs_valid;

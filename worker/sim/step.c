@@ -93,30 +93,36 @@ static void set_act(SimWorld *w, double amp)
  * contact can appear only after the pair distance shrank by the skin,
  * which needs some node to move more than skin/2: the list is rebuilt
  * before that (needs_rebuild), so no contact is missed. */
-static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
+/* Sorts ord[0..n) by key (insertion sort from the previous order: nearly
+ * sorted between rebuilds, so ~linear; ties keep their order). */
+static void sort_by(int32_t *ord, double *key, const double *coord, int n)
 {
-    double reach = p->collide_radius + p->collide_skin;
-    /* sweep in x: outline nodes kept sorted by x (insertion sort from the last
-       order, nearly sorted, so ~linear); each edge scans only the nodes inside
-       its x range. Ties keep their previous order, so the result is a pure
-       function of the trajectory. */
-    int no = w->n_onode;
-    int32_t *ord = w->o_order;
-    double *ox = w->o_x;
-    for (int k = 0; k < no; k++)
-        ox[k] = px[ord[k]];
-    for (int k = 1; k < no; k++) {
+    for (int k = 0; k < n; k++)
+        key[k] = coord[ord[k]];
+    for (int k = 1; k < n; k++) {
         int32_t id = ord[k];
-        double x = ox[k];
+        double x = key[k];
         int j = k - 1;
-        while (j >= 0 && ox[j] > x) {
-            ox[j + 1] = ox[j];
+        while (j >= 0 && key[j] > x) {
+            key[j + 1] = key[j];
             ord[j + 1] = ord[j];
             j--;
         }
-        ox[j + 1] = x;
+        key[j + 1] = x;
         ord[j + 1] = id;
     }
+}
+
+static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
+{
+    double reach = p->collide_radius + p->collide_skin;
+    /* sweep: outline nodes sorted by x and by y; an edge scans the nodes inside
+       its range along the axis it runs along (a strip across a vertical edge would
+       hold the whole vertical side, a strip along it only the few places where the
+       outline crosses that band). The result is a pure function of the trajectory. */
+    int no = w->n_onode;
+    sort_by(w->o_order, w->o_x, px, no);
+    sort_by(w->o_order_y, w->o_y, py, no);
     int np = 0;
     for (int e = 0; e < w->n_edges; e++) {
         int a = w->ea[e], b = w->eb[e];
@@ -126,18 +132,22 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
         double y0 = (ay < by ? ay : by) - reach, y1 = (ay > by ? ay : by) + reach;
         double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
         double inv_ee = ee > 0.0 ? 1.0 / ee : 0.0;
-        int lo = 0, hi = no; /* first k with ox[k] >= x0 */
+        int along_y = fabs(ey) > fabs(ex);
+        const double *key = along_y ? w->o_y : w->o_x;
+        const int32_t *ord = along_y ? w->o_order_y : w->o_order;
+        double k0 = along_y ? y0 : x0, k1 = along_y ? y1 : x1;
+        int lo = 0, hi = no; /* first k with key[k] >= k0 */
         while (lo < hi) {
             int mid = (lo + hi) / 2;
-            if (ox[mid] < x0)
+            if (key[mid] < k0)
                 lo = mid + 1;
             else
                 hi = mid;
         }
-        for (int k = lo; k < no && ox[k] <= x1; k++) {
+        for (int k = lo; k < no && key[k] <= k1; k++) {
             int i = ord[k];
-            double x = ox[k], y = py[i];
-            if (i == a || i == b || y < y0 || y > y1)
+            double x = px[i], y = py[i];
+            if (i == a || i == b || x < x0 || x > x1 || y < y0 || y > y1)
                 continue;
             double s = ((x - ax) * ex + (y - ay) * ey) * inv_ee;
             s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
@@ -156,15 +166,30 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
     w->n_rebuilds++;
 }
 
+/* Distances are translation invariant, so what must stay below skin/2 is
+ * each outline node's displacement minus a common vector c (here the mean
+ * displacement): the distance of node i to edge (a, b) then changes by at
+ * most |d_i - c| + max(|d_a - c|, |d_b - c|) < skin. A body that walks or
+ * jumps as a whole does not force rebuilds. */
 static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py)
 {
     if (!w->pairs_valid)
         return 1;
     double lim = 0.25 * p->collide_skin * p->collide_skin; /* (skin/2)^2 */
+    double cx = 0.0, cy = 0.0;
+    for (int o = 0; o < w->n_onode; o++) {
+        int i = w->onode[o];
+        cx += px[i] - w->ref_x[i];
+        cy += py[i] - w->ref_y[i];
+    }
+    if (w->n_onode > 0) {
+        cx /= w->n_onode;
+        cy /= w->n_onode;
+    }
     double worst = 0.0;
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
-        double dx = px[i] - w->ref_x[i], dy = py[i] - w->ref_y[i];
+        double dx = px[i] - w->ref_x[i] - cx, dy = py[i] - w->ref_y[i] - cy;
         double d2 = dx * dx + dy * dy;
         worst = d2 > worst ? d2 : worst;
     }

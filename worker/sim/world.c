@@ -64,6 +64,8 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
     ALLOC(w->onode, n);
     ALLOC(w->o_order, n);
     ALLOC(w->o_x, n);
+    ALLOC(w->o_order_y, n);
+    ALLOC(w->o_y, n);
 #undef ALLOC
     if (!ok) {
         sim_world_destroy(w);
@@ -82,7 +84,7 @@ void sim_world_destroy(SimWorld *w)
                     w->osc_s, w->osc_c,  w->rot_c,    w->rot_s,     w->sa,        w->sb,
                     w->rest,  w->ta,     w->tb,       w->tc,        w->area0,     w->ea,
                     w->eb,    w->scratch, w->pair_node, w->pair_edge, w->ref_x,   w->ref_y,
-                    w->fn,    w->onode,  w->o_order, w->o_x};
+                    w->fn,    w->onode,  w->o_order, w->o_x, w->o_order_y, w->o_y};
     for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++)
         free(ptrs[i]);
     free(w);
@@ -216,6 +218,7 @@ int sim_world_set_edges(SimWorld *w, const int32_t *a, const int32_t *b, int n, 
     for (int i = 0; i < w->n_nodes; i++) {
         if (w->fn[i] != 0.0) {
             w->o_order[w->n_onode] = i;
+            w->o_order_y[w->n_onode] = i;
             w->onode[w->n_onode++] = i;
         }
         w->fn[i] = 0.0;
