@@ -72,17 +72,26 @@ checkpoint_reproduces_scores() {
         echo "    metamorph evolve is not built: no checkpoint to render"
         return 1
     fi
-    "$bin" evolve "$top/configs/tiny.ini" --out "$tmp/run" --quiet >"$tmp/evolve.log" 2>&1 ||
-        { tail -5 "$tmp/evolve.log"; return 1; }
-    "$bin" render "$tmp/run/checkpoint.h5" --out "$tmp/run/render" --frames 2 --no-video \
-        >"$tmp/stdout" 2>"$tmp/stderr" || { cat "$tmp/stderr"; return 1; }
-    [ -s "$tmp/run/render/development.png" ] || { echo "    no development.png"; return 1; }
-    local line
-    line=$(grep '^checkpoint /champion:' "$tmp/stdout") || { echo "    no score line"; cat "$tmp/stdout"; return 1; }
-    # "checkpoint /champion: d1 A, d2 B; render: d1 A, d2 B" (printed %.17g:
-    # the render's unrecorded runs are the evaluator's, bit for bit)
-    awk '{ if ($4 != $9 || $6 != $11) exit 1 }' <<<"${line//[,;]/}" ||
-        { echo "    $line"; return 1; }
+    # the second run's scenario is a command-line override, not in its file
+    local run sets
+    for run in default land2water; do
+        sets=()
+        [ $run = land2water ] && sets=(--set eval.scenario=land2water)
+        "$bin" evolve "$top/configs/tiny.ini" --out "$tmp/$run" --quiet "${sets[@]}" \
+            >"$tmp/evolve.log" 2>&1 || { tail -5 "$tmp/evolve.log"; return 1; }
+        "$bin" render "$tmp/$run/checkpoint.h5" --out "$tmp/$run/render" --frames 2 --no-video \
+            >"$tmp/stdout" 2>"$tmp/stderr" || { cat "$tmp/stderr"; return 1; }
+        [ -s "$tmp/$run/render/development.png" ] || { echo "    no development.png"; return 1; }
+        ! grep -q "warning" "$tmp/stderr" || { echo "    $run:"; grep warning "$tmp/stderr"; return 1; }
+        local line
+        line=$(grep '^checkpoint /champion:' "$tmp/stdout") || { echo "    no score line"; cat "$tmp/stdout"; return 1; }
+        # "checkpoint /champion: d1 A, d2 B; render: d1 A, d2 B" (printed %.17g:
+        # the render's unrecorded runs are the evaluator's, bit for bit)
+        awk '{ if ($4 != $9 || $6 != $11) exit 1 }' <<<"${line//[,;]/}" ||
+            { echo "    $run: $line"; return 1; }
+        grep -q "^scenario ${run/default/water2land}$" "$tmp/$run/render/render.txt" ||
+            { echo "    $run: wrong scenario drawn"; return 1; }
+    done
 }
 
 it_check test_render_cli_is_linked not_placeholder

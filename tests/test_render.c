@@ -359,7 +359,8 @@ static void write_ckpt(const char *path, const Genome *g, int corrupt)
     put_tables(&champ, "", &g[1], 1, corrupt);
     put_tables(&pop, "", g, 2, 0);
     put_tables(&hist, "champion/", &g[2], 1, 0);
-    CkptMeta m = {NULL, 0, "00", "[run]\nseed = 3\n", "", "test", 7, "land2water"};
+    /* config_text lacks the run's --set overrides; config_resolved has them */
+    CkptMeta m = {NULL, 0, "00", "[run]\nseed = 3\n", "[run]\nseed = 4\n", "test", 7, "land2water"};
     CkptGroup groups[3] = {{"champion", &champ}, {"population", &pop}, {"history", &hist}};
     Status st;
     st_clear(&st);
@@ -386,7 +387,7 @@ static void test_render_load_checkpoint_finds_best_and_ids(void **state)
     assert_same_genome(&in.genome, &g[1]);
     assert_string_equal(in.where, "/champion");
     assert_string_equal(in.scenario, "land2water");
-    assert_string_equal(in.config_text, "[run]\nseed = 3\n");
+    assert_string_equal(in.config_text, "[run]\nseed = 4\n"); /* the resolved config */
     assert_int_equal(in.generation, 7);
     assert_true(in.have_scores && in.d1 == 1.0 && in.d2 == 2.0);
     render_input_free(&in);

@@ -256,7 +256,11 @@ int render_load_checkpoint(const char *path, const char *which, RenderInput *in,
         }
     }
     if (!rc) {
-        in->config_text = strdup(meta.config_text ? meta.config_text : "");
+        /* the resolved config (file + every --set of the run) is what the
+           run used; config_text alone misses command-line overrides */
+        const char *cfg = meta.config_resolved && meta.config_resolved[0] ? meta.config_resolved
+                                                                          : meta.config_text;
+        in->config_text = strdup(cfg ? cfg : "");
         snprintf(in->scenario, sizeof in->scenario, "%s", meta.scenario ? meta.scenario : "");
         in->generation = meta.generation;
         if (!in->config_text)

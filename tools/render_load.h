@@ -25,7 +25,9 @@
 
 typedef struct RenderInput {
     Genome genome;
-    char *config_text;  /* owned; the checkpoint's config text, NULL for a genome file */
+    char *config_text;  /* owned; the checkpoint's resolved config (config_resolved: the
+                           file plus the run's --set overrides), or its config_text when
+                           that is empty; NULL for a genome file */
     char scenario[32];  /* "water2land" / "land2water"; "" when unknown */
     int have_scores;    /* 1 when d1, d2, fitness came from the file */
     double d1, d2, fitness;
