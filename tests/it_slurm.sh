@@ -104,8 +104,9 @@ reference() { # SCENARIO SEED GENERATIONS -> ref/SCENARIO/seed-N/checkpoint.h5
 
 run_test test_slurm_reference_runs
 # Calibrate the length so that a run is still going when its signal
-# arrives: about 5 s between the first checkpoint and the end, from the
-# mean generation time in timings.csv (else the whole run's time).
+# arrives: about 4 s between the first checkpoint and the end (at most 80
+# generations), from the mean generation time in timings.csv (else the
+# whole run's time). The signal takes well under 1 s to arrive.
 gens=${MM_IT_SLURM_GENERATIONS:-6}
 t0=$(date +%s.%N)
 reference water2land 1 "$gens"
@@ -115,7 +116,7 @@ per=$(awk -F, 'NR > 1 {s += $2; n++} END {if (n) printf "%.6f", s / n}' \
     "$tmp/ref/water2land/seed-1/timings.csv" 2>/dev/null)
 [ -n "$per" ] || per=$(echo "($t1 - $t0) / $gens" | bc -l)
 if [ -z "${MM_IT_SLURM_GENERATIONS:-}" ]; then
-    want=$(echo "g = 5 / $per + 2; if (g > 200) g = 200; scale = 0; g / 1" | bc -l)
+    want=$(echo "g = 4 / $per + 2; if (g > 80) g = 80; scale = 0; g / 1" | bc -l)
     if [ "$want" -gt "$gens" ]; then
         gens=$want
         reference water2land 1 "$gens"
@@ -333,8 +334,9 @@ run_test test_slurm_time_limit_signal_requeues
 # The real thing: Slurm itself sends --signal=B:USR1@55 to a job with a
 # 1-minute limit (slurmctld checks limits every ~30 s, so it arrives 5-35 s
 # after the start) while the stand-in needs 40 s of work (80 x 0.5 s); the
-# requeued attempt gets a 5-minute limit so that it can finish. Always the
-# stand-in: the real evolve would need a 40-s reference run for this.
+# requeued attempt gets a 5-minute limit so that it can finish. Launched
+# with mpirun, the fallback (the campaign above uses srun --mpi=pmix).
+# Always the stand-in: the real evolve would need a 40-s reference run.
 camp_tl=$tmp/campaign-tl
 ref_tl=$tmp/ref-tl
 msg=
@@ -342,7 +344,7 @@ MM_STANDIN_SLEEP=0 "$here/slurm-standin.sh" evolve "$config" --out "$ref_tl" --s
     --generations 80 >/dev/null 2>&1 || msg+=" stand-in reference failed;"
 out=$(MM_STANDIN_SLEEP=0.5 bash "$root/slurm/submit" --campaign "$camp_tl" \
     --scenarios water2land --config water2land="$config" --seeds 7 --tasks-per-run 1 \
-    --time 1 --signal-margin 55 --generations 80 --launcher srun \
+    --time 1 --signal-margin 55 --generations 80 --launcher mpirun \
     --setup "$root/tools/mpi-env.sh" --bin "$here/slurm-standin.sh" --no-summary 2>&1)
 arr3=$(echo "$out" | sed -n 's/^array \([0-9]*\):.*/\1/p')
 if [ -z "$arr3" ]; then
@@ -353,6 +355,7 @@ else
     wait_campaign "$arr3" "" 0 || msg+=" did not finish;"
     nudge_extra=
     e=$camp_tl/water2land/seed-7/events.log
+    grep -q 'restart=0 start: fresh, mpirun x 1' "$e" 2>/dev/null || msg+=" not launched with mpirun;"
     grep -q 'restart=0 signal USR1: forwarding' "$e" 2>/dev/null || msg+=" no USR1 from the time limit in attempt 0;"
     grep -q 'restart=0 checkpointed (exit 99): requeue' "$e" 2>/dev/null || msg+=" attempt 0 did not checkpoint and requeue;"
     grep -qE 'restart=[1-9][0-9]* start: resume' "$e" 2>/dev/null || msg+=" no resumed attempt;"
