@@ -280,6 +280,38 @@ static void test_evaluate_hostile_genomes_flagged_or_refused(void **state)
     assert_true(strstr(st.msg, "max_cells") != NULL);
 }
 
+/* The invariants of a valid mesh built from a real embryo: springs within
+ * the link length and at their rest length, S0 > 0 and equal to the
+ * current area, outline area (shoelace) = sum of S0, and as many outline
+ * edges into each node as out of it. Tolerance 1e-9 relative: sums of
+ * up to ~500 products of O(10) coordinates. */
+static void check_real_mesh(const EvalSetup *s)
+{
+    const BodyMesh *m = s->mesh;
+    if (!m->valid)
+        return;
+    double area = 0.0, shoelace = 0.0;
+    for (int k = 0; k < m->n_springs; k++) {
+        double d = hypot(m->px[m->sb[k]] - m->px[m->sa[k]], m->py[m->sb[k]] - m->py[m->sa[k]]);
+        assert_true(d == m->rest[k] && d <= s->dev->link_factor);
+    }
+    for (int t = 0; t < m->n_tris; t++) {
+        assert_true(m->s0[t] > 0.0);
+        area += m->s0[t];
+    }
+    static int deg[BODY_MAX_NODES];
+    memset(deg, 0, sizeof deg);
+    for (int o = 0; o < m->n_outline; o++) {
+        shoelace += 0.5 * (m->px[m->oa[o]] * m->py[m->ob[o]] - m->px[m->ob[o]] * m->py[m->oa[o]]);
+        deg[m->oa[o]]++;
+        deg[m->ob[o]]--;
+    }
+    assert_true(fabs(shoelace - area) <= 1e-9 * (1.0 + area));
+    for (int i = 0; i < m->n_nodes; i++)
+        assert_int_equal(deg[i], 0);
+    assert_int_equal(s->world->n_nodes, m->n_nodes);
+}
+
 /* A subset of the 10,000-genome robustness run (bench eval --robust):
  * random genomes with many mutations, every output finite, every call
  * returning 0. Fewer genomes under the sanitizers (same checks). */
@@ -292,7 +324,7 @@ static void test_evaluate_random_genomes_finite(void **state)
     Status nst;
     assert_int_equal(neat_params_default(&np, &nst), 0);
     EvalSetup *s = setup_of(&f);
-    int n = sanitized() ? 6 : 40;
+    int n = sanitized() ? 8 : 80;
     Genome g;
     genome_init(&g);
     int valid_bodies = 0;
@@ -309,6 +341,20 @@ static void test_evaluate_random_genomes_finite(void **state)
         assert_true(r.d1 >= 0.0 && r.d2 >= 0.0 && r.fitness >= 0.0);
         assert_true(r.cells_adult >= 0 && r.cells_adult <= f.dev.max_cells);
         valid_bodies += !(r.flags & (EVAL_FLAG_INVALID_LARVA | EVAL_FLAG_INVALID_ADULT));
+        /* the adult's body, rebuilt from the final embryo, as the evaluator built it */
+        Net net;
+        memset(&net, 0, sizeof net);
+        if (net_build(&net, &g, f.dev.sigmoid_slope, f.dev.max_cells, &st) == 0) {
+            assert_int_equal(eval_build_body(s, &net, &st), 0);
+            if (!(r.flags & EVAL_FLAG_INVALID_ADULT)) {
+                assert_true(s->mesh->valid);
+                assert_int_equal(s->mesh->n_nodes, r.masses_adult);
+            } else if (!(r.flags & EVAL_FLAG_NONFINITE)) {
+                assert_false(s->mesh->valid);
+            }
+            check_real_mesh(s);
+        }
+        net_free(&net);
     }
     print_message("random genomes: %d of %d with two valid bodies\n", valid_bodies, n);
     genome_free(&g);
