@@ -156,7 +156,7 @@ int bench_physics(int argc, char **argv)
         fprintf(out, ",share_integrate_rest,rebuilds_per_step\n");
     }
     printf("soft-body step cost, semi-implicit Euler, min / median of %d repeats (us per step)\n", rep);
-    printf("%-6s %6s %7s %9s %9s %9s %12s   term shares (drop-one)\n", "scene", "masses", "springs", "triangles",
+    printf("%-6s %6s %7s %9s %9s %9s %12s   term shares (each term alone on a frozen state)\n", "scene", "masses", "springs", "triangles",
            "us_min", "us_med", "Mmass-st/s");
     static const int sides[] = {4, 8, 12, 16};
     for (int sc = 0; sc < 2; sc++) {

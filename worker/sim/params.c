@@ -64,8 +64,9 @@ const CfgKey sim_cfg_keys[] = {
      "contact distance node-edge. paper: not stated; 0.25 L is below the 0.6 L a node's "
      "neighbours come at full contraction, so rest contacts never fire"},
     {"collide_skin", CFG_DOUBLE, "L", "0.25", 0.01, 10, NULL, F(collide_skin), 0,
-     "candidate list margin; the list is rebuilt when a node has moved skin/2 (provably misses "
-     "no contact). paper: not stated; 0.25 rebuilds every ~20-50 steps"},
+     "candidate list margin; the list is rebuilt when a node has moved skin/2 relative to the "
+     "body (provably misses no contact). paper: not stated; random bodies wobble at up to 20 L/s, "
+     "so it rebuilds every 2-4 steps; 0.5 or 1 measured no cheaper"},
     {"integrator_water", CFG_ENUM, "", "symplectic_euler", 0, 0,
      "symplectic_euler|rk4|backward_euler", F(integrator_water), 0,
      "integrator in water. paper: not stated; semi-implicit Euler is the default (see README "
@@ -76,7 +77,9 @@ const CfgKey sim_cfg_keys[] = {
      "nothing)"},
     {"dt_safety", CFG_DOUBLE, "", "0.5", 0.01, 1, NULL, F(dt_safety), 0,
      "step = dt_safety x critical step of the body. paper: step not stated; 0.5 leaves room for "
-     "contact, drag and collision stiffness not in the estimate"},
+     "drag and contact not in the estimate and gives 7-8 ms steps: rank correlation of distance "
+     "with a converged reference 0.97 (water) / 0.89 (land) over 24 random bodies; 0.25 buys "
+     "0.99 / 0.90 at twice the cost (README work-precision)"},
     {"dt_fixed", CFG_DOUBLE, "s", "0", 0, 10, NULL, F(dt_fixed), 0,
      "force this step (0 = choose per body); a step above the body's limit is refused. paper: "
      "not stated"},
@@ -90,8 +93,8 @@ const CfgKey sim_cfg_keys[] = {
      "amplitude ramps 0 -> A over this; distance counted after it. paper: 'a short warm-up', "
      "length not stated; 1 s lets a land body settle on the ground"},
     {"eval_time", CFG_DOUBLE, "s", "10", 0, 1e5, NULL, F(eval_time), 0,
-     "evaluation after the warm-up. paper: not stated; 10 s is >= 5 cycles of the slowest period "
-     "and stays before land chaos swamps single-body accuracy (NUMERICS-NOTES)"},
+     "evaluation after the warm-up. paper: not stated; 10 s is >= 5 cycles of the slowest period; "
+     "two such scenes of a 256-mass body cost ~25-30 ms CPU at the default step (README physics)"},
     {"disc_k", CFG_DOUBLE, "M/s^2", "50", 0, 1e9, NULL, F(disc_k), 0,
      "development: spring constant between neighbouring discs. paper: not stated; soft (relaxes "
      "in ~0.2 s) and stable at disc_dt"},
