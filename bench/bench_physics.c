@@ -13,7 +13,6 @@
 
 #include "bench/bench_util.h"
 #include "common/rng.h"
-#include "tools/app.h"
 #include "worker/sim/sim.h"
 
 typedef struct Timing {
@@ -119,15 +118,11 @@ int bench_physics(int argc, char **argv)
         }
     }
     rep = rep < 1 ? 1 : (rep > 64 ? 64 : rep);
-    AppConfig app;
+    SimParams p;
+    int prc = bench_sim_params(&p);
+    if (prc)
+        return prc;
     Status st;
-    if (app_config_load(&app, NULL, &st)) {
-        fprintf(stderr, "metamorph: %s\n", st.msg);
-        app_config_release(&app);
-        return app_exit_code(st.code);
-    }
-    SimParams p = app.sim;
-    app_config_release(&app);
     SimWorld *w = sim_world_create(SIM_MAX_NODES, &st);
     if (!w) {
         fprintf(stderr, "metamorph: %s\n", st.msg);

@@ -25,7 +25,6 @@
 
 #include "bench/bench_util.h"
 #include "common/rng.h"
-#include "tools/app.h"
 #include "worker/sim/sim.h"
 
 #define WP_MAX_BODIES 64
@@ -287,15 +286,11 @@ int bench_workprecision(int argc, char **argv)
         fprintf(stderr, "metamorph: --bodies must be 3..%d and --side 3..16\n", WP_MAX_BODIES);
         return 2;
     }
-    AppConfig app;
+    SimParams p;
+    int prc = bench_sim_params(&p);
+    if (prc)
+        return prc;
     Status st;
-    if (app_config_load(&app, NULL, &st)) {
-        fprintf(stderr, "metamorph: %s\n", st.msg);
-        app_config_release(&app);
-        return app_exit_code(st.code);
-    }
-    SimParams p = app.sim;
-    app_config_release(&app);
     char tmp_csv[64] = "";
     if (png && !csv) {
         snprintf(tmp_csv, sizeof tmp_csv, "/tmp/metamorph-wp-%ld.csv", (long)time(NULL));
