@@ -174,14 +174,14 @@ ntask=$(($(echo $scenarios | wc -w) * $(echo $seeds | wc -w)))
 
 # Waits until neither the array nor the summary job is pending or running;
 # sends each run one USR1 (if SIGNAL=1) once its first checkpoint exists;
-# lets requeued tasks start at once instead of after ~120 s.
+# lets requeued tasks start after 5 s instead of after ~120 s.
 # Extra fields for that update (the time-limit test gives the resumed
 # attempt a longer limit): nudge_extra.
 nudge_extra=
 wait_campaign() { # ARRAY SUMMARY SIGNAL -> 0, or 1 on timeout
-    local arr=$1 sum=$2 sig=$3 deadline i d st reason jobs=$1${2:+,$2}
+    local arr=$1 sum=$2 sig=$3 deadline i d st reason
     deadline=$((SECONDS + ${MM_IT_SLURM_TIMEOUT:-420}))
-    declare -A sent=()
+    declare -A sent=() seen=()
     while [ $SECONDS -lt $deadline ]; do
         if [ "$sig" = 1 ]; then
             # Signal a run once, while its first attempt is RUNNING and
@@ -203,11 +203,22 @@ wait_campaign() { # ARRAY SUMMARY SIGNAL -> 0, or 1 on timeout
         fi
         while read -r id st reason; do
             [ -n "$id" ] || continue
+            # Not at once: slurmd refuses to launch a job it killed
+            # moments ago ("Job N already killed, do not launch batch
+            # job") and the task would fail; 5 s is enough.
             if [ "$st" = PENDING ] && [ "$reason" = "(BeginTime)" ]; then
-                timeout 10 scontrol update jobid="$id" StartTime=now $nudge_extra >/dev/null 2>&1
+                [ -n "${seen[$id]:-}" ] || seen[$id]=$SECONDS
+                if [ $((SECONDS - seen[$id])) -ge 5 ]; then
+                    timeout 10 scontrol update jobid="$id" StartTime=now $nudge_extra >/dev/null 2>&1
+                    unset "seen[$id]"
+                fi
             fi
         done < <(timeout 10 squeue -h -o '%i %T %R' 2>/dev/null)
-        if [ -z "$(timeout 10 squeue -h -j "$jobs" -o '%i' 2>/dev/null)" ]; then
+        # finished = every record in a final state (squeue can miss a
+        # task for a moment while it is being requeued)
+        if [ -n "$(timeout 10 scontrol -o show job "$arr" 2>/dev/null)" ] &&
+            ! { timeout 10 scontrol -o show job "$arr"; [ -z "$sum" ] || timeout 10 scontrol -o show job "$sum"; } 2>/dev/null |
+            grep -oE 'JobState=[A-Z_]+' | grep -qvE '=(COMPLETED|FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY|BOOT_FAIL|DEADLINE)$'; then
             return 0
         fi
         sleep 0.5
@@ -219,7 +230,11 @@ wait_campaign() { # ARRAY SUMMARY SIGNAL -> 0, or 1 on timeout
 
 # ---- the campaign ----------------------------------------------------------
 run_test test_slurm_campaign_runs_finish
-out=$(submit --no-figures 2>&1)
+# The summary makes the figures when tools/figures.py exists (not from the
+# stand-in's text "checkpoints").
+figs=--no-figures
+[ "$prog" = "$bin" ] && [ -f "$root/tools/figures.py" ] && figs=
+out=$(submit $figs 2>&1)
 echo "$out"
 arr=$(echo "$out" | sed -n 's/^array \([0-9]*\):.*/\1/p')
 sum=$(echo "$out" | sed -n 's/^summary \([0-9]*\):.*/\1/p')
@@ -298,6 +313,9 @@ st=$(job_field "$sum" JobState)
 [ "$st" = COMPLETED ] || msg+=" summary state '$st';"
 [ "$(grep -c ' complete ' "$camp/summary.txt" 2>/dev/null)" = "$ntask" ] ||
     msg+=" summary.txt does not list $ntask complete runs;"
+if [ -z "$figs" ] && [ ! -s "$camp/figures/fig6_fitness.png" ]; then
+    msg+=" no figures/fig6_fitness.png from tools/figures.py ($(tail -n 2 "$camp"/logs/summary-*.out | tr '\n' ' '));"
+fi
 sstart=$(date -d "$(job_field "$sum" StartTime)" +%s 2>/dev/null || echo 0)
 for i in $(seq 0 $((ntask - 1))); do
     tend=$(date -d "$(job_field "${arr}_$i" EndTime)" +%s 2>/dev/null || echo 9999999999)
