@@ -103,6 +103,13 @@ static Box body_box(const RenderBody *bd)
     return b;
 }
 
+/* Centres view v on box b (the origin for an empty box). */
+static void box_centre(const Box *b, RenderView *v)
+{
+    v->cx = b->any ? 0.5 * (b->x0 + b->x1) : 0.0;
+    v->cy = b->any ? 0.5 * (b->y0 + b->y1) : 0.0;
+}
+
 /* The side of the square a box needs, with radius r of margin. */
 static double box_extent(const Box *b, double r)
 {
@@ -417,8 +424,7 @@ RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int 
         b = cells_box(&s->frames[i].cells);
     else if (row == 1)
         b = body_box(dev_body_under(s, o, i));
-    v.cx = b.any ? 0.5 * (b.x0 + b.x1) : 0.0;
-    v.cy = b.any ? 0.5 * (b.y0 + b.y1) : 0.0;
+    box_centre(&b, &v);
     return v;
 }
 
@@ -494,8 +500,7 @@ RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i)
     Box b = {0};
     if (i >= 0 && i < g->n_snaps)
         b = body_box(&g->snaps[i]);
-    v.cx = b.any ? 0.5 * (b.x0 + b.x1) : 0.0;
-    v.cy = b.any ? 0.5 * (b.y0 + b.y1) : 0.0;
+    box_centre(&b, &v);
     if (o->land) /* ground at 90 % of the panel height, the same in every panel */
         v.cy = o->ground_y + 0.4 * o->panel_px / v.scale;
     return v;
