@@ -57,7 +57,7 @@ typedef struct NeatParams {
     double multipoint_rate;      /* P(multipoint rather than averaging crossover) */
     double disabled_inherit;     /* P(a gene disabled in either parent stays disabled) */
     int elite_min_size;          /* a species' champion is copied unchanged when it gets >= this many offspring */
-    double clone_distance;       /* a child closer than this to a parent or sibling is mutated again */
+    double clone_distance;       /* a child closer than this to a parent (or identical to a sibling) is mutated again */
     /* mutation */
     int mutation_scheme;         /* NeatMutationScheme */
     double p_mutate_weights;

@@ -47,8 +47,8 @@ const CfgKey neat_cfg_keys[] = {
      "offspring. paper: not stated; MultiNEAT copies every champion (1); NEAT 2002's code: 6 "
      "(more than 5 expected offspring)"},
     {"clone_distance", CFG_DOUBLE, "", "1e-5", 0, 1e3, NULL, F(clone_distance), 0,
-     "a child within this compatibility distance of a parent or sibling is mutated again (no "
-     "exact clones). paper: not stated; MultiNEAT 1e-5"},
+     "a child within this compatibility distance of a parent, or identical to a sibling, is "
+     "mutated again (no exact clones). paper: not stated; MultiNEAT 1e-5"},
     {"mutation_scheme", CFG_ENUM, "", "roulette", 0, 0, "roulette|independent",
      F(mutation_scheme), 0,
      "roulette: one mutation per mutated child, picked in proportion to the p_* values "

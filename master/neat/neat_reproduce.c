@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/config.h"
 #include "neat_crossover.h"
 #include "neat_genome.h"
 #include "neat_internal.h"
@@ -68,15 +69,31 @@ static void apportion(SpStat *s, int n_sp, int total, const double *expect)
     }
 }
 
-static int is_clone(const Genome *c, const Genome *a, const Genome *b, const Genome *sib, int n_sib,
-                    const NeatParams *p)
+/* Hash of a genome's genes (innovation, ends, flag, weight bits), so
+ * siblings are compared in O(1) each and exactly only on a hash match. */
+static uint64_t genes_hash(const Genome *g)
+{
+    uint64_t h = CFG_FNV_OFFSET;
+    for (int c = 0; c < g->n_conns; c++) {
+        const ConnGene *k = &g->conns[c];
+        h = cfg_fnv1a(&k->innov, sizeof k->innov, h);
+        h = cfg_fnv1a(&k->weight, sizeof k->weight, h);
+        h = cfg_fnv1a(&k->enabled, sizeof k->enabled, h);
+    }
+    return h;
+}
+
+/* No clones: a child within clone_distance of a parent (MultiNEAT), or
+ * identical to an earlier sibling of its species. */
+static int is_clone(const Genome *c, uint64_t hc, const Genome *a, const Genome *b,
+                    const Genome *sib, const uint64_t *sib_hash, int n_sib, const NeatParams *p)
 {
     if (neat_compat(c, a, p) < p->clone_distance)
         return 1;
     if (b && neat_compat(c, b, p) < p->clone_distance)
         return 1;
     for (int i = 0; i < n_sib; i++)
-        if (neat_compat(c, &sib[i], p) < p->clone_distance)
+        if (sib_hash[i] == hc && neat_compat(c, &sib[i], p) == 0.0)
             return 1;
     return 0;
 }
@@ -88,7 +105,8 @@ int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next, int3
     SpStat *s = calloc((size_t)S, sizeof *s);
     int *sp = malloc((size_t)N * sizeof *sp), *sorted = malloc((size_t)N * sizeof *sorted);
     double *expect = malloc((size_t)S * sizeof *expect);
-    if (!s || !sp || !sorted || !expect)
+    uint64_t *hash = malloc((size_t)N * sizeof *hash);
+    if (!s || !sp || !sorted || !expect || !hash)
         goto out;
 
     /* members, champions, best genome of the generation */
@@ -199,6 +217,7 @@ int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next, int3
         if (s[k].quota >= p->elite_min_size) {
             if (genome_copy(&next[pos], &pop->genomes[mem[0]]) < 0)
                 goto out;
+            hash[pos] = genes_hash(&next[pos]);
             next[pos++].id = pop->next_genome_id++;
             made++;
         }
@@ -235,10 +254,14 @@ int neat_reproduce(NeatPop *pop, const double *fit, Rng *rng, Genome *next, int3
             if ((!dad || rng_chance(rng, p->mutate_after_crossover)) &&
                 neat_mutate(c, p, &pop->db, rng) < 0)
                 goto out;
-            for (int t = 0; t < CLONE_RETRIES && is_clone(c, mom, dad, next + first, pos - first, p);
-                 t++)
+            for (int t = 0;; t++) {
+                hash[pos] = genes_hash(c);
+                if (t == CLONE_RETRIES ||
+                    !is_clone(c, hash[pos], mom, dad, next + first, hash + first, pos - first, p))
+                    break;
                 if (neat_mutate(c, p, &pop->db, rng) < 0)
                     goto out;
+            }
             c->id = pop->next_genome_id++;
             pos++;
             made++;
@@ -257,5 +280,6 @@ out:
     free(sp);
     free(sorted);
     free(expect);
+    free(hash);
     return rc;
 }
