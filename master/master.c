@@ -23,7 +23,8 @@ const CfgKey farm_cfg_keys[] = {
      "the master. paper: not stated (no farm); 2 = one queued ahead"},
     {"poll_us", CFG_INT, "us", "50", 1, 1e6, NULL, F(poll_us), CFG_NOT_IDENTITY,
      "sleep between message probes of an idle master or worker (no busy spinning on "
-     "oversubscribed nodes). paper: not stated; 50 us: bench farm at 32 workers loses ~4 % to latency at 200 us, ~1-2 % at 50 us, for ~20k cheap probes/s on the master"},
+     "oversubscribed nodes). paper: not stated; 50 us: bench farm at 32 workers loses ~4 % "
+     "to latency at 200 us, ~1-2 % at 50 us, for ~20k cheap probes/s on the master"},
 };
 #undef F
 const int farm_cfg_n_keys = (int)(sizeof farm_cfg_keys / sizeof farm_cfg_keys[0]);

@@ -20,9 +20,9 @@ cd "$here/.." || exit 1
 # by the serial runs and the unit tests.
 mpi_asan=${ASAN_OPTIONS:-}
 [ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
-# Sanitized builds are ~5x slower: a smaller population, same checks.
+# configs/tiny.ini is small enough for sanitized builds too; extra --set
+# overrides for every run can go here.
 extra=()
-[ -n "${MM_SANITIZED:-}" ] && extra=(--set neat.population=60)
 G=5
 
 evolve1() { timeout -k 5 300 "$bin" evolve "$cfg" "${extra[@]}" --quiet "$@"; }
