@@ -50,6 +50,35 @@ genome_file_pictures() {
     grep -q "^larva cells 56 body ok" "$out/render.txt" || { cat "$out/render.txt"; return 1; }
 }
 
+# ffmpeg is not a dependency: a stand-in on PATH checks how render calls it
+# (frame pattern, output) and that the video is listed; a real ffmpeg,
+# when installed, gets the same arguments.
+video_through_ffmpeg() {
+    mkdir -p "$tmp/bin"
+    cat >"$tmp/bin/ffmpeg" <<'SH'
+#!/bin/sh
+echo "$@" >>"$FFMPEG_LOG"
+for a; do last=$a; done
+: >"$last"
+SH
+    chmod +x "$tmp/bin/ffmpeg"
+    local out=$tmp/video
+    FFMPEG_LOG=$tmp/ffmpeg.log PATH="$tmp/bin:$PATH" "$bin" render --genome-file "$genome" \
+        --out "$out" --panel 60 --frames 2 --no-svg >"$tmp/stdout" 2>"$tmp/stderr" ||
+        { cat "$tmp/stderr"; return 1; }
+    local f
+    for f in larva adult; do
+        grep -qx "$out/$f.mp4" "$tmp/stdout" || { echo "    $f.mp4 not listed"; return 1; }
+        grep -q -- "-i $out/frames/${f}_%04d.png .* $out/$f.mp4\$" "$tmp/ffmpeg.log" ||
+            { echo "    ffmpeg called as:"; cat "$tmp/ffmpeg.log"; return 1; }
+    done
+    # --no-video: ffmpeg is not called
+    : >"$tmp/ffmpeg.log"
+    FFMPEG_LOG=$tmp/ffmpeg.log PATH="$tmp/bin:$PATH" "$bin" render --genome-file "$genome" \
+        --out "$tmp/novideo" --panel 60 --frames 2 --no-svg --no-video >/dev/null 2>&1 || return 1
+    [ ! -s "$tmp/ffmpeg.log" ] || { echo "    ffmpeg called despite --no-video"; return 1; }
+}
+
 refuses() { # name status pattern args...
     local want=$1 pattern=$2
     shift 2
@@ -96,6 +125,7 @@ checkpoint_reproduces_scores() {
 
 it_check test_render_cli_is_linked not_placeholder
 it_check test_render_cli_genome_file_pictures genome_file_pictures
+it_check test_render_cli_video_through_ffmpeg video_through_ffmpeg
 it_check test_render_cli_refuses_no_out refuses_no_out
 it_check test_render_cli_refuses_two_inputs refuses_two_inputs
 it_check test_render_cli_refuses_missing_genome refuses_missing_genome
