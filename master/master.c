@@ -786,7 +786,10 @@ int master_run(const MasterRun *r, MasterOutcome *outcome, Status *st)
     if (rc)
         goto out;
     timings = open_timings(r->out_dir);
-    if (!fresh)
+    if (!fresh && m.gen_done >= r->stop_generation)
+        log_info("%s is at generation %d, the run stops at %d: nothing to do", r->out_dir,
+                 m.gen_done, r->stop_generation);
+    else if (!fresh)
         log_info("resuming %s at generation %d", r->out_dir, m.gen_done);
     double t_start = comm_now();
     int gens_this_run = 0;
