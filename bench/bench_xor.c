@@ -10,8 +10,9 @@
  * (6 inputs, 7 outputs) under a synthetic fitness that rewards size, so
  * genomes grow as they would in a run.
  *
- * Prints one summary line; --csv FILE writes one row per run (or per
- * timed generation). */
+ * Prints one summary line (means and median over the solved runs; a run
+ * stops unsolved at --max-generations, default 1000); --csv FILE writes one
+ * row per run (or per timed generation). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
