@@ -25,6 +25,10 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
 # shellcheck source=../tools/mpi-env.sh
 source "$root/tools/mpi-env.sh"
+# With a sanitizer build: Open MPI's own allocations are reported as leaks
+# at exit (every frame in libmpi/libopen-pal), which would fail every run;
+# metamorph's leaks are the unit tests' business. Later options win.
+export ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0
 [ -d "$build" ] || build=$root/$build
 build=$(cd "$build" 2>/dev/null && pwd) || { echo "it_slurm: no build folder $1" >&2; exit 1; }
 
