@@ -292,10 +292,12 @@ static void draw_scene_bg(cairo_t *cr, const RenderOptions *o, const RenderView 
 
 /* ---- writing PNG + SVG with one draw function -------------------------- */
 typedef void (*DrawFn)(cairo_t *cr, const void *ctx);
-/* What a picture's draw function gets: the thing drawn and the options. */
+/* What a picture's draw function gets: the thing drawn, the options, the
+ * picture size (px; the writers paint it white first). */
 typedef struct DrawCtx {
     const void *item;
     const RenderOptions *o;
+    int w, h;
 } DrawCtx;
 
 static int write_png(DrawFn fn, const void *ctx, int w, int h, const char *path, Status *st)
@@ -308,6 +310,7 @@ static int write_png(DrawFn fn, const void *ctx, int w, int h, const char *path,
         return rc;
     }
     cairo_t *cr = cairo_create(s);
+    fill_rect(cr, 0, 0, w, h, 1.0, 1.0, 1.0);
     fn(cr, ctx);
     cairo_status_t cs = cairo_status(cr);
     cairo_destroy(cr);
@@ -329,6 +332,7 @@ static int write_svg(DrawFn fn, const void *ctx, int w, int h, const char *path,
         return rc;
     }
     cairo_t *cr = cairo_create(s);
+    fill_rect(cr, 0, 0, w, h, 1.0, 1.0, 1.0);
     fn(cr, ctx);
     cairo_status_t cs = cairo_status(cr);
     cairo_destroy(cr);
@@ -433,9 +437,6 @@ static void dev_draw(cairo_t *cr, const void *p)
     const DrawCtx *c = p;
     const RenderDevStrip *s = c->item;
     const RenderOptions *o = c->o;
-    int w, h;
-    render_dev_size(s, o, &w, &h);
-    fill_rect(cr, 0, 0, w, h, 1.0, 1.0, 1.0);
     for (int i = 0; i < s->n_frames; i++) {
         char label[64];
         snprintf(label, sizeof label, "t = %d", s->frames[i].step);
@@ -466,7 +467,7 @@ static void dev_draw(cairo_t *cr, const void *p)
         cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
         cairo_set_line_width(cr, 1.5);
         cairo_move_to(cr, x, 0);
-        cairo_line_to(cr, x, h);
+        cairo_line_to(cr, x, c->h);
         cairo_stroke(cr);
         cairo_set_dash(cr, NULL, 0, 0.0);
     }
@@ -480,7 +481,7 @@ int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char
         return rc;
     int w, h;
     render_dev_size(s, o, &w, &h);
-    DrawCtx c = {s, o};
+    DrawCtx c = {s, o, w, h};
     return write_both(dev_draw, &c, w, h, png_path, svg_path, st);
 }
 
@@ -511,9 +512,6 @@ static void gait_draw(cairo_t *cr, const void *p)
     const DrawCtx *c = p;
     const RenderGait *g = c->item;
     const RenderOptions *o = c->o;
-    int w, h;
-    render_gait_size(g, o, &w, &h);
-    fill_rect(cr, 0, 0, w, h, 1.0, 1.0, 1.0);
     for (int i = 0; i < g->n_snaps; i++) {
         double x0 = i * o->panel_px, y0 = o->label_px;
         RenderView v = render_gait_view(g, o, i);
@@ -550,7 +548,7 @@ int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_pat
         return rc;
     int w, h;
     render_gait_size(g, o, &w, &h);
-    DrawCtx c = {g, o};
+    DrawCtx c = {g, o, w, h};
     return write_both(gait_draw, &c, w, h, png_path, svg_path, st);
 }
 
