@@ -12,6 +12,12 @@
 
 SHELL := /bin/bash
 BUILD ?= build
+# Quiet rules ("  CC file"); `make V=1` prints the full commands.
+ifeq ($(V),1)
+Q :=
+else
+Q := @
+endif
 
 # Debian packages the project needs to build, test and run.
 DEB_PACKAGES := gcc g++ make pkg-config openmpi-bin libopenmpi-dev libcgal-dev \
@@ -84,29 +90,34 @@ $(GITREV_STAMP): FORCE
 
 $(BUILD)/obj/common/version.o: common/version.c $(FLAGS_STAMP) $(GITREV_STAMP)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) -DMM_VERSION='"$(VERSION)"' -DMM_GIT_REV='"$(GIT_REV)"' $(CFLAGS) -c $< -o $@
+	@echo "  CC      $<"
+	$(Q)$(CC) $(CPPFLAGS) -DMM_VERSION='"$(VERSION)"' -DMM_GIT_REV='"$(GIT_REV)"' $(CFLAGS) -c $< -o $@
 
 $(BUILD)/obj/%.o: %.c $(FLAGS_STAMP)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
+	@echo "  CC      $<"
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
 
 $(BUILD)/obj/%.o: %.cpp $(FLAGS_STAMP)
 	@mkdir -p $(dir $@)
-	$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(shell pkg-config --cflags hdf5-serial 2>/dev/null) -MMD -MP -c $< -o $@
+	@echo "  CXX     $<"
+	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(shell pkg-config --cflags hdf5-serial 2>/dev/null) -MMD -MP -c $< -o $@
 
 $(BUILD)/libmetamorph.a: $(LIB_OBJ)
 	@rm -f $@
-	ar rcs $@ $^
+	$(Q)ar rcs $@ $^
 
 # The binary links the objects themselves, not the archive: an archive
 # member is not pulled in for a symbol main.o already defines weakly, so
 # the subcommands' strong definitions would be ignored.
 $(BUILD)/metamorph: $(MAIN_OBJ) $(LIB_OBJ)
-	$(CC) $(CFLAGS) -o $@ $(MAIN_OBJ) $(LIB_OBJ) $(LDLIBS)
+	@echo "  LINK    $@"
+	$(Q)$(CC) $(CFLAGS) -o $@ $(MAIN_OBJ) $(LIB_OBJ) $(LDLIBS)
 
 $(BUILD)/tests/%: tests/%.c $(BUILD)/libmetamorph.a $(FLAGS_STAMP)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -o $@ $< $(BUILD)/libmetamorph.a $(CMOCKA_LIBS) $(LDLIBS)
+	@echo "  LINK    $@"
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) -o $@ $< $(BUILD)/libmetamorph.a $(CMOCKA_LIBS) $(LDLIBS)
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
 
@@ -118,7 +129,7 @@ deps:
 	if [ -n "$$missing" ]; then \
 	  echo "deps: installing$$missing"; \
 	  if [ "$$(id -u)" != 0 ]; then echo "deps: missing packages and not root; run: sudo apt-get install$$missing" >&2; exit 1; fi; \
-	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	else echo "deps: all Debian packages present"; fi
 
 # ---- the two commands -----------------------------------------------------
