@@ -31,8 +31,8 @@ port_free() { # PORT -> 0 if nothing listens on it (TCP)
 }
 
 pick_port() { # a free pair PORT, PORT+1 in 20000..59999
-    local p i
-    for i in $(seq 1 50); do
+    local p
+    for _ in $(seq 1 50); do
         p=$((20000 + (RANDOM * 32768 + RANDOM) % 40000))
         if port_free "$p" && port_free $((p + 1)); then
             echo "$p"
@@ -43,9 +43,14 @@ pick_port() { # a free pair PORT, PORT+1 in 20000..59999
 }
 
 our_stepds() { # DIR -> pids of the slurmstepd processes of the cluster in DIR
-    local pid
+    local pid fd
     for pid in $(pgrep -x slurmstepd 2>/dev/null); do
-        ls -l "/proc/$pid/fd" 2>/dev/null | grep -q " $1/" && echo "$pid"
+        for fd in "/proc/$pid/fd"/*; do
+            if [[ $(readlink "$fd" 2>/dev/null) == "$1/"* ]]; then
+                echo "$pid"
+                break
+            fi
+        done
     done
 }
 
@@ -98,7 +103,7 @@ EOF
 }
 
 cmd_start() {
-    local dir=$1 port i
+    local dir=$1 port state
     [ "$(id -u)" = 0 ] || die "must run as root (slurmd starts jobs as their user)"
     for p in slurmctld slurmd sinfo; do
         command -v "$p" >/dev/null 2>&1 || [ -x "/usr/sbin/$p" ] ||
@@ -127,7 +132,7 @@ cmd_start() {
     "$sbin/slurmd" -f "$SLURM_CONF" -N localhost >>"$dir/log/slurmd.start" 2>&1 ||
         die "slurmd did not start (see $dir/log/slurmd.log)"
     # sinfo shows idle within ~2 s (HPC-NOTES); allow 30 s on a busy machine.
-    for i in $(seq 1 60); do
+    for _ in $(seq 1 60); do
         state=$(sinfo -h -N -o '%T' 2>/dev/null | head -1)
         case "$state" in
         idle*) echo "export SLURM_CONF=$SLURM_CONF"; return 0 ;;
@@ -145,7 +150,7 @@ kill_tree() { # PID: SIGKILL it and every descendant
 }
 
 cmd_stop() {
-    local dir=$1 f pid i left=0 jobs
+    local dir=$1 f pid left=0 jobs
     [ -d "$dir" ] || die "no such folder $dir"
     dir=$(cd "$dir" && pwd)
     # Cancel the cluster's jobs first, so that slurmd's steps end their
@@ -156,7 +161,7 @@ cmd_stop() {
         if [ -n "${jobs// /}" ]; then
             # shellcheck disable=SC2086
             timeout 10 scancel --quiet --full $jobs 2>/dev/null
-            for i in $(seq 1 30); do
+            for _ in $(seq 1 30); do
                 [ -z "$(timeout 5 squeue -h -o '%A' 2>/dev/null)" ] && break
                 sleep 0.5
             done
@@ -167,7 +172,7 @@ cmd_stop() {
         pid=$(cat "$dir/run/$f.pid")
         pid_alive "$pid" || continue
         kill -TERM "$pid" 2>/dev/null
-        for i in $(seq 1 40); do
+        for _ in $(seq 1 40); do
             pid_alive "$pid" || break
             sleep 0.25
         done

@@ -20,7 +20,7 @@ rank=${SLURM_PROCID:-${OMPI_COMM_WORLD_RANK:-0}}
 [ "${1:-}" = evolve ] || { echo "standin: only 'evolve'" >&2; exit 2; }
 config=${2:?config}
 shift 2
-out= resume=0 gens= seed=1
+out='' resume=0 gens='' seed=1
 while [ $# -gt 0 ]; do
     case "$1" in
     --out) out=$2; shift ;;
