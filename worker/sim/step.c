@@ -15,6 +15,7 @@
 #include "sim_internal.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #define SIM_OSC_RESYNC 256 /* steps between exact sin/cos re-syncs (drift ~1e-14) */
@@ -45,8 +46,8 @@ static void osc_tables(SimWorld *w, double h)
 
 static void osc_rotate(SimWorld *w)
 {
-    double *s = w->osc_s, *c = w->osc_c;
-    const double *rc = w->rot_c, *rs = w->rot_s;
+    double *restrict s = w->osc_s, *restrict c = w->osc_c;
+    const double *restrict rc = w->rot_c, *restrict rs = w->rot_s;
     for (int i = 0; i < w->n_nodes; i++) {
         double s1 = s[i] * rc[i] + c[i] * rs[i];
         double c1 = c[i] * rc[i] - s[i] * rs[i];
@@ -58,8 +59,8 @@ static void osc_rotate(SimWorld *w)
 /* osc_rotate fused with set_act(amp): one pass per step instead of two. */
 static void osc_rotate_act(SimWorld *w, double amp)
 {
-    double *s = w->osc_s, *c = w->osc_c, *act = w->act;
-    const double *rc = w->rot_c, *rs = w->rot_s;
+    double *restrict s = w->osc_s, *restrict c = w->osc_c, *restrict act = w->act;
+    const double *restrict rc = w->rot_c, *restrict rs = w->rot_s;
     for (int i = 0; i < w->n_nodes; i++) {
         double s1 = s[i] * rc[i] + c[i] * rs[i];
         double c1 = c[i] * rc[i] - s[i] * rs[i];
@@ -95,10 +96,10 @@ static void set_act(SimWorld *w, double amp)
  * before that (needs_rebuild), so no contact is missed. */
 /* Sorts ord[0..n) by key (insertion sort from the previous order: nearly
  * sorted between rebuilds, so ~linear; ties keep their order). */
-static void sort_by(int32_t *ord, double *key, const double *coord, int n)
+static void sort_by(int32_t *ord, double *key, const double *coord, int st, int n)
 {
     for (int k = 0; k < n; k++)
-        key[k] = coord[ord[k]];
+        key[k] = coord[st * ord[k]];
     for (int k = 1; k < n; k++) {
         int32_t id = ord[k];
         double x = key[k];
@@ -113,7 +114,9 @@ static void sort_by(int32_t *ord, double *key, const double *coord, int n)
     }
 }
 
-static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
+/* Coordinates of node i are px[st * i], py[st * i]: st = 1 for separate
+ * arrays, 2 for the interleaved (x, y) state of run_euler. */
+static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py, int st)
 {
     double reach = p->collide_radius + p->collide_skin;
     /* sweep: outline nodes sorted by x and by y; an edge scans the nodes inside
@@ -121,12 +124,12 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
        hold the whole vertical side, a strip along it only the few places where the
        outline crosses that band). The result is a pure function of the trajectory. */
     int no = w->n_onode;
-    sort_by(w->o_order, w->o_x, px, no);
-    sort_by(w->o_order_y, w->o_y, py, no);
+    sort_by(w->o_order, w->o_x, px, st, no);
+    sort_by(w->o_order_y, w->o_y, py, st, no);
     int np = 0;
     for (int e = 0; e < w->n_edges; e++) {
         int a = w->ea[e], b = w->eb[e];
-        double ax = px[a], ay = py[a], bx = px[b], by = py[b];
+        double ax = px[st * a], ay = py[st * a], bx = px[st * b], by = py[st * b];
         /* ternaries, not fmin/fmax: those are library calls without -ffast-math */
         double x0 = (ax < bx ? ax : bx) - reach, x1 = (ax > bx ? ax : bx) + reach;
         double y0 = (ay < by ? ay : by) - reach, y1 = (ay > by ? ay : by) + reach;
@@ -146,7 +149,7 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
         }
         for (int k = lo; k < no && key[k] <= k1; k++) {
             int i = ord[k];
-            double x = px[i], y = py[i];
+            double x = px[st * i], y = py[st * i];
             if (i == a || i == b || x < x0 || x > x1 || y < y0 || y > y1)
                 continue;
             double s = ((x - ax) * ex + (y - ay) * ey) * inv_ee;
@@ -160,8 +163,10 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
         }
     }
     w->n_pairs = np;
-    memcpy(w->ref_x, px, (size_t)w->n_nodes * sizeof *px);
-    memcpy(w->ref_y, py, (size_t)w->n_nodes * sizeof *py);
+    for (int i = 0; i < w->n_nodes; i++) {
+        w->ref_x[i] = px[st * i];
+        w->ref_y[i] = py[st * i];
+    }
     w->pairs_valid = 1;
     w->n_rebuilds++;
 }
@@ -171,7 +176,8 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
  * displacement): the distance of node i to edge (a, b) then changes by at
  * most |d_i - c| + max(|d_a - c|, |d_b - c|) < skin. A body that walks or
  * jumps as a whole does not force rebuilds. */
-static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py)
+SIM_ALWAYS_INLINE int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py,
+                                    const int st)
 {
     if (!w->pairs_valid)
         return 1;
@@ -179,8 +185,8 @@ static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px
     double cx = 0.0, cy = 0.0;
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
-        cx += px[i] - w->ref_x[i];
-        cy += py[i] - w->ref_y[i];
+        cx += px[st * i] - w->ref_x[i];
+        cy += py[st * i] - w->ref_y[i];
     }
     if (w->n_onode > 0) {
         cx /= w->n_onode;
@@ -189,7 +195,7 @@ static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px
     double worst = 0.0;
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
-        double dx = px[i] - w->ref_x[i] - cx, dy = py[i] - w->ref_y[i] - cy;
+        double dx = px[st * i] - w->ref_x[i] - cx, dy = py[st * i] - w->ref_y[i] - cy;
         double d2 = dx * dx + dy * dy;
         worst = d2 > worst ? d2 : worst;
     }
@@ -198,15 +204,15 @@ static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px
 
 /* Penalty f = k_collide (r - d) n for a node closer than r to an edge;
  * the reaction goes to the edge's ends by the contact parameter. */
-static void collide_forces(SimWorld *w, const SimParams *p, const double *px, const double *py,
-                           double *fx, double *fy)
+SIM_ALWAYS_INLINE void collide_forces(SimWorld *w, const SimParams *p, const double *px, const double *py,
+                                      double *fx, double *fy, const int st)
 {
-    if (needs_rebuild(w, p, px, py))
-        pairs_build(w, p, px, py);
+    if (needs_rebuild(w, p, px, py, st))
+        pairs_build(w, p, px, py, st);
     double r = p->collide_radius, kc = p->k_collide;
     for (int q = 0; q < w->n_pairs; q++) {
-        int i = w->pair_node[q], e = w->pair_edge[q];
-        int a = w->ea[e], b = w->eb[e];
+        int i = st * w->pair_node[q], e = w->pair_edge[q];
+        int a = st * w->ea[e], b = st * w->eb[e];
         double ax = px[a], ay = py[a];
         double ex = px[b] - ax, ey = py[b] - ay, ee = ex * ex + ey * ey;
         double s = ee > 0.0 ? ((px[i] - ax) * ex + (py[i] - ay) * ey) / ee : 0.0;
@@ -332,7 +338,135 @@ SIM_ALWAYS_INLINE void forces(SimWorld *w, const SimParams *p, const unsigned te
     }
 
     if (terms & SIM_TERM_COLLIDE)
-        collide_forces(w, p, px, py, fx, fy);
+        collide_forces(w, p, px, py, fx, fy, 1);
+}
+
+/* ---- the interleaved force kernel (semi-implicit Euler) ---------------- */
+
+/* run_euler keeps the state interleaved, P = (x0, y0, x1, y1, ...), and
+ * likewise V and F, so that one two-lane operation does the x and the y
+ * of a node: a spring or a triangle then costs about half the
+ * instructions of the separate-array kernel above. Lane arithmetic is
+ * IEEE double per lane, without contraction, and every expression keeps
+ * the order of forces(), so both kernels give the same bits. */
+typedef double v2d __attribute__((vector_size(16)));
+
+SIM_ALWAYS_INLINE v2d ld2(const double *q)
+{
+    v2d v;
+    memcpy(&v, q, sizeof v);
+    return v;
+}
+
+SIM_ALWAYS_INLINE void st2(double *q, v2d v)
+{
+    memcpy(q, &v, sizeof v);
+}
+
+/* F at (P, V), as forces(); F0 is the force-free start (0, -m g) per node,
+ * hoisted out of the step loop by the caller. */
+SIM_ALWAYS_INLINE void forces2(SimWorld *w, const SimParams *p, const unsigned terms, double k, double c,
+                               const double *restrict P, const double *restrict V, double *restrict F,
+                               const double *restrict F0)
+{
+    const int n = w->n_nodes;
+    const double *restrict act = w->act;
+    memcpy(F, F0, 2 * (size_t)n * sizeof *F);
+
+    if (terms & SIM_TERM_SPRING) {
+        const int32_t *restrict sa = w->sa, *restrict sb = w->sb;
+        const double *restrict rest = w->rest;
+        for (int s = 0; s < w->n_springs; s++) {
+            ptrdiff_t a = sa[s], b = sb[s];
+            const double *pa = P + 2 * a, *pb = P + 2 * b;
+            double *fa = F + 2 * a, *fb = F + 2 * b;
+            v2d d = ld2(pb) - ld2(pa);
+            v2d dd = d * d;
+            double len = sqrt(dd[0] + dd[1]);
+            double inv = len > 0.0 ? 1.0 / len : 0.0;
+            v2d u = d * inv;
+            double L = rest[s];
+            if (terms & SIM_TERM_ACTUATION)
+                L = L * (1.0 + act[a] + act[b]);
+            v2d vu = (ld2(V + 2 * b) - ld2(V + 2 * a)) * u;
+            double vr = vu[0] + vu[1];
+            double f = k * (len - L) + c * vr;
+            v2d g = f * u;
+            st2(fa, ld2(fa) + g);
+            st2(fb, ld2(fb) - g);
+        }
+    }
+
+    if (terms & SIM_TERM_AREA) {
+        const double ka = p->k_area;
+        const int32_t *restrict ta = w->ta, *restrict tb = w->tb, *restrict tc = w->tc;
+        const double *restrict area0 = w->area0;
+        for (int q = 0; q < w->n_tris; q++) {
+            ptrdiff_t a = ta[q], b = tb[q], cc = tc[q];
+            v2d A = ld2(P + 2 * a), B = ld2(P + 2 * b), C = ld2(P + 2 * cc);
+            v2d e1 = B - A, e2 = C - A; /* (xb - xa, yb - ya), (xc - xa, yc - ya) */
+            v2d cr = e1 * (v2d){e2[1], e2[0]};
+            double S = 0.5 * (cr[0] - cr[1]);
+            double m = -0.5 * ka * (S - area0[q]);
+            /* (yb - yc, xc - xb), (yc - ya, xa - xc), (ya - yb, xb - xa) */
+            v2d ga = m * ((v2d){B[1], C[0]} - (v2d){C[1], B[0]});
+            v2d gb = m * ((v2d){C[1], A[0]} - (v2d){A[1], C[0]});
+            v2d gc = m * ((v2d){A[1], B[0]} - (v2d){B[1], A[0]});
+            st2(F + 2 * a, ld2(F + 2 * a) + ga);
+            st2(F + 2 * b, ld2(F + 2 * b) + gb);
+            st2(F + 2 * cc, ld2(F + 2 * cc) + gc);
+        }
+    }
+
+    if (terms & SIM_TERM_GROUND) {
+        const double kg = p->k_ground, cg = p->c_ground;
+        double *restrict fn = w->fn;
+        for (int i = 0; i < n; i++) {
+            double pen = -P[2 * i + 1];
+            double f = kg * pen - cg * V[2 * i + 1];
+            f = (pen > 0.0 && f > 0.0) ? f : 0.0;
+            fn[i] = f;
+            F[2 * i + 1] += f;
+        }
+    }
+
+    if (terms & SIM_TERM_DRAG) {
+        const double cn = p->drag_normal, ct = p->drag_tangential;
+        for (int e = 0; e < w->n_edges; e++) {
+            int a = 2 * w->ea[e], b = 2 * w->eb[e];
+            double ex = P[b] - P[a], ey = P[b + 1] - P[a + 1];
+            double len = sqrt(ex * ex + ey * ey);
+            double inv = len > 0.0 ? 1.0 / len : 0.0;
+            double ux = ex * inv, uy = ey * inv;
+            double mvx = 0.5 * (V[a] + V[b]), mvy = 0.5 * (V[a + 1] + V[b + 1]);
+            double vt = mvx * ux + mvy * uy;
+            double vn = -mvx * uy + mvy * ux;
+            double ft = -0.5 * len * ct * fabs(vt) * vt;
+            double fnn = -0.5 * len * cn * fabs(vn) * vn;
+            v2d g = {ft * ux - fnn * uy, ft * uy + fnn * ux};
+            st2(F + a, ld2(F + a) + g);
+            st2(F + b, ld2(F + b) + g);
+        }
+    }
+
+    if (terms & SIM_TERM_COLLIDE)
+        collide_forces(w, p, P, P + 1, F, F + 1, 2);
+}
+
+static void pack2(double *restrict d, const double *restrict x, const double *restrict y, int n)
+{
+    for (int i = 0; i < n; i++) {
+        d[2 * i] = x[i];
+        d[2 * i + 1] = y[i];
+    }
+}
+
+static void unpack2(double *restrict x, double *restrict y, const double *restrict s, int n)
+{
+    for (int i = 0; i < n; i++) {
+        x[i] = s[2 * i];
+        y[i] = s[2 * i + 1];
+    }
 }
 
 /* Coulomb friction as a velocity projection after the kick: the tangential
@@ -385,7 +519,20 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
                                      double c, double h, int nsteps)
 {
     const int n = w->n_nodes;
-    double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
+    /* interleaved state for the call (forces2); w->px.. are written back at
+       every check and at the end */
+    double *restrict P = w->scratch, *restrict V = P + 2 * n, *restrict F = P + 4 * n;
+    double *restrict F0 = P + 6 * n;
+    pack2(P, w->px, w->py, n);
+    pack2(V, w->vx, w->vy, n);
+    const double *restrict im_ = w->inv_mass;
+    {
+        const double g = (terms & SIM_TERM_GRAVITY) ? p->gravity : 0.0;
+        for (int i = 0; i < n; i++) {
+            F0[2 * i] = 0.0;
+            F0[2 * i + 1] = (terms & SIM_TERM_GRAVITY) ? -w->mass[i] * g : 0.0;
+        }
+    }
     if (terms & SIM_TERM_ACTUATION) {
         osc_sync(w, w->t);
         osc_tables(w, h);
@@ -394,41 +541,37 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
     if (terms & SIM_TERM_ACTUATION)
         set_act(w, ramp_amp(p, w->t));
     for (int step = 0; step < nsteps; step++) {
-        forces(w, p, terms, k, c, px, py, vx, vy, fx, fy);
+        forces2(w, p, terms, k, c, P, V, F, F0);
         /* kick, friction projection and drift fused into one pass per node */
         if (terms & SIM_TERM_VISCOUS) {
             const double hg = h * p->disc_viscosity;
             for (int i = 0; i < n; i++) {
-                double im = w->inv_mass[i];
+                double im = im_[i];
                 double d = 1.0 / (1.0 + hg * im);
-                vx[i] = (vx[i] + h * fx[i] * im) * d;
-                vy[i] = (vy[i] + h * fy[i] * im) * d;
-                px[i] += h * vx[i];
-                py[i] += h * vy[i];
+                v2d v = (ld2(V + 2 * i) + h * ld2(F + 2 * i) * im) * d;
+                st2(V + 2 * i, v);
+                st2(P + 2 * i, ld2(P + 2 * i) + h * v);
             }
         } else if (terms & SIM_TERM_FRICTION) {
             const double mu_h = p->friction * h;
-            const double *fn = w->fn;
+            const double *restrict fn = w->fn;
             for (int i = 0; i < n; i++) {
-                double im = w->inv_mass[i];
-                double u = vx[i] + h * fx[i] * im;
-                double v = vy[i] + h * fy[i] * im;
+                double im = im_[i];
+                v2d v = ld2(V + 2 * i) + h * ld2(F + 2 * i) * im;
+                double u = v[0];
                 double dv = mu_h * fn[i] * im; /* as friction_project */
                 double au = fabs(u);
                 double nu = au > dv ? au - dv : 0.0;
-                u = u < 0.0 ? -nu : nu;
-                vx[i] = u;
-                vy[i] = v;
-                px[i] += h * u;
-                py[i] += h * v;
+                v[0] = u < 0.0 ? -nu : nu;
+                st2(V + 2 * i, v);
+                st2(P + 2 * i, ld2(P + 2 * i) + h * v);
             }
         } else {
             for (int i = 0; i < n; i++) {
-                double im = w->inv_mass[i];
-                vx[i] += h * fx[i] * im;
-                vy[i] += h * fy[i] * im;
-                px[i] += h * vx[i];
-                py[i] += h * vy[i];
+                double im = im_[i];
+                v2d v = ld2(V + 2 * i) + h * ld2(F + 2 * i) * im;
+                st2(V + 2 * i, v);
+                st2(P + 2 * i, ld2(P + 2 * i) + h * v);
             }
         }
         w->t += h;
@@ -441,6 +584,8 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
             }
         }
         if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
+            unpack2(w->px, w->py, P, n);
+            unpack2(w->vx, w->vy, V, n);
             /* the disc scene's springs change with development: only finiteness */
             flags = (terms & SIM_TERM_VISCOUS) ? check_finite(w) : sim_check_state(w, p);
             if (flags)
