@@ -25,6 +25,22 @@
 
 #define SIM_ALWAYS_INLINE static inline __attribute__((always_inline))
 
+/* Two doubles as one value: the lanes of a two-lane (SSE2, NEON) register;
+ * memcpy loads and stores, no alignment assumed. */
+typedef double v2d __attribute__((vector_size(16)));
+
+SIM_ALWAYS_INLINE v2d ld2(const double *q)
+{
+    v2d v;
+    memcpy(&v, q, sizeof v);
+    return v;
+}
+
+SIM_ALWAYS_INLINE void st2(double *q, v2d v)
+{
+    memcpy(q, &v, sizeof v);
+}
+
 /* ---- oscillators ------------------------------------------------------ */
 
 static void osc_sync(SimWorld *w, double t)
@@ -56,12 +72,23 @@ static void osc_rotate(SimWorld *w)
     }
 }
 
-/* osc_rotate fused with set_act(amp): one pass per step instead of two. */
+/* osc_rotate fused with set_act(amp): one pass per step instead of two,
+ * two nodes per two-lane operation (lane-wise the same arithmetic). */
 static void osc_rotate_act(SimWorld *w, double amp)
 {
     double *restrict s = w->osc_s, *restrict c = w->osc_c, *restrict act = w->act;
     const double *restrict rc = w->rot_c, *restrict rs = w->rot_s;
-    for (int i = 0; i < w->n_nodes; i++) {
+    const int n = w->n_nodes;
+    int i = 0;
+    for (; i + 2 <= n; i += 2) {
+        v2d si = ld2(s + i), ci = ld2(c + i), rci = ld2(rc + i), rsi = ld2(rs + i);
+        v2d s1 = si * rci + ci * rsi;
+        v2d c1 = ci * rci - si * rsi;
+        st2(s + i, s1);
+        st2(c + i, c1);
+        st2(act + i, amp * s1);
+    }
+    for (; i < n; i++) {
         double s1 = s[i] * rc[i] + c[i] * rs[i];
         double c1 = c[i] * rc[i] - s[i] * rs[i];
         s[i] = s1;
@@ -171,17 +198,18 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
     w->n_rebuilds++;
 }
 
-/* Distances are translation invariant, so what must stay below skin/2 is
- * each outline node's displacement minus a common vector c (here the mean
- * displacement): the distance of node i to edge (a, b) then changes by at
- * most |d_i - c| + max(|d_a - c|, |d_b - c|) < skin. A body that walks or
- * jumps as a whole does not force rebuilds. */
+/* Distances are translation invariant, so what counts is each outline
+ * node's displacement minus a common vector c (here the mean
+ * displacement): the distance of node i to edge (a, b), i not a or b,
+ * then changes by at most |d_i - c| + max(|d_a - c|, |d_b - c|), which is
+ * at most D1 + D2, the two largest |d_j - c| (i and the edge's ends are
+ * distinct nodes). The list stays complete while D1 + D2 < skin. A body
+ * that walks or jumps as a whole does not force rebuilds. */
 SIM_ALWAYS_INLINE int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py,
                                     const int st)
 {
     if (!w->pairs_valid)
         return 1;
-    double lim = 0.25 * p->collide_skin * p->collide_skin; /* (skin/2)^2 */
     double cx = 0.0, cy = 0.0;
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
@@ -192,14 +220,19 @@ SIM_ALWAYS_INLINE int needs_rebuild(const SimWorld *w, const SimParams *p, const
         cx /= w->n_onode;
         cy /= w->n_onode;
     }
-    double worst = 0.0;
+    double d1 = 0.0, d2 = 0.0, all = 0.0; /* the two largest squared displacements, their sum */
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
         double dx = px[st * i] - w->ref_x[i] - cx, dy = py[st * i] - w->ref_y[i] - cy;
-        double d2 = dx * dx + dy * dy;
-        worst = d2 > worst ? d2 : worst;
+        double q = dx * dx + dy * dy;
+        double lo = q < d1 ? q : d1;
+        d1 = q > d1 ? q : d1;
+        d2 = lo > d2 ? lo : d2;
+        all += q;
     }
-    return !(worst < lim); /* NaN positions rebuild too (and then flag) */
+    if (!(all == all))
+        return 1; /* non-finite positions rebuild too (and then flag) */
+    return !(sqrt(d1) + sqrt(d2) < p->collide_skin);
 }
 
 /* Penalty f = k_collide (r - d) n for a node closer than r to an edge;
@@ -349,20 +382,6 @@ SIM_ALWAYS_INLINE void forces(SimWorld *w, const SimParams *p, const unsigned te
  * instructions of the separate-array kernel above. Lane arithmetic is
  * IEEE double per lane, without contraction, and every expression keeps
  * the order of forces(), so both kernels give the same bits. */
-typedef double v2d __attribute__((vector_size(16)));
-
-SIM_ALWAYS_INLINE v2d ld2(const double *q)
-{
-    v2d v;
-    memcpy(&v, q, sizeof v);
-    return v;
-}
-
-SIM_ALWAYS_INLINE void st2(double *q, v2d v)
-{
-    memcpy(q, &v, sizeof v);
-}
-
 /* F at (P, V), as forces(); F0 is the force-free start (0, -m g) per node,
  * hoisted out of the step loop by the caller. */
 SIM_ALWAYS_INLINE void forces2(SimWorld *w, const SimParams *p, const unsigned terms, double k, double c,
@@ -854,7 +873,17 @@ void sim_forces(SimWorld *w, const SimParams *p, unsigned terms)
 {
     if (terms & SIM_TERM_ACTUATION)
         set_act(w, ramp_amp(p, w->t)); /* from the oscillator state of the last step */
-    forces(w, p, terms, p->k_spring, p->c_spring, w->px, w->py, w->vx, w->vy, w->fx, w->fy);
+    /* the kernel the semi-implicit Euler steps use (same bits as forces()) */
+    const int n = w->n_nodes;
+    double *P = w->scratch, *V = P + 2 * n, *F = P + 4 * n, *F0 = P + 6 * n;
+    pack2(P, w->px, w->py, n);
+    pack2(V, w->vx, w->vy, n);
+    for (int i = 0; i < n; i++) {
+        F0[2 * i] = 0.0;
+        F0[2 * i + 1] = (terms & SIM_TERM_GRAVITY) ? -w->mass[i] * p->gravity : 0.0;
+    }
+    forces2(w, p, terms, p->k_spring, p->c_spring, P, V, F, F0);
+    unpack2(w->fx, w->fy, F, n);
 }
 
 static unsigned step_any(SimWorld *w, const SimParams *p, unsigned terms, SimIntegrator integ, double k,
