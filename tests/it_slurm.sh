@@ -58,13 +58,28 @@ fi
 
 tmp=$(mktemp -d /tmp/mm-it-slurm.XXXXXX)
 cluster=$tmp/cluster
+daemon_pids=()
+# Kills the daemons this test started by the pids it noted at start (the
+# folder with their pid files may be gone), then their job steps.
+kill_daemons() {
+    local p _
+    for p in "${daemon_pids[@]}"; do
+        tr '\0' ' ' <"/proc/$p/cmdline" 2>/dev/null | grep -q "$cluster/slurm.conf" || continue
+        kill -TERM "$p" 2>/dev/null
+        for _ in $(seq 1 20); do kill -0 "$p" 2>/dev/null || break; sleep 0.25; done
+        kill -KILL "$p" 2>/dev/null
+    done
+}
 cleanup() {
     if [ -n "${SLURM_CONF:-}" ] && [ -f "$SLURM_CONF" ]; then
         scancel --quiet --full "${array_ids[@]:-0}" 2>/dev/null
     fi
     bash "$root/slurm/local-cluster.sh" stop "$cluster" >/dev/null 2>&1
+    kill_daemons
+    [ -n "$watchdog" ] && kill -KILL "$watchdog" 2>/dev/null
     [ -n "${MM_IT_SLURM_KEEP:-}" ] || rm -rf "$tmp"
 }
+watchdog=
 trap cleanup EXIT
 trap 'exit 1' INT TERM
 array_ids=()
@@ -149,6 +164,18 @@ fi
 run_test test_slurm_cluster_starts
 if out=$(bash "$root/slurm/local-cluster.sh" start "$cluster" 2>&1); then
     export SLURM_CONF=$cluster/slurm.conf
+    read -r -a daemon_pids <<<"$(cat "$cluster"/run/slurmctld.pid "$cluster"/run/slurmd.pid | tr '\n' ' ')"
+    # A SIGKILL (the suite's timeout --kill-after) skips the EXIT trap: a
+    # watchdog stops the daemons when this shell is gone.
+    me=$$
+    (
+        trap '' INT TERM
+        while kill -0 "$me" 2>/dev/null; do sleep 2; done
+        bash "$root/slurm/local-cluster.sh" stop "$cluster" >/dev/null 2>&1
+        kill_daemons
+        [ -n "${MM_IT_SLURM_KEEP:-}" ] || rm -rf "$tmp"
+    ) </dev/null >/dev/null 2>&1 &
+    watchdog=$!
     ok test_slurm_cluster_starts
 else
     bad test_slurm_cluster_starts "$out"
