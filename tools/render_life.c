@@ -254,22 +254,13 @@ static int run_stage(Ctx *c, EvalSetup *s, Net *net, SimScene scene, int stage, 
                      Status *st)
 {
     RenderStageInfo *info = &c->sum->stage[stage];
-    int n = dev_cells(s->embryo, net, s->cells, s->dev->max_cells);
-    info->cells = n;
+    info->cells = dev_n_cells(s->embryo);
     if (dev_nonfinite(s->embryo)) {
         info->why = "non-finite embryo";
         return 0;
     }
-    for (int i = 0; i < n; i++) {
-        s->bx[i] = s->cells[i].x;
-        s->by[i] = s->cells[i].y;
-        s->bu_period[i] = body_unit(s->cells[i].period, -1.0, 1.0);
-        s->bu_phase[i] = body_unit(s->cells[i].phase, -1.0, 1.0);
-    }
-    BodyEmbryo be = {n, s->bx, s->by, s->bu_period, s->bu_phase};
-    if (body_build(s->body, s->sim, &be, s->dev->link_factor, s->body_work, s->mesh, st))
-        return st->code ? st->code : ST_INVALID;
-    int rc = body_fill_world(s->mesh, s->sim, s->world, st);
+    /* the one embryo -> body path, so the pictures show the body eval scores */
+    int rc = eval_build_body(s, net, st);
     if (rc)
         return rc;
     if (!s->mesh->valid) {
