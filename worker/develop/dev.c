@@ -52,6 +52,7 @@ struct DevEmbryo {
     int32_t *pairs;     /* flip repair: 2 per triangle side */
     uint8_t *touched;   /* flip repair: triangle changed this round */
     int32_t *rowb;      /* flip repair: 3 per triangle */
+    uint8_t *vmark;     /* hull repair: vertex used by an ear this round */
 
     /* scratch */
     double *in, *out;
@@ -292,6 +293,45 @@ static void edges_from_triangles(DevEmbryo *e, int n)
     e->n_edges = out;
 }
 
+/* A boundary centre that moved inside its neighbours' hull edge makes a
+ * reflex hull corner u -> v -> w; the Delaunay triangulation then has the
+ * triangle (u, w, v) (the hull goes straight from u to w). Adds such ears
+ * (strictly positive, u-w not yet an edge, corners of one round sharing
+ * no vertex) and rebuilds the certificate. Gluing a triangle along two
+ * consecutive boundary edges keeps the mesh a disc, so the certificate
+ * still decides. 1 if some ear was added and the mesh is tracked. */
+static int add_hull_ears(DevEmbryo *e)
+{
+    const double *x = e->w->px, *y = e->w->py;
+    int n = e->w->n_nodes, added = 0;
+    if (n < 4 || e->n_hull <= 3)
+        return 0;
+    memset(e->vmark, 0, (size_t)n);
+    int n_hull = e->n_hull;
+    for (int h = 0; h < n_hull; h++) {
+        int u = e->hull[h], v = e->hnext[u], w = v >= 0 ? e->hnext[v] : -1;
+        if (v < 0 || w < 0)
+            return 0;
+        if (hull_corner_ok(x, y, u, v, w))
+            continue;
+        if (e->vmark[u] || e->vmark[v] || e->vmark[w])
+            continue; /* next round */
+        if (!orient_ok(x, y, u, w, v) || find_edge(e, u, w) >= 0 || e->n_tri >= e->tri_cap)
+            return 0;
+        e->vmark[u] = e->vmark[v] = e->vmark[w] = 1;
+        int32_t *t = &e->tri[3 * e->n_tri++];
+        t[0] = u;
+        t[1] = w;
+        t[2] = v;
+        added++;
+    }
+    if (!added)
+        return 0;
+    edges_from_triangles(e, n);
+    build_certificate(e, n, 0);
+    return e->tracked;
+}
+
 /* Lawson's flips: while the mesh is a valid triangulation, an edge that
  * is not locally Delaunay is flipped (in rounds of flips on disjoint
  * triangle pairs, each new triangle strictly positive). It stops when the
@@ -303,6 +343,9 @@ static int repair_by_flips(DevEmbryo *e)
 {
     const double *x = e->w->px, *y = e->w->py;
     int n = e->w->n_nodes;
+    for (int k = 0; k < 3 && !mesh_valid(e); k++)
+        if (!add_hull_ears(e))
+            return 0;
     if (!mesh_valid(e))
         return 0;
     for (int round = 0; round < 6; round++) {
@@ -727,6 +770,7 @@ DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st)
     e->pairs = xcalloc(3 * (size_t)e->tri_cap * 2, sizeof(int32_t), &f);
     e->touched = xcalloc((size_t)e->tri_cap, 1, &f);
     e->rowb = xcalloc(3 * (size_t)e->tri_cap, sizeof(int32_t), &f);
+    e->vmark = xcalloc(c, 1, &f);
     e->hull = xcalloc(c, sizeof(int32_t), &f);
     e->hnext = xcalloc(c, sizeof(int32_t), &f);
     e->in = xcalloc(c * DEV_N_INPUTS, sizeof(double), &f);
@@ -767,7 +811,7 @@ void dev_destroy(DevEmbryo *e)
     sim_world_destroy(e->w);
     void *arrays[] = {e->theta, e->id,   e->birth, e->m1,        e->m2,    e->la,   e->lb,
                       e->la2,   e->lb2,  e->rest,  e->tri,       e->ea,    e->eb,   e->estart, e->side_tri,
-                      e->side_apex, e->qa, e->qb,  e->qc,        e->qd,    e->qe, e->pairs, e->touched, e->rowb, e->hull, e->hnext,
+                      e->side_apex, e->qa, e->qb,  e->qc,        e->qd,    e->qe, e->pairs, e->touched, e->rowb, e->vmark, e->hull, e->hnext,
                       e->in,    e->out,  e->adj_start, e->adj,   e->comp,  e->queue, e->dying,
                       e->new_theta, e->dx, e->dy,  e->dvx,       e->dvy,   e->dth,  e->dm1,
                       e->dm2,   e->did};
