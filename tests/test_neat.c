@@ -18,6 +18,7 @@
 #include "master/neat/neat_crossover.h"
 #include "master/neat/neat_genome.h"
 #include "master/neat/neat_innov.h"
+#include "master/neat/neat_internal.h"
 
 static NeatParams defaults(void)
 {
@@ -661,6 +662,163 @@ static void test_neat_genome_random_deterministic_and_valid(void **state)
     genome_free(&c);
 }
 
+/* ---- NEAT 2002 behaviours (config keys) ---- */
+
+static void test_neat_innovations_cleared_each_generation(void **state)
+{
+    (void)state;
+    /* neat_innov_clear forgets the records but not the counters: the same
+     * structural mutation gets fresh numbers afterwards */
+    NeatInnovDb db;
+    assert_int_equal(neat_innov_init(&db, 4, 0), 0);
+    int64_t first = neat_innov_link(&db, 0, 3);
+    assert_int_equal(neat_innov_link(&db, 0, 3), first);
+    int32_t next_node = db.next_node;
+    neat_innov_clear(&db);
+    assert_int_equal(db.n, 0);
+    assert_int_equal(db.next_node, next_node);
+    int64_t again = neat_innov_link(&db, 0, 3);
+    assert_true(again > first);
+    assert_int_equal(neat_innov_link(&db, 0, 3), again); /* reused within the generation */
+    neat_innov_free(&db);
+
+    /* in a population: with innovations_forever off every record in the db
+     * was made by the last reproduction, so each link record's number is at
+     * least the counter before that advance; genomes stay valid; the run is
+     * deterministic */
+    NeatParams p = xor_params(60);
+    p.innovations_forever = 0;
+    Status st;
+    NeatPop *a = neat_pop_create(&p, 3, 1, 11, &st), *b = neat_pop_create(&p, 3, 1, 11, &st);
+    assert_non_null(a);
+    assert_non_null(b);
+    double fit[60];
+    int records = 0;
+    for (int g = 0; g < 20; g++) {
+        int64_t before = a->db.next_innov;
+        eval_all(a, fit);
+        assert_int_equal(neat_pop_advance(a, fit, &st), 0);
+        eval_all(b, fit);
+        assert_int_equal(neat_pop_advance(b, fit, &st), 0);
+        for (int r = 0; r < a->db.n; r++)
+            if (a->db.kind[r] == NEAT_INNOV_LINK)
+                assert_true(a->db.value[r] >= before);
+        records += a->db.n;
+        for (int i = 0; i < 60; i++)
+            check_genome(neat_pop_genome(a, i), p.max_weight);
+    }
+    assert_true(records > 0); /* structure was added at all */
+    assert_true(pop_equal(a, b));
+    neat_pop_destroy(a);
+    neat_pop_destroy(b);
+}
+
+static void test_neat_mutation_scheme_neat2002_structure_keeps_weights(void **state)
+{
+    (void)state;
+    NeatParams p = xor_params(10);
+    p.mutation_scheme = NEAT_MUT_NEAT2002;
+    p.p_add_node = 1.0; /* always fires: the child gets a node and no weight change */
+    p.p_add_link = 1.0;
+    p.p_mutate_weights = 1.0;
+    p.split_keeps_disabled = 1;
+    NeatInnovDb db;
+    assert_int_equal(neat_innov_init(&db, 4, 0), 0);
+    Rng rng;
+    rng_stream(&rng, 5, 0, 0, RNG_PURPOSE_TEST);
+    Genome g, orig;
+    genome_init(&g);
+    genome_init(&orig);
+    for (int t = 0; t < 50; t++) {
+        genome_free(&g);
+        genome_init(&g);
+        assert_int_equal(neat_genome_initial(&g, &p, 3, 1, &db, &rng), 0);
+        assert_int_equal(genome_copy(&orig, &g), 0);
+        assert_int_equal(neat_mutate(&g, &p, &db, &rng), 1);
+        assert_int_equal(genome_count_hidden(&g), 1);
+        assert_int_equal(g.n_conns, orig.n_conns + 2);
+        /* the old genes keep their weights bit for bit (no tolerance: no
+         * arithmetic touches them) */
+        for (int c = 0; c < orig.n_conns; c++) {
+            int k = genome_find_link(&g, orig.conns[c].in, orig.conns[c].out);
+            assert_true(k >= 0);
+            assert_memory_equal(&g.conns[k].weight, &orig.conns[c].weight, sizeof(double));
+        }
+        check_genome(&g, p.max_weight);
+    }
+    /* no structural operator fires: the weights change, the structure not */
+    p.p_add_node = p.p_add_link = p.p_remove_link = 0;
+    assert_int_equal(genome_copy(&orig, &g), 0);
+    assert_int_equal(neat_mutate(&g, &p, &db, &rng), 1);
+    assert_int_equal(g.n_conns, orig.n_conns);
+    int changed = 0;
+    for (int c = 0; c < g.n_conns; c++)
+        changed += g.conns[c].weight != orig.conns[c].weight;
+    assert_true(changed > 0);
+    genome_free(&g);
+    genome_free(&orig);
+    neat_innov_free(&db);
+}
+
+static void test_neat_weight_dist_uniform_and_new_link_power(void **state)
+{
+    (void)state;
+    NeatParams p = defaults();
+    Rng rng;
+    rng_stream(&rng, 6, 0, 0, RNG_PURPOSE_TEST);
+    /* P(|x| > power/2): uniform 0.5, triangular 0.25. 10^5 draws: the
+     * fraction's s.d. is <= 0.0016, so 0.01 is over 6 s.d. */
+    const int n = 100000;
+    for (int dist = 0; dist <= 1; dist++) {
+        p.weight_dist = dist;
+        int far = 0;
+        double sum = 0;
+        for (int i = 0; i < n; i++) {
+            double x = neat_weight_draw(&p, &rng, 2.5);
+            assert_true(fabs(x) <= 2.5);
+            far += fabs(x) > 1.25;
+            sum += x;
+        }
+        double want = dist == NEAT_WDIST_UNIFORM ? 0.5 : 0.25;
+        assert_true(fabs((double)far / n - want) < 0.01);
+        assert_true(fabs(sum / n) < 0.02); /* mean 0; s.d. of the mean <= 0.0046 */
+    }
+    /* new links take new_link_power (< 0: weight_replace_power) */
+    for (int k = 0; k <= 1; k++) {
+        p = xor_params(10);
+        p.weight_replace_power = 8.0;
+        p.new_link_power = k == 0 ? 0.5 : -1.0;
+        NeatInnovDb db;
+        assert_int_equal(neat_innov_init(&db, 4, 0), 0);
+        Genome g, before;
+        genome_init(&g);
+        genome_init(&before);
+        int added = 0, big = 0;
+        for (int t = 0; t < 200; t++) {
+            genome_free(&g);
+            genome_init(&g);
+            assert_int_equal(neat_genome_initial(&g, &p, 3, 1, &db, &rng), 0);
+            assert_int_equal(neat_mutate_add_node(&g, &p, &db, &rng), 1);
+            assert_int_equal(genome_copy(&before, &g), 0);
+            if (neat_mutate_add_link(&g, &p, &db, &rng) != 1 || g.n_conns == before.n_conns)
+                continue; /* none legal, or a disabled gene came back */
+            for (int c = 0; c < g.n_conns; c++)
+                if (genome_find_link(&before, g.conns[c].in, g.conns[c].out) < 0) {
+                    added++;
+                    big += fabs(g.conns[c].weight) > 0.5;
+                }
+        }
+        assert_true(added > 20);
+        if (k == 0)
+            assert_int_equal(big, 0);
+        else
+            assert_true(big > 0);
+        genome_free(&g);
+        genome_free(&before);
+        neat_innov_free(&db);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -676,6 +834,9 @@ int main(void)
         cmocka_unit_test(test_neat_advance_refuses_bad_fitness),
         cmocka_unit_test(test_neat_initial_population_shape),
         cmocka_unit_test(test_neat_genome_random_deterministic_and_valid),
+        cmocka_unit_test(test_neat_innovations_cleared_each_generation),
+        cmocka_unit_test(test_neat_mutation_scheme_neat2002_structure_keeps_weights),
+        cmocka_unit_test(test_neat_weight_dist_uniform_and_new_link_power),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

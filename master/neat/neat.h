@@ -28,9 +28,19 @@
 typedef enum NeatMutationScheme {
     NEAT_MUT_ROULETTE = 0,   /* MultiNEAT: one mutation per mutated child, picked
                                 by roulette over the four probabilities */
-    NEAT_MUT_INDEPENDENT = 1 /* NEAT 2002: each mutation applied with its own
-                                probability (structure, then weights) */
+    NEAT_MUT_INDEPENDENT = 1, /* each mutation applied with its own probability
+                                 (structure, then weights) */
+    NEAT_MUT_NEAT2002 = 2     /* NEAT 2002's code: add node with p_add_node, else
+                                 add link with p_add_link, else remove link with
+                                 p_remove_link, else weights with p_mutate_weights;
+                                 a structural change leaves the weights alone */
 } NeatMutationScheme;
+
+/* Distribution of weight perturbations and random weights. */
+typedef enum NeatWeightDist {
+    NEAT_WDIST_TRIANGULAR = 0, /* power (u1 - u2) on [-power, power] (MultiNEAT) */
+    NEAT_WDIST_UNIFORM = 1     /* power (2 u - 1), uniform on [-power, power] (NEAT 2002) */
+} NeatWeightDist;
 
 /* Genome-size normalisation N of the compatibility distance. */
 typedef enum NeatCompatNorm {
@@ -72,8 +82,12 @@ typedef struct NeatParams {
     double weight_replace_rate;  /* per mutated gene, P(replace rather than perturb) */
     double weight_perturb_power; /* perturbation = power * (u1 - u2) */
     double weight_replace_power; /* replacement = power * (u1 - u2) (also new links) */
+    int weight_dist;             /* NeatWeightDist of perturbations, replacements, new links */
+    double new_link_power;       /* new-link weight power (< 0: weight_replace_power) */
     double max_weight;           /* weights clamped to [-max_weight, max_weight] */
     /* speciation */
+    int innovations_forever;     /* keep innovation records for the whole run (MultiNEAT), or
+                                    clear them every generation (NEAT 2002) */
     double c_excess, c_disjoint, c_weight;
     int compat_norm;             /* NeatCompatNorm */
     double compat_threshold;     /* initial threshold */

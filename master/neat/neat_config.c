@@ -49,11 +49,12 @@ const CfgKey neat_cfg_keys[] = {
     {"clone_distance", CFG_DOUBLE, "", "1e-5", 0, 1e3, NULL, F(clone_distance), 0,
      "a child within this compatibility distance of a parent, or identical to a sibling, is "
      "mutated again (no exact clones). paper: not stated; MultiNEAT 1e-5"},
-    {"mutation_scheme", CFG_ENUM, "", "roulette", 0, 0, "roulette|independent",
+    {"mutation_scheme", CFG_ENUM, "", "roulette", 0, 0, "roulette|independent|neat2002",
      F(mutation_scheme), 0,
      "roulette: one mutation per mutated child, picked in proportion to the p_* values "
-     "(MultiNEAT); independent: each p_* applied on its own, structure then weights (NEAT "
-     "2002). paper: not stated; MultiNEAT"},
+     "(MultiNEAT); independent: each p_* applied on its own, structure then weights; neat2002: "
+     "add node, else add link, else remove link, else weights, each with its p_* (NEAT 2002's "
+     "code: a structural mutation leaves the weights alone). paper: not stated; MultiNEAT"},
     {"p_mutate_weights", CFG_DOUBLE, "", "0.75", 0, 1, NULL, F(p_mutate_weights), 0,
      "weight mutation probability. paper: not stated; MultiNEAT default 0.75"},
     {"p_add_node", CFG_DOUBLE, "", "0.01", 0, 1, NULL, F(p_add_node), 0,
@@ -80,11 +81,24 @@ const CfgKey neat_cfg_keys[] = {
      "per changed gene, P(replaced rather than perturbed). paper: not stated; MultiNEAT 0 "
      "(NEAT 2002: 0.1)"},
     {"weight_perturb_power", CFG_DOUBLE, "", "1.0", 0, 100, NULL, F(weight_perturb_power), 0,
-     "perturbation = power (u1 - u2), u uniform on [0,1). paper: not stated; MultiNEAT 1.0"},
+     "perturbation on [-power, power] (weight_dist; triangular: power (u1 - u2), u uniform on "
+     "[0,1)). paper: not stated; MultiNEAT 1.0 (NEAT 2002's code: 2.5, uniform)"},
     {"weight_replace_power", CFG_DOUBLE, "", "1.0", 0, 100, NULL, F(weight_replace_power), 0,
-     "replacement (and new-link) weight = power (u1 - u2). paper: not stated; MultiNEAT 1.0"},
+     "replacement (and new-link) weight on [-power, power] (weight_dist). paper: not stated; "
+     "MultiNEAT 1.0"},
+    {"weight_dist", CFG_ENUM, "", "triangular", 0, 0, "triangular|uniform", F(weight_dist), 0,
+     "distribution of perturbations, replacements and new-link weights: triangular power (u1 - "
+     "u2) (MultiNEAT) or uniform power (2 u - 1) (NEAT 2002: uniformly perturbed). paper: not "
+     "stated; MultiNEAT"},
+    {"new_link_power", CFG_DOUBLE, "", "-1", -1, 100, NULL, F(new_link_power), 0,
+     "power of a new link's random weight; < 0: weight_replace_power (MultiNEAT). paper: not "
+     "stated; MultiNEAT (NEAT 2002's code: 1.0)"},
     {"max_weight", CFG_DOUBLE, "", "8", 0.001, 1e6, NULL, F(max_weight), 0,
      "weights clamped to [-max, max]. paper: not stated; MultiNEAT 8"},
+    {"innovations_forever", CFG_BOOL, "", "true", 0, 1, NULL, F(innovations_forever), 0,
+     "keep innovation records for the whole run (the same structural mutation gets the same "
+     "number in any generation), or clear them every generation (NEAT 2002: only within a "
+     "generation). paper: authors' MultiNEAT InnovationsForever on"},
     {"c_excess", CFG_DOUBLE, "", "1.0", 0, 1e6, NULL, F(c_excess), 0,
      "compatibility coefficient of excess genes. paper: not stated; authors' MultiNEAT 1.0"},
     {"c_disjoint", CFG_DOUBLE, "", "1.0", 0, 1e6, NULL, F(c_disjoint), 0,

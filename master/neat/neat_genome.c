@@ -10,6 +10,14 @@ double neat_random_weight(Rng *rng, double power)
     return power * (rng_uniform(rng) - rng_uniform(rng));
 }
 
+double neat_weight_draw(const NeatParams *p, Rng *rng, double power)
+{
+    /* NEAT 2002's code: randposneg() * randfloat() * power, uniform */
+    if (p->weight_dist == NEAT_WDIST_UNIFORM)
+        return power * (2.0 * rng_uniform(rng) - 1.0);
+    return neat_random_weight(rng, power);
+}
+
 static double clampw(double w, double max)
 {
     return w > max ? max : (w < -max ? -max : w);
@@ -117,7 +125,8 @@ int neat_mutate_add_link(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *r
             return 1;
         }
         int64_t innov = neat_innov_link(db, in, out);
-        double w = clampw(neat_random_weight(rng, p->weight_replace_power), p->max_weight);
+        double pw = p->new_link_power < 0 ? p->weight_replace_power : p->new_link_power;
+        double w = clampw(neat_weight_draw(p, rng, pw), p->max_weight);
         if (innov < 0 || genome_add_conn(g, innov, in, out, w, 1) < 0)
             return -1;
         return 1;
@@ -156,12 +165,12 @@ int neat_mutate_weights(Genome *g, const NeatParams *p, Rng *rng)
     for (int c = 0; c < g->n_conns; c++) {
         double w = g->conns[c].weight;
         if (severe)
-            w = neat_random_weight(rng, p->weight_replace_power);
+            w = neat_weight_draw(p, rng, p->weight_replace_power);
         else if (rng_chance(rng, p->weight_rate)) {
             if (rng_chance(rng, p->weight_replace_rate))
-                w = neat_random_weight(rng, p->weight_replace_power);
+                w = neat_weight_draw(p, rng, p->weight_replace_power);
             else
-                w += neat_random_weight(rng, p->weight_perturb_power);
+                w += neat_weight_draw(p, rng, p->weight_perturb_power);
         }
         g->conns[c].weight = clampw(w, p->max_weight);
     }
@@ -199,7 +208,20 @@ int neat_mutate(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *rng)
         }
         return apply(op, 1, g, p, db, rng);
     }
-    /* independent (NEAT 2002): each operator with its own probability,
+    if (p->mutation_scheme == NEAT_MUT_NEAT2002) {
+        /* NEAT 2002's code (Species::reproduce): add node, else add link,
+         * else the rest; a child that got new structure keeps its weights,
+         * so a split starts out passing the signal on unchanged */
+        for (int op = 1; op <= 3; op++)
+            if (rng_chance(rng, pr[op])) {
+                int r = apply(op, 0, g, p, db, rng);
+                if (r != 0)
+                    return r;
+                break; /* nothing legal: on to the weights */
+            }
+        return rng_chance(rng, pr[0]) ? neat_mutate_weights(g, p, rng) : 0;
+    }
+    /* independent: each operator with its own probability,
      * structure first, then weights */
     int n = 0;
     for (int op = 1; op <= 3; op++)

@@ -27,11 +27,14 @@ int neat_mutate_weights(Genome *g, const NeatParams *p, Rng *rng);
 
 /* One mutation step of the configured scheme (roulette: one operator, a
  * structural one that finds nothing legal falling back to weights;
- * independent: each with its own probability, structure first). Returns the number of
+ * independent: each with its own probability, structure first; neat2002:
+ * the first structural operator that fires, else weights). Returns the number of
  * operators applied (>= 0) or -1 on allocation failure. */
 int neat_mutate(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *rng);
 
 /* A random weight power * (u1 - u2) (triangular on [-power, power]). */
 double neat_random_weight(Rng *rng, double power);
+/* A random weight of p->weight_dist on [-power, power]. Cannot fail. */
+double neat_weight_draw(const NeatParams *p, Rng *rng, double power);
 
 #endif

@@ -48,6 +48,13 @@ int neat_innov_init(NeatInnovDb *db, int32_t next_node, int64_t next_innov)
     return rehash(db, 64);
 }
 
+void neat_innov_clear(NeatInnovDb *db)
+{
+    db->n = 0;
+    if (db->slot)
+        memset(db->slot, 0, (size_t)db->hcap * sizeof *db->slot);
+}
+
 void neat_innov_free(NeatInnovDb *db)
 {
     if (!db)

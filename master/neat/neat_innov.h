@@ -1,5 +1,7 @@
 /* neat_innov.h - the run's innovation database (MultiNEAT's
- * InnovationsForever: never cleared within a run, saved in checkpoints).
+ * InnovationsForever: never cleared within a run, saved in checkpoints;
+ * with [neat] innovations_forever off it is cleared every generation, as
+ * NEAT 2002 did).
  *
  * Two kinds of record:
  *   link  (in, out)        -> innovation number of the connection in -> out
@@ -32,6 +34,10 @@ typedef struct NeatInnovDb {
 /* Empty database whose next numbers are next_node / next_innov. Returns 0
  * or -1 on allocation failure. */
 int neat_innov_init(NeatInnovDb *db, int32_t next_node, int64_t next_innov);
+/* Forgets every record but keeps next_node / next_innov, so later
+ * structural mutations get fresh numbers (NEAT 2002 keeps innovations for
+ * one generation only). Cannot fail. */
+void neat_innov_clear(NeatInnovDb *db);
 /* Accepts NULL and zeroed dbs. */
 void neat_innov_free(NeatInnovDb *db);
 /* Appends a record as is (import); rebuilds nothing else. Returns 0/-1. */

@@ -137,6 +137,10 @@ int neat_pop_advance(NeatPop *pop, const double *fitness, Status *st)
         free(hint);
         return st_fail(st, ST_NOMEM, "neat: out of memory for the next generation");
     }
+    /* NEAT 2002: the same structural mutation shares its numbers only
+     * within the generation that makes it */
+    if (!pop->p.innovations_forever)
+        neat_innov_clear(&pop->db);
     Rng rng;
     rng_stream(&rng, pop->run_seed, (uint64_t)pop->generation, 0, RNG_PURPOSE_NEAT);
     int rc = neat_reproduce(pop, fitness, &rng, next, hint);
