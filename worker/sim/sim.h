@@ -141,8 +141,7 @@ typedef struct SimWorld {
     /* nodes (n_nodes) */
     double *px, *py;     /* L */
     double *vx, *vy;     /* L/s */
-    double *fx, *fy;     /* scratch: force of the last sim_forces, RK4 or backward-Euler evaluation
-                            (semi-implicit Euler keeps its forces interleaved in scratch) */
+    double *fx, *fy;     /* scratch: force of the last evaluation */
     double *mass;        /* M */
     double *inv_mass;    /* 1/M */
     double *period;      /* s, oscillator period T (clamped at run start) */

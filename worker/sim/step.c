@@ -15,7 +15,6 @@
 #include "sim_internal.h"
 
 #include <math.h>
-#include <stddef.h>
 #include <string.h>
 
 #define SIM_OSC_RESYNC 256 /* steps between exact sin/cos re-syncs (drift ~1e-14) */
@@ -28,6 +27,7 @@
 /* Two doubles as one value: the lanes of a two-lane (SSE2, NEON) register;
  * memcpy loads and stores, no alignment assumed. */
 typedef double v2d __attribute__((vector_size(16)));
+
 
 SIM_ALWAYS_INLINE v2d ld2(const double *q)
 {
@@ -123,10 +123,10 @@ static void set_act(SimWorld *w, double amp)
  * before that (needs_rebuild), so no contact is missed. */
 /* Sorts ord[0..n) by key (insertion sort from the previous order: nearly
  * sorted between rebuilds, so ~linear; ties keep their order). */
-static void sort_by(int32_t *ord, double *key, const double *coord, int st, int n)
+static void sort_by(int32_t *ord, double *key, const double *coord, int n)
 {
     for (int k = 0; k < n; k++)
-        key[k] = coord[st * ord[k]];
+        key[k] = coord[ord[k]];
     for (int k = 1; k < n; k++) {
         int32_t id = ord[k];
         double x = key[k];
@@ -141,9 +141,7 @@ static void sort_by(int32_t *ord, double *key, const double *coord, int st, int 
     }
 }
 
-/* Coordinates of node i are px[st * i], py[st * i]: st = 1 for separate
- * arrays, 2 for the interleaved (x, y) state of run_euler. */
-static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py, int st)
+static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
 {
     double reach = p->collide_radius + p->collide_skin;
     /* sweep: outline nodes sorted by x and by y; an edge scans the nodes inside
@@ -151,12 +149,12 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
        hold the whole vertical side, a strip along it only the few places where the
        outline crosses that band). The result is a pure function of the trajectory. */
     int no = w->n_onode;
-    sort_by(w->o_order, w->o_x, px, st, no);
-    sort_by(w->o_order_y, w->o_y, py, st, no);
+    sort_by(w->o_order, w->o_x, px, no);
+    sort_by(w->o_order_y, w->o_y, py, no);
     int np = 0;
     for (int e = 0; e < w->n_edges; e++) {
         int a = w->ea[e], b = w->eb[e];
-        double ax = px[st * a], ay = py[st * a], bx = px[st * b], by = py[st * b];
+        double ax = px[a], ay = py[a], bx = px[b], by = py[b];
         /* ternaries, not fmin/fmax: those are library calls without -ffast-math */
         double x0 = (ax < bx ? ax : bx) - reach, x1 = (ax > bx ? ax : bx) + reach;
         double y0 = (ay < by ? ay : by) - reach, y1 = (ay > by ? ay : by) + reach;
@@ -176,7 +174,7 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
         }
         for (int k = lo; k < no && key[k] <= k1; k++) {
             int i = ord[k];
-            double x = px[st * i], y = py[st * i];
+            double x = px[i], y = py[i];
             if (i == a || i == b || x < x0 || x > x1 || y < y0 || y > y1)
                 continue;
             double s = ((x - ax) * ex + (y - ay) * ey) * inv_ee;
@@ -190,10 +188,8 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
         }
     }
     w->n_pairs = np;
-    for (int i = 0; i < w->n_nodes; i++) {
-        w->ref_x[i] = px[st * i];
-        w->ref_y[i] = py[st * i];
-    }
+    memcpy(w->ref_x, px, (size_t)w->n_nodes * sizeof *px);
+    memcpy(w->ref_y, py, (size_t)w->n_nodes * sizeof *py);
     w->pairs_valid = 1;
     w->n_rebuilds++;
 }
@@ -205,16 +201,15 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
  * at most D1 + D2, the two largest |d_j - c| (i and the edge's ends are
  * distinct nodes). The list stays complete while D1 + D2 < skin. A body
  * that walks or jumps as a whole does not force rebuilds. */
-SIM_ALWAYS_INLINE int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py,
-                                    const int st)
+static int needs_rebuild(const SimWorld *w, const SimParams *p, const double *px, const double *py)
 {
     if (!w->pairs_valid)
         return 1;
     double cx = 0.0, cy = 0.0;
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
-        cx += px[st * i] - w->ref_x[i];
-        cy += py[st * i] - w->ref_y[i];
+        cx += px[i] - w->ref_x[i];
+        cy += py[i] - w->ref_y[i];
     }
     if (w->n_onode > 0) {
         cx /= w->n_onode;
@@ -223,7 +218,7 @@ SIM_ALWAYS_INLINE int needs_rebuild(const SimWorld *w, const SimParams *p, const
     double d1 = 0.0, d2 = 0.0, all = 0.0; /* the two largest squared displacements, their sum */
     for (int o = 0; o < w->n_onode; o++) {
         int i = w->onode[o];
-        double dx = px[st * i] - w->ref_x[i] - cx, dy = py[st * i] - w->ref_y[i] - cy;
+        double dx = px[i] - w->ref_x[i] - cx, dy = py[i] - w->ref_y[i] - cy;
         double q = dx * dx + dy * dy;
         double lo = q < d1 ? q : d1;
         d1 = q > d1 ? q : d1;
@@ -237,15 +232,15 @@ SIM_ALWAYS_INLINE int needs_rebuild(const SimWorld *w, const SimParams *p, const
 
 /* Penalty f = k_collide (r - d) n for a node closer than r to an edge;
  * the reaction goes to the edge's ends by the contact parameter. */
-SIM_ALWAYS_INLINE void collide_forces(SimWorld *w, const SimParams *p, const double *px, const double *py,
-                                      double *fx, double *fy, const int st)
+static void collide_forces(SimWorld *w, const SimParams *p, const double *px, const double *py,
+                           double *fx, double *fy)
 {
-    if (needs_rebuild(w, p, px, py, st))
-        pairs_build(w, p, px, py, st);
+    if (needs_rebuild(w, p, px, py))
+        pairs_build(w, p, px, py);
     double r = p->collide_radius, kc = p->k_collide;
     for (int q = 0; q < w->n_pairs; q++) {
-        int i = st * w->pair_node[q], e = w->pair_edge[q];
-        int a = st * w->ea[e], b = st * w->eb[e];
+        int i = w->pair_node[q], e = w->pair_edge[q];
+        int a = w->ea[e], b = w->eb[e];
         double ax = px[a], ay = py[a];
         double ex = px[b] - ax, ey = py[b] - ay, ee = ex * ex + ey * ey;
         double s = ee > 0.0 ? ((px[i] - ax) * ex + (py[i] - ay) * ey) / ee : 0.0;
@@ -371,121 +366,7 @@ SIM_ALWAYS_INLINE void forces(SimWorld *w, const SimParams *p, const unsigned te
     }
 
     if (terms & SIM_TERM_COLLIDE)
-        collide_forces(w, p, px, py, fx, fy, 1);
-}
-
-/* ---- the interleaved force kernel (semi-implicit Euler) ---------------- */
-
-/* run_euler keeps the state interleaved, P = (x0, y0, x1, y1, ...), and
- * likewise V and F, so that one two-lane operation does the x and the y
- * of a node: a spring or a triangle then costs about half the
- * instructions of the separate-array kernel above. Lane arithmetic is
- * IEEE double per lane, without contraction, and every expression keeps
- * the order of forces(), so both kernels give the same bits. */
-/* F at (P, V), as forces(); F0 is the force-free start (0, -m g) per node,
- * hoisted out of the step loop by the caller. */
-SIM_ALWAYS_INLINE void forces2(SimWorld *w, const SimParams *p, const unsigned terms, double k, double c,
-                               const double *restrict P, const double *restrict V, double *restrict F,
-                               const double *restrict F0)
-{
-    const int n = w->n_nodes;
-    const double *restrict act = w->act;
-    memcpy(F, F0, 2 * (size_t)n * sizeof *F);
-
-    if (terms & SIM_TERM_SPRING) {
-        const int32_t *restrict sa = w->sa, *restrict sb = w->sb;
-        const double *restrict rest = w->rest;
-        for (int s = 0; s < w->n_springs; s++) {
-            ptrdiff_t a = sa[s], b = sb[s];
-            const double *pa = P + 2 * a, *pb = P + 2 * b;
-            double *fa = F + 2 * a, *fb = F + 2 * b;
-            v2d d = ld2(pb) - ld2(pa);
-            v2d dd = d * d;
-            double len = sqrt(dd[0] + dd[1]);
-            double inv = len > 0.0 ? 1.0 / len : 0.0;
-            v2d u = d * inv;
-            double L = rest[s];
-            if (terms & SIM_TERM_ACTUATION)
-                L = L * (1.0 + act[a] + act[b]);
-            v2d vu = (ld2(V + 2 * b) - ld2(V + 2 * a)) * u;
-            double vr = vu[0] + vu[1];
-            double f = k * (len - L) + c * vr;
-            v2d g = f * u;
-            st2(fa, ld2(fa) + g);
-            st2(fb, ld2(fb) - g);
-        }
-    }
-
-    if (terms & SIM_TERM_AREA) {
-        const double ka = p->k_area;
-        const int32_t *restrict ta = w->ta, *restrict tb = w->tb, *restrict tc = w->tc;
-        const double *restrict area0 = w->area0;
-        for (int q = 0; q < w->n_tris; q++) {
-            ptrdiff_t a = ta[q], b = tb[q], cc = tc[q];
-            v2d A = ld2(P + 2 * a), B = ld2(P + 2 * b), C = ld2(P + 2 * cc);
-            v2d e1 = B - A, e2 = C - A; /* (xb - xa, yb - ya), (xc - xa, yc - ya) */
-            v2d cr = e1 * (v2d){e2[1], e2[0]};
-            double S = 0.5 * (cr[0] - cr[1]);
-            double m = -0.5 * ka * (S - area0[q]);
-            /* (yb - yc, xc - xb), (yc - ya, xa - xc), (ya - yb, xb - xa) */
-            v2d ga = m * ((v2d){B[1], C[0]} - (v2d){C[1], B[0]});
-            v2d gb = m * ((v2d){C[1], A[0]} - (v2d){A[1], C[0]});
-            v2d gc = m * ((v2d){A[1], B[0]} - (v2d){B[1], A[0]});
-            st2(F + 2 * a, ld2(F + 2 * a) + ga);
-            st2(F + 2 * b, ld2(F + 2 * b) + gb);
-            st2(F + 2 * cc, ld2(F + 2 * cc) + gc);
-        }
-    }
-
-    if (terms & SIM_TERM_GROUND) {
-        const double kg = p->k_ground, cg = p->c_ground;
-        double *restrict fn = w->fn;
-        for (int i = 0; i < n; i++) {
-            double pen = -P[2 * i + 1];
-            double f = kg * pen - cg * V[2 * i + 1];
-            f = (pen > 0.0 && f > 0.0) ? f : 0.0;
-            fn[i] = f;
-            F[2 * i + 1] += f;
-        }
-    }
-
-    if (terms & SIM_TERM_DRAG) {
-        const double cn = p->drag_normal, ct = p->drag_tangential;
-        for (int e = 0; e < w->n_edges; e++) {
-            int a = 2 * w->ea[e], b = 2 * w->eb[e];
-            double ex = P[b] - P[a], ey = P[b + 1] - P[a + 1];
-            double len = sqrt(ex * ex + ey * ey);
-            double inv = len > 0.0 ? 1.0 / len : 0.0;
-            double ux = ex * inv, uy = ey * inv;
-            double mvx = 0.5 * (V[a] + V[b]), mvy = 0.5 * (V[a + 1] + V[b + 1]);
-            double vt = mvx * ux + mvy * uy;
-            double vn = -mvx * uy + mvy * ux;
-            double ft = -0.5 * len * ct * fabs(vt) * vt;
-            double fnn = -0.5 * len * cn * fabs(vn) * vn;
-            v2d g = {ft * ux - fnn * uy, ft * uy + fnn * ux};
-            st2(F + a, ld2(F + a) + g);
-            st2(F + b, ld2(F + b) + g);
-        }
-    }
-
-    if (terms & SIM_TERM_COLLIDE)
-        collide_forces(w, p, P, P + 1, F, F + 1, 2);
-}
-
-static void pack2(double *restrict d, const double *restrict x, const double *restrict y, int n)
-{
-    for (int i = 0; i < n; i++) {
-        d[2 * i] = x[i];
-        d[2 * i + 1] = y[i];
-    }
-}
-
-static void unpack2(double *restrict x, double *restrict y, const double *restrict s, int n)
-{
-    for (int i = 0; i < n; i++) {
-        x[i] = s[2 * i];
-        y[i] = s[2 * i + 1];
-    }
+        collide_forces(w, p, px, py, fx, fy);
 }
 
 /* Coulomb friction as a velocity projection after the kick: the tangential
@@ -538,20 +419,7 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
                                      double c, double h, int nsteps)
 {
     const int n = w->n_nodes;
-    /* interleaved state for the call (forces2); w->px.. are written back at
-       every check and at the end */
-    double *restrict P = w->scratch, *restrict V = P + 2 * n, *restrict F = P + 4 * n;
-    double *restrict F0 = P + 6 * n;
-    pack2(P, w->px, w->py, n);
-    pack2(V, w->vx, w->vy, n);
-    const double *restrict im_ = w->inv_mass;
-    {
-        const double g = (terms & SIM_TERM_GRAVITY) ? p->gravity : 0.0;
-        for (int i = 0; i < n; i++) {
-            F0[2 * i] = 0.0;
-            F0[2 * i + 1] = (terms & SIM_TERM_GRAVITY) ? -w->mass[i] * g : 0.0;
-        }
-    }
+    double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
     if (terms & SIM_TERM_ACTUATION) {
         osc_sync(w, w->t);
         osc_tables(w, h);
@@ -560,37 +428,41 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
     if (terms & SIM_TERM_ACTUATION)
         set_act(w, ramp_amp(p, w->t));
     for (int step = 0; step < nsteps; step++) {
-        forces2(w, p, terms, k, c, P, V, F, F0);
+        forces(w, p, terms, k, c, px, py, vx, vy, fx, fy);
         /* kick, friction projection and drift fused into one pass per node */
         if (terms & SIM_TERM_VISCOUS) {
             const double hg = h * p->disc_viscosity;
             for (int i = 0; i < n; i++) {
-                double im = im_[i];
+                double im = w->inv_mass[i];
                 double d = 1.0 / (1.0 + hg * im);
-                v2d v = (ld2(V + 2 * i) + h * ld2(F + 2 * i) * im) * d;
-                st2(V + 2 * i, v);
-                st2(P + 2 * i, ld2(P + 2 * i) + h * v);
+                vx[i] = (vx[i] + h * fx[i] * im) * d;
+                vy[i] = (vy[i] + h * fy[i] * im) * d;
+                px[i] += h * vx[i];
+                py[i] += h * vy[i];
             }
         } else if (terms & SIM_TERM_FRICTION) {
             const double mu_h = p->friction * h;
-            const double *restrict fn = w->fn;
+            const double *fn = w->fn;
             for (int i = 0; i < n; i++) {
-                double im = im_[i];
-                v2d v = ld2(V + 2 * i) + h * ld2(F + 2 * i) * im;
-                double u = v[0];
+                double im = w->inv_mass[i];
+                double u = vx[i] + h * fx[i] * im;
+                double v = vy[i] + h * fy[i] * im;
                 double dv = mu_h * fn[i] * im; /* as friction_project */
                 double au = fabs(u);
                 double nu = au > dv ? au - dv : 0.0;
-                v[0] = u < 0.0 ? -nu : nu;
-                st2(V + 2 * i, v);
-                st2(P + 2 * i, ld2(P + 2 * i) + h * v);
+                u = u < 0.0 ? -nu : nu;
+                vx[i] = u;
+                vy[i] = v;
+                px[i] += h * u;
+                py[i] += h * v;
             }
         } else {
             for (int i = 0; i < n; i++) {
-                double im = im_[i];
-                v2d v = ld2(V + 2 * i) + h * ld2(F + 2 * i) * im;
-                st2(V + 2 * i, v);
-                st2(P + 2 * i, ld2(P + 2 * i) + h * v);
+                double im = w->inv_mass[i];
+                vx[i] += h * fx[i] * im;
+                vy[i] += h * fy[i] * im;
+                px[i] += h * vx[i];
+                py[i] += h * vy[i];
             }
         }
         w->t += h;
@@ -603,8 +475,6 @@ SIM_ALWAYS_INLINE unsigned run_euler(SimWorld *w, const SimParams *p, const unsi
             }
         }
         if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
-            unpack2(w->px, w->py, P, n);
-            unpack2(w->vx, w->vy, V, n);
             /* the disc scene's springs change with development: only finiteness */
             flags = (terms & SIM_TERM_VISCOUS) ? check_finite(w) : sim_check_state(w, p);
             if (flags)
@@ -873,17 +743,7 @@ void sim_forces(SimWorld *w, const SimParams *p, unsigned terms)
 {
     if (terms & SIM_TERM_ACTUATION)
         set_act(w, ramp_amp(p, w->t)); /* from the oscillator state of the last step */
-    /* the kernel the semi-implicit Euler steps use (same bits as forces()) */
-    const int n = w->n_nodes;
-    double *P = w->scratch, *V = P + 2 * n, *F = P + 4 * n, *F0 = P + 6 * n;
-    pack2(P, w->px, w->py, n);
-    pack2(V, w->vx, w->vy, n);
-    for (int i = 0; i < n; i++) {
-        F0[2 * i] = 0.0;
-        F0[2 * i + 1] = (terms & SIM_TERM_GRAVITY) ? -w->mass[i] * p->gravity : 0.0;
-    }
-    forces2(w, p, terms, p->k_spring, p->c_spring, P, V, F, F0);
-    unpack2(w->fx, w->fy, F, n);
+    forces(w, p, terms, p->k_spring, p->c_spring, w->px, w->py, w->vx, w->vy, w->fx, w->fy);
 }
 
 static unsigned step_any(SimWorld *w, const SimParams *p, unsigned terms, SimIntegrator integ, double k,
