@@ -1,5 +1,8 @@
 /* bench_workprecision.c - `metamorph bench workprecision [--scene water|land]
- * [--csv FILE] [--png FILE] [--bodies N] [--side S]`: error against run time.
+ * [--csv FILE] [--png FILE] [--bodies N] [--side S] [--integrator NAME]`: error
+ * against run time. --integrator runs only that integrator's rows (same
+ * bodies, same reference; no reference-check or default rows), so its rows
+ * can be re-measured and merged into an earlier CSV.
  *
  * For each scene, integrator and step (powers of two, some above the
  * stability limit so blow-ups show), N random bodies (S x S jittered
@@ -28,6 +31,8 @@
 #include "worker/sim/sim.h"
 
 #define WP_MAX_BODIES 64
+
+static const char *wp_only; /* --integrator: only this integrator's grid rows */
 #define WP_SAMPLE 0.0625 /* s between trajectory samples (exact for steps 2^-k, k >= 4) */
 #define WP_MAX_SAMPLES 1024
 
@@ -208,14 +213,18 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
            sn, nb, side * side, nb - nv, sim_integrator_name(ref_int), ref_h, mean, spread);
     /* reference checks on the first few bodies: halving its step, and (both scenes) a 1e-9 nudge */
     int nc = nb < 4 ? nb : 4;
-    for (int b = 0; b < nc; b++)
+    for (int b = 0; b < nc && !wp_only; b++)
         run_one(w, p, scene, ref_int, 0.5 * ref_h, side, b, 0.0, &o[b]);
-    Row half = compare("reference_halving", 0.5 * ref_h, o, ref, nc, spread);
-    print_row(out, sn, &half);
-    for (int b = 0; b < nc; b++)
+    if (!wp_only) {
+        Row half = compare("reference_halving", 0.5 * ref_h, o, ref, nc, spread);
+        print_row(out, sn, &half);
+    }
+    for (int b = 0; b < nc && !wp_only; b++)
         run_one(w, p, scene, ref_int, ref_h, side, b, 1e-9, &o[b]);
-    Row chaos = compare("chaos_1e-9", ref_h, o, ref, nc, spread);
-    print_row(out, sn, &chaos);
+    if (!wp_only) {
+        Row chaos = compare("chaos_1e-9", ref_h, o, ref, nc, spread);
+        print_row(out, sn, &chaos);
+    }
 
     struct {
         SimIntegrator integ;
@@ -227,6 +236,8 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
     };
     for (int g = 0; g < 3; g++)
         for (int k = grid[g].k0; k <= grid[g].k1; k++) {
+            if (wp_only && strcmp(wp_only, sim_integrator_name(grid[g].integ)) != 0)
+                continue;
             double h = ldexp(1.0, -k);
             for (int b = 0; b < nb; b++)
                 run_one(w, p, scene, grid[g].integ, h, side, b, 0.0, &o[b]);
@@ -235,7 +246,7 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
             fflush(stdout);
         }
     /* what an evaluation uses: the per-body chosen step of the default integrator */
-    {
+    if (!wp_only) {
         double hs[WP_MAX_BODIES];
         SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
         for (int b = 0; b < nb; b++) {
@@ -272,14 +283,21 @@ int bench_workprecision(int argc, char **argv)
             nb = atoi(argv[++i]);
         else if (strcmp(argv[i], "--side") == 0 && i + 1 < argc)
             side = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--integrator") == 0 && i + 1 < argc)
+            wp_only = argv[++i];
         else {
             fprintf(stderr, "usage: metamorph bench workprecision [--scene water|land] [--csv FILE] [--png FILE] "
-                            "[--bodies N] [--side S]\n");
+                            "[--bodies N] [--side S] [--integrator symplectic_euler|rk4|backward_euler]\n");
             return 2;
         }
     }
     if (scene_arg && strcmp(scene_arg, "water") != 0 && strcmp(scene_arg, "land") != 0) {
         fprintf(stderr, "metamorph: --scene %s: expected water or land\n", scene_arg);
+        return 2;
+    }
+    if (wp_only && strcmp(wp_only, "symplectic_euler") != 0 && strcmp(wp_only, "rk4") != 0 &&
+        strcmp(wp_only, "backward_euler") != 0) {
+        fprintf(stderr, "metamorph: --integrator %s: expected symplectic_euler, rk4 or backward_euler\n", wp_only);
         return 2;
     }
     if (nb < 3 || nb > WP_MAX_BODIES || side < 3 || side * side > SIM_MAX_NODES) {

@@ -611,6 +611,96 @@ static void test_sim_collision_list_misses_no_contact(void **state)
     sim_world_destroy(b);
 }
 
+/* Backward Euler at forced steps far above the explicit limits (~15 ms for
+ * semi-implicit Euler, ~25 ms for RK4 on these bodies): every random body,
+ * actuated, in water and on land, runs warm-up + evaluation with finite
+ * state and never the NONFINITE flag (Newton to convergence, line search,
+ * halving of steps that do not converge). */
+static void test_sim_backward_euler_forced_huge_steps_stay_finite(void **state)
+{
+    (void)state;
+    const double hs[] = {0.0625, 0.125, 0.5, 2.0};
+    const int nb = sanitized() ? 2 : 6;
+    SimParams p = P;
+    p.eval_time = sanitized() ? 4.0 : 10.0;
+    for (int sc = 0; sc < 2; sc++) {
+        SimScene scene = sc == 0 ? SIM_SCENE_WATER : SIM_SCENE_LAND;
+        for (int k = 0; k < 4; k++) {
+            int strained = 0;
+            int64_t nw0 = W->be_newton, hv0 = W->be_halvings, un0 = W->be_unconverged;
+            for (int b = 0; b < nb; b++) {
+                random_body(W, 8, 8, 100 + (uint64_t)b);
+                SimRunResult out;
+                Status st;
+                assert_int_equal(
+                    sim_run_locomotion_with(W, scene, &p, SIM_INT_BACKWARD_EULER, hs[k], NULL, &out, &st), 0);
+                assert_int_equal(out.flags & SIM_FLAG_NONFINITE, 0);
+                strained += (out.flags & SIM_FLAG_STRAIN) != 0;
+                for (int i = 0; i < W->n_nodes; i++)
+                    assert_true(isfinite(W->px[i]) && isfinite(W->py[i]) && isfinite(W->vx[i]) &&
+                                isfinite(W->vy[i]));
+                assert_true(isfinite(out.distance));
+            }
+            print_message("%s h %.4g s: %d bodies finite, %d strained; Newton its %lld, halvings %lld, "
+                          "unconverged %lld\n",
+                          sim_scene_name(scene), hs[k], nb, strained, (long long)(W->be_newton - nw0),
+                          (long long)(W->be_halvings - hv0), (long long)(W->be_unconverged - un0));
+            assert_int_equal(strained, 0);
+        }
+    }
+}
+
+/* Without actuation (no energy input), a body squeezed and thrown with
+ * random velocities loses energy under backward Euler at every forced step:
+ * for a convex potential E, the backward-Euler step satisfies
+ * E(x1) + |v1|^2_M / 2 <= E(x0) + |v0|^2_M / 2 - |v1 - v0|^2_M / 2, and
+ * damping, drag and friction only take energy out. The springs are not
+ * convex in compression and the Newton solve stops at a relative residual
+ * of 1e-6, so the bound checked is H(t) <= H(0) (1 + 1e-3) after every
+ * step, with H(end) < H(0). */
+static void test_sim_backward_euler_energy_does_not_grow(void **state)
+{
+    (void)state;
+    const double hs[] = {0.0625, 0.125, 0.5, 2.0};
+    const unsigned terms_of[2] = {SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_DRAG | SIM_TERM_COLLIDE,
+                                  SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_GRAVITY | SIM_TERM_GROUND |
+                                      SIM_TERM_FRICTION | SIM_TERM_COLLIDE};
+    const int nb = sanitized() ? 2 : 4;
+    for (int sc = 0; sc < 2; sc++) {
+        unsigned terms = terms_of[sc];
+        for (int k = 0; k < 4; k++) {
+            double worst = -INFINITY, last = -INFINITY;
+            for (int b = 0; b < nb; b++) {
+                Rng r;
+                rng_stream(&r, 7, 0, (uint64_t)b, RNG_PURPOSE_TEST);
+                random_body(W, 8, 8, 200 + (uint64_t)b);
+                for (int i = 0; i < W->n_nodes; i++) {
+                    W->px[i] *= 0.9;
+                    W->py[i] = 0.9 * W->py[i] + (sc == 1 ? 0.5 : 0.0); /* land: dropped from 0.5 L */
+                    W->vx[i] = 2.0 * (rng_uniform(&r) - 0.5);
+                    W->vy[i] = 2.0 * (rng_uniform(&r) - 0.5);
+                }
+                W->t = 0.0;
+                double e0 = sim_energy(W, &P, terms), e = e0;
+                int nsteps = (int)ceil(8.0 / hs[k]);
+                for (int s = 0; s < nsteps; s++) {
+                    unsigned f = sim_step_general(W, &P, terms, SIM_INT_BACKWARD_EULER, hs[k], 1);
+                    assert_int_equal(f & SIM_FLAG_NONFINITE, 0);
+                    e = sim_energy(W, &P, terms);
+                    assert_true(isfinite(e));
+                    worst = fmax(worst, (e - e0) / fabs(e0));
+                }
+                last = fmax(last, (e - e0) / fabs(e0));
+                assert_true(e <= e0 * (1.0 + 1e-3));
+                assert_true(e < e0);
+            }
+            print_message("%s h %.4g s: max (H - H0)/H0 over steps %.2e, at end %.2e\n", sc ? "land" : "water",
+                          hs[k], worst, last);
+            assert_true(worst <= 1e-3);
+        }
+    }
+}
+
 static void test_sim_recorder_sees_frames_and_actuation(void **state);
 
 typedef struct Frames {
@@ -678,6 +768,8 @@ int main(void)
         cmocka_unit_test(test_sim_random_body_walks_by_friction),
         cmocka_unit_test(test_sim_recorder_sees_frames_and_actuation),
         cmocka_unit_test(test_sim_collision_list_misses_no_contact),
+        cmocka_unit_test(test_sim_backward_euler_forced_huge_steps_stay_finite),
+        cmocka_unit_test(test_sim_backward_euler_energy_does_not_grow),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

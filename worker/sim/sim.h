@@ -57,8 +57,14 @@ typedef enum SimScene {
 typedef enum SimIntegrator {
     SIM_INT_SYMPLECTIC_EULER = 0, /* semi-implicit Euler: v += h f/m; x += h v (default) */
     SIM_INT_RK4 = 1,              /* classical RK4 (smooth scenes: water); friction projected after */
-    SIM_INT_BACKWARD_EULER = 2    /* one Newton step of backward Euler, matrix-free CG; stable at
-                                     every step, but damps the wobble (measured in bench workprecision) */
+    SIM_INT_BACKWARD_EULER = 2    /* backward Euler: Newton on the residual to |g| <= 1e-6 |g(v0)|
+                                     (<= 12 iterations, matrix-free CG <= 200 iterations, backtracking
+                                     line search on |g|); a step that does not converge is halved,
+                                     recursively to h/1024, where the best iterate is taken (counted in
+                                     be_unconverged). Stable here means: any forced step is accepted,
+                                     the state stays finite, and without actuation the energy does not
+                                     grow (test_sim). Costs 20-30x the default's CPU per simulated
+                                     second and damps the wobble (bench workprecision) */
 } SimIntegrator;
 
 /* Names used in CSV files and the config: "symplectic_euler", "rk4",
@@ -180,6 +186,9 @@ typedef struct SimWorld {
     double *fn;            /* ground normal force per node (friction) */
     int pairs_valid;
     int64_t n_rebuilds;    /* candidate list rebuilds since creation (bench statistic) */
+    int64_t be_newton;     /* backward Euler since creation: Newton iterations, */
+    int64_t be_halvings;   /* steps split in two because Newton did not converge, */
+    int64_t be_unconverged; /* steps taken unconverged at the deepest split (h / 1024) */
 } SimWorld;
 
 /* Allocates a world for up to cap_nodes nodes (1..4096) and the matching

@@ -9,7 +9,7 @@
 /* Scratch doubles per node: RK4 needs x0, v0, 4 accumulators and stage
  * state (10 arrays of n); backward Euler's CG needs f0, b, r, p, Ap, dv,
  * perturbed x and v (12 arrays of n). 24 covers both with room. */
-#define SIM_SCRATCH_PER_NODE 24
+#define SIM_SCRATCH_PER_NODE 36
 
 SimWorld *sim_world_create(int cap_nodes, Status *st)
 {
