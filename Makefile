@@ -107,9 +107,8 @@ $(BUILD)/libmetamorph.a: $(LIB_OBJ)
 	@rm -f $@
 	$(Q)ar rcs $@ $^
 
-# The binary links the objects themselves, not the archive: an archive
-# member is not pulled in for a symbol main.o already defines weakly, so
-# the subcommands' strong definitions would be ignored.
+# The binary links the objects themselves, not the archive, so every
+# module is in it whether or not main.c names one of its symbols.
 $(BUILD)/metamorph: $(MAIN_OBJ) $(LIB_OBJ)
 	@echo "  LINK    $@"
 	$(Q)$(CC) $(CFLAGS) -o $@ $(MAIN_OBJ) $(LIB_OBJ) $(LDLIBS)

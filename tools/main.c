@@ -114,23 +114,3 @@ int main(int argc, char **argv)
     }
     return dispatch(commands, N_OF(commands), "subcommand", argc, argv);
 }
-
-/* Subcommands whose module has not landed yet: a weak definition that says
- * so; the module's strong definition replaces it at link time. */
-#define NOT_BUILT(fn)                                                                  \
-    __attribute__((weak)) int fn(int argc, char **argv)                                \
-    {                                                                                  \
-        (void)argc;                                                                    \
-        fprintf(stderr, "metamorph: '%s' is not built yet in this version\n", argv[0]); \
-        return 3;                                                                      \
-    }
-NOT_BUILT(cmd_eval)
-NOT_BUILT(cmd_evolve)
-NOT_BUILT(cmd_render)
-NOT_BUILT(cmd_inspect)
-NOT_BUILT(cmd_export)
-NOT_BUILT(bench_physics)
-NOT_BUILT(bench_workprecision)
-NOT_BUILT(bench_xor)
-NOT_BUILT(bench_eval)
-NOT_BUILT(bench_farm)
