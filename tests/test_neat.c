@@ -819,6 +819,116 @@ static void test_neat_weight_dist_uniform_and_new_link_power(void **state)
     }
 }
 
+/* NEAT 2002's code: a genome under 15 genes splits its oldest enabled
+ * non-bias link with P 0.7, the next with 0.21, and nothing with 0.09
+ * (past the last); uniform otherwise. Never a bias link. */
+static void test_neat_split_old_first(void **state)
+{
+    (void)state;
+    for (int old = 0; old <= 1; old++) {
+        NeatParams p = xor_params(10);
+        p.split_keeps_disabled = 1;
+        p.split_old_first = old;
+        Rng rng;
+        rng_stream(&rng, 11, 0, 0, RNG_PURPOSE_TEST);
+        NeatInnovDb db;
+        assert_int_equal(neat_innov_init(&db, 4, 0), 0);
+        const int n = 3000;
+        int hits[3] = {0, 0, 0}; /* first input's link, second's, none */
+        for (int t = 0; t < n; t++) {
+            Genome g;
+            genome_init(&g);
+            assert_int_equal(neat_genome_initial(&g, &p, 3, 1, &db, &rng), 0);
+            int r = neat_mutate_add_node(&g, &p, &db, &rng);
+            int split = -1;
+            for (int c = 0; c < g.n_conns; c++)
+                if (!g.conns[c].enabled)
+                    split = c;
+            if (r == 0) {
+                assert_int_equal(split, -1);
+                hits[2]++;
+            } else {
+                assert_int_equal(r, 1);
+                int k = genome_node_index(&g, g.conns[split].in);
+                assert_int_not_equal(g.nodes[k].kind, NODE_BIAS);
+                hits[g.conns[split].in == 1 ? 0 : 1]++;
+            }
+            genome_free(&g);
+        }
+        neat_innov_free(&db);
+        /* s.d. of each fraction <= 0.0092: bounds over 3 s.d. */
+        double f0 = (double)hits[0] / n, f2 = (double)hits[2] / n;
+        if (old) {
+            assert_true(fabs(f0 - 0.7) < 0.03 && fabs(f2 - 0.09) < 0.03);
+        } else {
+            assert_true(fabs(f0 - 0.5) < 0.03);
+            assert_int_equal(hits[2], 0);
+        }
+    }
+}
+
+/* link_reenable false: add-link never revives a disabled gene (NEAT 2002's
+ * code); true: it sometimes does. */
+static void test_neat_link_reenable(void **state)
+{
+    (void)state;
+    for (int re = 0; re <= 1; re++) {
+        NeatParams p = xor_params(10);
+        p.split_keeps_disabled = 1;
+        p.link_reenable = re;
+        Rng rng;
+        rng_stream(&rng, 12, 0, 0, RNG_PURPOSE_TEST);
+        NeatInnovDb db;
+        assert_int_equal(neat_innov_init(&db, 4, 0), 0);
+        int revived = 0;
+        for (int t = 0; t < 300; t++) {
+            Genome g;
+            genome_init(&g);
+            assert_int_equal(neat_genome_initial(&g, &p, 3, 1, &db, &rng), 0);
+            assert_int_equal(neat_mutate_add_node(&g, &p, &db, &rng), 1);
+            int before = genome_count_enabled(&g);
+            assert_true(neat_mutate_add_link(&g, &p, &db, &rng) >= 0);
+            int disabled = 0;
+            for (int c = 0; c < g.n_conns; c++)
+                disabled += !g.conns[c].enabled;
+            revived += disabled == 0 && genome_count_enabled(&g) > before;
+            genome_free(&g);
+        }
+        neat_innov_free(&db);
+        if (re)
+            assert_true(revived > 0);
+        else
+            assert_int_equal(revived, 0);
+    }
+}
+
+/* species_parent_first false: a child joins the first compatible species
+ * in creation order, whatever its parent's species (NEAT 2002's code). */
+static void test_neat_species_parent_first(void **state)
+{
+    (void)state;
+    for (int pf = 0; pf <= 1; pf++) {
+        NeatParams p = xor_params(4);
+        p.dynamic_compat = 0;
+        p.compat_threshold = 0.0; /* every genome founds its own species */
+        p.species_parent_first = pf;
+        Status st;
+        memset(&st, 0, sizeof st);
+        NeatPop *pop = neat_pop_create(&p, 3, 1, 5, &st);
+        assert_non_null(pop);
+        assert_int_equal(neat_pop_n_species(pop), 4);
+        int32_t last = pop->species[3].id, hint[4];
+        for (int i = 0; i < 4; i++)
+            hint[i] = last;
+        pop->threshold = 1e6; /* now everything is compatible with everything */
+        assert_int_equal(neat_speciate(pop, hint), 0);
+        assert_int_equal(neat_pop_n_species(pop), 1);
+        for (int i = 0; i < 4; i++)
+            assert_int_equal(neat_pop_species_of(pop, i), pf ? last : 1);
+        neat_pop_destroy(pop);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -837,6 +947,9 @@ int main(void)
         cmocka_unit_test(test_neat_innovations_cleared_each_generation),
         cmocka_unit_test(test_neat_mutation_scheme_neat2002_structure_keeps_weights),
         cmocka_unit_test(test_neat_weight_dist_uniform_and_new_link_power),
+        cmocka_unit_test(test_neat_split_old_first),
+        cmocka_unit_test(test_neat_link_reenable),
+        cmocka_unit_test(test_neat_species_parent_first),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -77,6 +77,11 @@ typedef struct NeatParams {
     int link_tries;              /* attempts to find a legal new link */
     int split_bias;              /* may links from the bias be split */
     int split_keeps_disabled;    /* add-node disables (1) or deletes (0) the split link */
+    int split_old_first;         /* NEAT 2002's code: genomes under 15 genes split the oldest
+                                    eligible link first (each later one with P 0.3), not a
+                                    uniformly chosen one */
+    int link_reenable;           /* add-link may re-enable a disabled gene (1) or counts it as
+                                    existing (0, NEAT 2002's code) */
     double weight_severe;        /* P(a weight mutation replaces every weight) */
     double weight_rate;          /* per-gene P(mutated) in a non-severe weight mutation */
     double weight_replace_rate;  /* per mutated gene, P(replace rather than perturb) */
@@ -94,6 +99,9 @@ typedef struct NeatParams {
     int dynamic_compat;          /* adjust the threshold to keep min..max species */
     double compat_min;           /* threshold floor */
     double compat_change;        /* threshold step */
+    int species_parent_first;    /* a child joins its parent's species when compatible (1), or
+                                    the first compatible species in creation order (0, NEAT
+                                    2002's code) */
     int compat_retries;          /* re-speciations per generation to get back within bounds (0: one step per generation, MultiNEAT) */
     int min_species, max_species;
     int young_age;               /* species younger than this (generations) get young_boost */

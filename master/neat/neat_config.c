@@ -71,6 +71,13 @@ const CfgKey neat_cfg_keys[] = {
     {"split_keeps_disabled", CFG_BOOL, "", "false", 0, 1, NULL, F(split_keeps_disabled), 0,
      "add-node keeps the split link disabled (NEAT 2002) instead of deleting it (MultiNEAT). "
      "paper: not stated; MultiNEAT"},
+    {"split_old_first", CFG_BOOL, "", "false", 0, 1, NULL, F(split_old_first), 0,
+     "add-node in a genome of under 15 genes splits the oldest enabled non-bias link, moving "
+     "on to each later one with P 0.3 (and doing nothing past the last), as NEAT 2002's code "
+     "does; false: a uniformly chosen link. paper: not stated; MultiNEAT uniform"},
+    {"link_reenable", CFG_BOOL, "", "true", 0, 1, NULL, F(link_reenable), 0,
+     "add-link that picks a disabled gene's ends re-enables it; false: it counts as existing "
+     "and another pair is tried (NEAT 2002's code). paper: not stated; this engine's default"},
     {"weight_severe", CFG_DOUBLE, "", "0.25", 0, 1, NULL, F(weight_severe), 0,
      "P(a weight mutation replaces every weight). paper: not stated; MultiNEAT "
      "MutateWeightsSevereProb 0.25"},
@@ -118,6 +125,10 @@ const CfgKey neat_cfg_keys[] = {
      "threshold floor. paper: not stated; MultiNEAT 0.2"},
     {"compat_change", CFG_DOUBLE, "", "0.2", 0, 1e6, NULL, F(compat_change), 0,
      "threshold step. paper: not stated; MultiNEAT 0.2"},
+    {"species_parent_first", CFG_BOOL, "", "true", 0, 1, NULL, F(species_parent_first), 0,
+     "a child joins its first parent's species when within the threshold of its "
+     "representative, else the first compatible species; false: always the first compatible "
+     "species in creation order (NEAT 2002's code). paper: not stated; this engine's default"},
     {"compat_retries", CFG_INT, "", "10", 0, 1000, NULL, F(compat_retries), 0,
      "re-speciations per generation while the species count is out of bounds (threshold "
      "search: doubling steps, then bisection). paper: not stated; MultiNEAT steps once per "

@@ -62,17 +62,35 @@ static int is_bias(const Genome *g, int32_t id)
     return k >= 0 && g->nodes[k].kind == NODE_BIAS;
 }
 
+static int splittable(const Genome *g, int c, const NeatParams *p)
+{
+    return g->conns[c].enabled && (p->split_bias || !is_bias(g, g->conns[c].in));
+}
+
 int neat_mutate_add_node(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *rng)
 {
     int n_cand = 0;
     for (int c = 0; c < g->n_conns; c++)
-        n_cand += g->conns[c].enabled && (p->split_bias || !is_bias(g, g->conns[c].in));
+        n_cand += splittable(g, c, p);
     if (n_cand == 0)
         return 0;
-    int pick = (int)rng_below(rng, n_cand), c = 0;
-    for (;; c++)
-        if (g->conns[c].enabled && (p->split_bias || !is_bias(g, g->conns[c].in)) && pick-- == 0)
-            break;
+    int c = 0;
+    if (p->split_old_first && g->n_conns < 15) {
+        /* NEAT 2002's code (Genome::mutate_add_node): small genomes split
+         * older links first, so splits spread over the links instead of
+         * piling up on new ones; genes are in innovation (age) order */
+        while (c < g->n_conns && !splittable(g, c, p))
+            c++;
+        while (c < g->n_conns && (rng_chance(rng, 0.3) || (!p->split_bias && is_bias(g, g->conns[c].in))))
+            c++;
+        if (c == g->n_conns || !g->conns[c].enabled)
+            return 0;
+    } else {
+        int pick = (int)rng_below(rng, n_cand);
+        for (;; c++)
+            if (splittable(g, c, p) && pick-- == 0)
+                break;
+    }
     ConnGene old = g->conns[c];
     int32_t node = neat_innov_split(db, g, old.in, old.out);
     if (node < 0)
@@ -116,7 +134,7 @@ int neat_mutate_add_link(Genome *g, const NeatParams *p, NeatInnovDb *db, Rng *r
                 out = g->nodes[i].id;
         }
         int have = genome_find_link(g, in, out);
-        if (have >= 0 && g->conns[have].enabled)
+        if (have >= 0 && (g->conns[have].enabled || !p->link_reenable))
             continue;
         if (genome_link_would_cycle(g, in, out))
             continue;

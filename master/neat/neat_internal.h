@@ -39,9 +39,9 @@ struct NeatPop {
 };
 
 /* Assigns every genome to its parent's species (hint[i], a species id;
- * hint may be NULL) when that representative is closer than the
- * threshold, else to the first species (in order) that is, else to a new
- * species founded by it;
+ * hint may be NULL; ignored without species_parent_first) when that
+ * representative is closer than the threshold, else to the first species
+ * (in order) that is, else to a new species founded by it;
  * with dynamic_compat, steps the threshold and re-speciates (up to
  * compat_retries times) while the count is outside min..max species, the
  * last step carrying over to the next generation. Empty species are

@@ -74,6 +74,8 @@ int neat_speciate(NeatPop *pop, const int32_t *hint)
     int *member_of = malloc((size_t)pop->size * sizeof *member_of);
     int *count = malloc((size_t)(n_old + pop->size) * sizeof *count);
     int rc = -1;
+    if (!p->species_parent_first) /* NEAT 2002's code: first compatible species */
+        hint = NULL;
     if (!member_of || !count)
         goto out;
     /* MultiNEAT steps the threshold once per generation (compat_retries
