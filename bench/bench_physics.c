@@ -113,11 +113,17 @@ int bench_physics(int argc, char **argv)
         else if (strcmp(argv[i], "--repeats") == 0 && i + 1 < argc)
             rep = atoi(argv[++i]);
         else {
-            fprintf(stderr, "usage: metamorph bench physics [--csv FILE] [--repeats N]\n");
+            fprintf(stderr,
+                    "metamorph bench physics: unknown or incomplete option '%s' "
+                    "(usage: metamorph bench physics [--csv FILE] [--repeats N])\n",
+                    argv[i]);
             return 2;
         }
     }
-    rep = rep < 1 ? 1 : (rep > 64 ? 64 : rep);
+    if (rep < 1 || rep > 64) {
+        fprintf(stderr, "metamorph bench physics: --repeats: expected 1..64, found %d\n", rep);
+        return 2;
+    }
     SimParams p;
     int prc = bench_sim_params(&p);
     if (prc)
