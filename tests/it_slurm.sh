@@ -380,9 +380,11 @@ if [ -z "$msg" ]; then ok test_slurm_resubmit_skips_complete; else
 fi
 
 run_test test_slurm_time_limit_signal_requeues
-# The real thing: Slurm itself sends --signal=B:USR1@55 to a job with a
-# 1-minute limit (slurmctld checks limits every ~30 s, so it arrives 5-35 s
-# after the start) while the stand-in needs 40 s of work (80 x 0.5 s); the
+# The real thing: Slurm itself sends --signal=B:USR1@115 to a job with a
+# 2-minute limit. slurmctld checks limits periodically (~30 s), and the
+# signal was once seen later than 40 s after the start, so the stand-in
+# needs 80 s of work (160 x 0.5 s): more than any delay seen, less than the
+# limit (a run the signal never reaches finishes and fails the check). The
 # requeued attempt gets a 5-minute limit so that it can finish. Launched
 # with mpirun, the fallback (the campaign above uses srun --mpi=pmix).
 # Always the stand-in: the real evolve would need a 40-s reference run.
@@ -390,10 +392,10 @@ camp_tl=$tmp/campaign-tl
 ref_tl=$tmp/ref-tl
 msg=
 MM_STANDIN_SLEEP=0 "$here/slurm-standin.sh" evolve "$config" --out "$ref_tl" --seed 7 \
-    --generations 80 >/dev/null 2>&1 || msg+=" stand-in reference failed;"
+    --generations 160 >/dev/null 2>&1 || msg+=" stand-in reference failed;"
 out=$(MM_STANDIN_SLEEP=0.5 bash "$root/slurm/submit" --campaign "$camp_tl" \
     --scenarios water2land --config water2land="$config" --seeds 7 --tasks-per-run 1 \
-    --time 1 --signal-margin 55 --generations 80 --launcher mpirun \
+    --time 2 --signal-margin 115 --generations 160 --launcher mpirun \
     --setup "$root/tools/mpi-env.sh" --bin "$here/slurm-standin.sh" --no-summary 2>&1)
 arr3=$(echo "$out" | sed -n 's/^array \([0-9]*\):.*/\1/p')
 if [ -z "$arr3" ]; then
