@@ -64,7 +64,7 @@ daemon_pids=()
 kill_daemons() {
     local p _
     for p in "${daemon_pids[@]}"; do
-        tr '\0' ' ' <"/proc/$p/cmdline" 2>/dev/null | grep -q "$cluster/slurm.conf" || continue
+        tr '\0' ' ' 2>/dev/null <"/proc/$p/cmdline" | grep -q "$cluster/slurm.conf" || continue
         kill -TERM "$p" 2>/dev/null
         for _ in $(seq 1 20); do kill -0 "$p" 2>/dev/null || break; sleep 0.25; done
         kill -KILL "$p" 2>/dev/null
@@ -176,6 +176,7 @@ if out=$(bash "$root/slurm/local-cluster.sh" start "$cluster" 2>&1); then
         [ -n "${MM_IT_SLURM_KEEP:-}" ] || rm -rf "$tmp"
     ) </dev/null >/dev/null 2>&1 &
     watchdog=$!
+    disown "$watchdog" 2>/dev/null  # no "Killed" job report when cleanup stops it
     ok test_slurm_cluster_starts
 else
     bad test_slurm_cluster_starts "$out"
