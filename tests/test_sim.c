@@ -176,6 +176,61 @@ static void test_sim_free_body_conserves_momentum(void **state)
     assert_true(fabs(L1 - L0) < 1e-10 * (1.0 + fabs(L0)));
 }
 
+/* Body damping ([sim] c_body) takes out deformation only: the momenta of
+ * a drifting, spinning, wobbling free body are kept as exactly as without
+ * it, while the wobble (kinetic energy relative to the rigid motion)
+ * decays, here after 2 s at c_body = 3 /s to less than a hundredth of the
+ * undamped body's. */
+static double wobble_energy(const SimWorld *w)
+{
+    double M = 0, cx = 0, cy = 0, ux = 0, uy = 0, L = 0, I = 0, e = 0;
+    for (int i = 0; i < w->n_nodes; i++) {
+        M += w->mass[i], cx += w->mass[i] * w->px[i], cy += w->mass[i] * w->py[i];
+        ux += w->mass[i] * w->vx[i], uy += w->mass[i] * w->vy[i];
+    }
+    cx /= M, cy /= M, ux /= M, uy /= M;
+    for (int i = 0; i < w->n_nodes; i++) {
+        double rx = w->px[i] - cx, ry = w->py[i] - cy;
+        L += w->mass[i] * (rx * (w->vy[i] - uy) - ry * (w->vx[i] - ux));
+        I += w->mass[i] * (rx * rx + ry * ry);
+    }
+    for (int i = 0; i < w->n_nodes; i++) {
+        double gx = ux - (L / I) * (w->py[i] - cy), gy = uy + (L / I) * (w->px[i] - cx);
+        e += 0.5 * w->mass[i] * ((w->vx[i] - gx) * (w->vx[i] - gx) + (w->vy[i] - gy) * (w->vy[i] - gy));
+    }
+    return e;
+}
+
+static void test_sim_body_damping_keeps_momenta_damps_wobble(void **state)
+{
+    (void)state;
+    double wob[2];
+    for (int damped = 0; damped < 2; damped++) {
+        SimParams p = P;
+        p.c_body = damped ? 3.0 : 0.0;
+        random_body(W, 8, 8, 1);
+        for (int i = 0; i < W->n_nodes; i++) { /* drift, spin, and a wobble */
+            W->vx[i] = 0.3 - 0.2 * W->py[i] + 0.5 * sin(3.0 * W->py[i]);
+            W->vy[i] = -0.1 + 0.2 * W->px[i] + 0.5 * cos(2.0 * W->px[i]);
+        }
+        double p0x, p0y, L0;
+        momenta(W, &p0x, &p0y, &L0);
+        unsigned f = sim_step_general(W, &p, SIM_TERM_SPRING | SIM_TERM_AREA, SIM_INT_SYMPLECTIC_EULER, 0.005, 400);
+        assert_int_equal(f, 0);
+        double p1x, p1y, L1;
+        momenta(W, &p1x, &p1y, &L1);
+        wob[damped] = wobble_energy(W);
+        print_message("c_body %g: momentum drift %.2e %.2e, angular %.2e (of %.3g); wobble energy %.3g\n",
+                      p.c_body, p1x - p0x, p1y - p0y, L1 - L0, L0, wob[damped]);
+        /* as test_sim_free_body_conserves_momentum: rounding only */
+        assert_true(fabs(p1x - p0x) < 1e-10 && fabs(p1y - p0y) < 1e-10);
+        assert_true(fabs(L1 - L0) < 1e-10 * (1.0 + fabs(L0)));
+    }
+    /* exp(-2 c_body t) ~ 6e-6 for a mode slow enough to feel only c_body;
+       the bound leaves room for the modes the springs exchange energy with */
+    assert_true(wob[1] < 0.01 * wob[0]);
+}
+
 static void test_sim_undamped_energy_bounded_without_drift(void **state)
 {
     (void)state;
@@ -240,8 +295,8 @@ static void test_sim_coulomb_block_stopping_distance(void **state)
     SimParams p = P;
     double mu = 0.5, v0 = 2.0, h = 1e-3;
     p.friction = mu;
-    /* one node resting at its penetration equilibrium k_g d = m g */
-    double x[1] = {0.0}, y[1] = {-p.gravity / p.k_ground};
+    /* one node resting on the rigid ground */
+    double x[1] = {0.0}, y[1] = {0.0};
     sim_world_clear(W);
     sim_world_set_nodes(W, x, y, 1.0, 1, NULL);
     W->vx[0] = v0;
@@ -260,6 +315,91 @@ static void test_sim_coulomb_block_stopping_distance(void **state)
     double xs = W->px[0];
     sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, h, 1000);
     assert_true(W->px[0] == xs);
+}
+
+/* The ground is rigid and the contact inelastic (sim_kernel.inl,
+ * ground_contact): a node dropped from 1 L lands and stays on y = 0, never
+ * below it (to rounding), with no bounce, at any step, including steps far
+ * longer than the fall (no contact stiffness, so no step limit). */
+static void test_sim_ground_is_rigid_and_inelastic(void **state)
+{
+    (void)state;
+    const unsigned terms = SIM_TERM_GRAVITY | SIM_TERM_GROUND | SIM_TERM_FRICTION;
+    const double hs[] = {1e-4, 1e-3, 0.01, 0.1, 1.0};
+    for (int k = 0; k < 5; k++) {
+        double x[1] = {0.0}, y[1] = {1.0};
+        sim_world_clear(W);
+        sim_world_set_nodes(W, x, y, 1.0, 1, NULL);
+        int landed = -1, n = (int)ceil(3.0 / hs[k]);
+        double ymin = INFINITY, vmax_after = 0.0;
+        for (int s = 0; s < n; s++) {
+            sim_step_general(W, &P, terms, SIM_INT_SYMPLECTIC_EULER, hs[k], 1);
+            ymin = fmin(ymin, W->py[0]);
+            if (landed < 0 && W->py[0] <= 0.0)
+                landed = s;
+            if (landed >= 0 && s > landed)
+                vmax_after = fmax(vmax_after, fabs(W->vy[0]));
+        }
+        print_message("h %g s: lands at step %d, lowest y %.3g, largest |v_y| after landing %.3g\n", hs[k],
+                      landed, ymin, vmax_after);
+        assert_true(landed >= 0);
+        /* -y/h * h may round: within a few ulps of 0, never a penetration */
+        assert_true(ymin >= -1e-15);
+        /* landed means stopped: the next steps only cancel gravity's kick to rounding */
+        assert_true(vmax_after <= 1e-12);
+        assert_true(fabs(W->py[0]) <= 1e-15);
+    }
+}
+
+/* Friction is bounded by the same step's normal impulse: a node landing at
+ * v_y = -V while sliding at v_x = U loses min(U, mu V) of its slide in the
+ * landing step (an impact can stop a foot), then only mu g h per step. */
+static void test_sim_ground_friction_bounded_by_impact_impulse(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.friction = 0.5;
+    p.gravity = 0.0; /* the impact alone */
+    const unsigned terms = SIM_TERM_GRAVITY | SIM_TERM_GROUND | SIM_TERM_FRICTION;
+    const double U[2] = {3.0, 0.5}, V = 2.0, h = 1e-3;
+    for (int c = 0; c < 2; c++) {
+        double x[1] = {0.0}, y[1] = {0.5 * V * h}; /* reaches the ground within the step */
+        sim_world_clear(W);
+        sim_world_set_nodes(W, x, y, 1.0, 1, NULL);
+        W->vx[0] = U[c];
+        W->vy[0] = -V;
+        sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, h, 1);
+        /* the impulse is J = -y_end / h = V - y0 / h = 1.5 m/s-units; friction takes mu J */
+        double J = V - y[0] / h, want = fmax(0.0, U[c] - p.friction * J);
+        print_message("slide %.2f -> %.6f after the impact (want %.6f); on the ground: y %.3g, v_y %.3g\n",
+                      U[c], W->vx[0], want, W->py[0], W->vy[0]);
+        /* exact arithmetic of one step: tolerance of a few roundings of O(1) values */
+        assert_true(fabs(W->vx[0] - want) < 1e-12);
+        assert_true(fabs(W->py[0]) < 1e-15);
+    }
+}
+
+/* A body set down on the ground without actuation settles and stays put:
+ * static friction holds every node, so the contact itself makes no creep.
+ * The body is damped hard (c_body = 20 /s) so that its elastic ringing,
+ * which rocks an undamped body on its contact nodes forever, is gone after
+ * the 30 s it is given to settle. */
+static void test_sim_body_at_rest_on_ground_does_not_creep(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.amplitude = 0.0;
+    p.c_body = 20.0;
+    p.warmup = 30.0;
+    SimRunResult out;
+    Status st;
+    random_body(W, 6, 6, 11);
+    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_LAND, &p, NULL, &out, &st), 0);
+    print_message("unactuated 6x6 body on land: |dx| over the evaluation %.3g L, flags %u\n", out.dx,
+                  out.flags);
+    assert_int_equal(out.flags, 0);
+    /* 1e-9 L is far below any gait (the least random walker goes ~1 L) */
+    assert_true(fabs(out.dx) < 1e-9);
 }
 
 static void test_sim_inverted_triangle_recovers(void **state)
@@ -406,23 +546,26 @@ static void test_sim_scene_steps_bit_identical_to_general(void **state)
     SimWorld *g = sim_world_create(SIM_MAX_NODES, NULL);
     assert_non_null(g);
     SimIntegrator ints[] = {SIM_INT_SYMPLECTIC_EULER, SIM_INT_RK4, SIM_INT_BACKWARD_EULER};
-    for (int ii = 0; ii < 3; ii++) {
-        int steps = ints[ii] == SIM_INT_BACKWARD_EULER ? 100 : 600;
-        random_body(W, 8, 8, 6);
-        random_body(g, 8, 8, 6);
-        sim_water_step(W, &P, ints[ii], 0.005, steps);
-        sim_step_general(g, &P, SIM_TERMS_WATER, ints[ii], 0.005, steps);
-        assert_true(same_state(W, g));
-        random_body(W, 8, 8, 6);
-        random_body(g, 8, 8, 6);
-        for (int i = 0; i < W->n_nodes; i++) {
-            W->py[i] += 0.02; /* start just above the ground */
-            g->py[i] += 0.02;
+    for (int cb = 0; cb < 2; cb++) /* without and with body damping */
+        for (int ii = 0; ii < 3; ii++) {
+            SimParams p = P;
+            p.c_body = cb ? 2.0 : P.c_body;
+            int steps = ints[ii] == SIM_INT_BACKWARD_EULER ? 100 : 600;
+            random_body(W, 8, 8, 6);
+            random_body(g, 8, 8, 6);
+            sim_water_step(W, &p, ints[ii], 0.005, steps);
+            sim_step_general(g, &p, SIM_TERMS_WATER, ints[ii], 0.005, steps);
+            assert_true(same_state(W, g));
+            random_body(W, 8, 8, 6);
+            random_body(g, 8, 8, 6);
+            for (int i = 0; i < W->n_nodes; i++) {
+                W->py[i] += 0.02; /* start just above the ground */
+                g->py[i] += 0.02;
+            }
+            sim_land_step(W, &p, ints[ii], 0.005, steps);
+            sim_step_general(g, &p, SIM_TERMS_LAND, ints[ii], 0.005, steps);
+            assert_true(same_state(W, g));
         }
-        sim_land_step(W, &P, ints[ii], 0.005, steps);
-        sim_step_general(g, &P, SIM_TERMS_LAND, ints[ii], 0.005, steps);
-        assert_true(same_state(W, g));
-    }
     /* disc scene = general step with springs + viscosity at the disc constants */
     SimParams q = P;
     q.k_spring = P.disc_k;
@@ -754,9 +897,13 @@ int main(void)
         cmocka_unit_test(test_sim_damped_oscillator_matches_closed_form_and_order),
         cmocka_unit_test(test_sim_stable_below_and_divergent_above_critical_step),
         cmocka_unit_test(test_sim_free_body_conserves_momentum),
+        cmocka_unit_test(test_sim_body_damping_keeps_momenta_damps_wobble),
         cmocka_unit_test(test_sim_undamped_energy_bounded_without_drift),
         cmocka_unit_test(test_sim_terminal_velocity_under_drag),
         cmocka_unit_test(test_sim_coulomb_block_stopping_distance),
+        cmocka_unit_test(test_sim_ground_is_rigid_and_inelastic),
+        cmocka_unit_test(test_sim_ground_friction_bounded_by_impact_impulse),
+        cmocka_unit_test(test_sim_body_at_rest_on_ground_does_not_creep),
         cmocka_unit_test(test_sim_inverted_triangle_recovers),
         cmocka_unit_test(test_sim_invalid_bodies_are_flagged),
         cmocka_unit_test(test_sim_nonfinite_state_is_flagged_not_crashed),

@@ -17,6 +17,15 @@ const CfgKey eval_cfg_keys[] = {
      "development length of a specialist: adult = dev.larva_steps + dev.adult_steps, larva = "
      "dev.larva_steps. paper: not stated; adult gives a specialist the growth time of the "
      "metamorph's adult"},
+    {"land_runs", CFG_INT, "", "1", 1, 15, NULL, F(land_runs), 0,
+     "a land stage's distance is the median of this many runs of the same body: the first as "
+     "developed, the others with every node moved by up to land_nudge (fixed streams of the run "
+     "seed). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
+     "gait; the median scores the gait, not the luck (README physics, bench convergence). paper: "
+     "not stated (one run)"},
+    {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
+     "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
+     "does, about the size of the trajectory's own step error. paper: not stated"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -25,6 +34,8 @@ void eval_params_default(EvalParams *p)
 {
     p->scenario = EVAL_WATER2LAND;
     p->specialist_stage = EVAL_STAGE_ADULT;
+    p->land_runs = 1;
+    p->land_nudge = 1e-3;
 }
 
 const char *eval_scenario_name(int scenario)
@@ -138,7 +149,7 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
         plan->n_stages = 2;
         plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0};
         plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0};
-        return 0;
+        break;
     }
     case EVAL_WATER:
     case EVAL_LAND: {
@@ -152,11 +163,17 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
             plan->stage[0] = none;
             plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0};
         }
-        return 0;
+        break;
     }
     default:
         return st_fail(st, ST_INVALID, "eval: scenario %d unknown", p->scenario);
     }
+    for (int k = 0; k < plan->n_stages; k++) /* land: the median of [eval] land_runs nudged runs */
+        if (plan->stage[k].scene == SIM_SCENE_LAND) {
+            plan->stage[k].runs = p->land_runs;
+            plan->stage[k].nudge = p->land_runs > 1 ? p->land_nudge : 0.0;
+        }
+    return 0;
 }
 
 static int plan_check(const EvalPlan *plan, Status *st)

@@ -61,6 +61,8 @@ typedef enum EvalSpecialistStage { EVAL_STAGE_ADULT = 0, EVAL_STAGE_LARVA = 1 } 
 typedef struct EvalParams {
     int scenario;         /* EvalScenario */
     int specialist_stage; /* EvalSpecialistStage */
+    int land_runs;        /* a land stage's distance: the median of this many runs */
+    double land_nudge;    /* L: runs 1.. of a land stage move every node by up to this */
 } EvalParams;
 
 extern const CfgKey eval_cfg_keys[];

@@ -40,8 +40,18 @@ static double maxabs(const double *a, int n)
  * that does not converge in SIM_BE_NEWTON iterations (or whose line search
  * fails) is split into two halves, recursively to SIM_BE_DEPTH levels; at
  * the last level the iterate with the smallest finite residual is taken
- * (counted in w->be_unconverged). Friction and viscosity are applied after
- * the solve, as for the explicit schemes. */
+ * (counted in w->be_unconverged). Viscosity and friction are applied
+ * after the solve, as for the explicit schemes.
+ *
+ * The rigid ground (land) enters the solve as the limit it is of a stiff
+ * convex penalty: f_y = SIM_BE_GROUND_K (-y) below y = 0 (a node carrying
+ * the weight of a 256-cell column sinks ~1e-4 L), so the step keeps
+ * backward Euler's energy inequality at any size; Coulomb friction is
+ * bounded by that normal force after the solve. (A bound constraint
+ * v_y >= -y0 / h in the Newton solve was tried: with friction after the
+ * solve it made energy at steps of a second, and with smoothed friction in
+ * the solve Newton stopped converging.) */
+#define SIM_BE_GROUND_K 1e6 /* M/s^2 */
 #define SIM_BE_NEWTON 12  /* Newton iterations per attempt at most */
 #define SIM_BE_RTOL 1e-6  /* |g| relative to |g(v0)| */
 #define SIM_BE_ATOL 1e-10 /* |g| relative to M |v0| + h |f| */
@@ -61,6 +71,19 @@ static double norm2n(const double *a, int n)
     return sqrt(dotn(a, a, n));
 }
 
+/* The ground's penalty at heights y into fy, and into w->fn (friction). */
+static void be_ground(const SimStepCtx *ctx, const double *y, double *fy)
+{
+    if (!(ctx->terms & SIM_TERM_GROUND))
+        return;
+    SimWorld *w = ctx->w;
+    for (int i = 0; i < w->n_nodes; i++) {
+        double f = y[i] < 0.0 ? -SIM_BE_GROUND_K * y[i] : 0.0;
+        w->fn[i] = f;
+        fy[i] += f;
+    }
+}
+
 /* F = f(x0 + h v, v), g = M (v - v0) - h F; returns |g|. */
 static double be_residual(const SimStepCtx *ctx, const double *v, double *F, double *g)
 {
@@ -74,6 +97,7 @@ static double be_residual(const SimStepCtx *ctx, const double *v, double *F, dou
         ty[i] = y0[i] + h * v[n + i];
     }
     forces(ctx, tx, ty, v, v + n, F, F + n);
+    be_ground(ctx, ty, F + n);
     for (int i = 0; i < n; i++) {
         g[i] = w->mass[i] * (v[i] - u0[i]) - h * F[i];
         g[n + i] = w->mass[i] * (v[n + i] - w0[i]) - h * F[n + i];
@@ -104,6 +128,7 @@ static void be_jv(const SimStepCtx *ctx, const double *v, const double *F, const
         tw[i] = v[n + i] + d * q[n + i];
     }
     forces(ctx, tx, ty, tu, tw, Ft, Ft + n);
+    be_ground(ctx, ty, Ft + n);
     for (int i = 0; i < n; i++) {
         out[i] = w->mass[i] * q[i] - h * (Ft[i] - F[i]) / d;
         out[n + i] = w->mass[i] * q[n + i] - h * (Ft[n + i] - F[n + i]) / d;
@@ -197,8 +222,16 @@ static void be_accept(const SimStepCtx *ctx, const double *vs, int refresh, doub
             vy[i] *= d;
         }
     }
-    if (terms & SIM_TERM_FRICTION)
-        friction_project(ctx, fn0, vx);
+    if (!(terms & SIM_TERM_VISCOUS) && p->c_body > 0.0)
+        body_damp(w, h * p->c_body, x0, y0, vx, vy);
+    if (terms & SIM_TERM_FRICTION) { /* Coulomb: |dv_x| <= mu h N / m, stopping, not reversing */
+        const double mu_h = p->friction * h;
+        for (int i = 0; i < n; i++) {
+            double dv = mu_h * fn0[i] * w->inv_mass[i], au = fabs(vx[i]);
+            double nu = au > dv ? au - dv : 0.0;
+            vx[i] = vx[i] < 0.0 ? -nu : nu;
+        }
+    }
     for (int i = 0; i < n; i++) {
         px[i] = x0[i] + h * vx[i];
         py[i] = y0[i] + h * vy[i];

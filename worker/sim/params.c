@@ -22,6 +22,13 @@ const CfgKey sim_cfg_keys[] = {
      "damping along each spring. paper: Hooke's law with damping, value not stated; 5 keeps "
      "random bodies driven near resonance below strain 1 (at 2, 2 of 16 random 6x6 walkers "
      "tore); it lowers the step limit ~10 % (c_eff = (c/k) lambda_max)"},
+    {"c_body", CFG_DOUBLE, "1/s", "0", 0, 1e6, NULL, F(c_body), 0,
+     "damping of every node's velocity relative to the body's rigid motion (translation and "
+     "rotation), applied implicitly after the kick: v <- v_r + (v - v_r) / (1 + h c_body). It "
+     "damps the deformation modes, a mode of frequency w by the ratio c_body / (2 w) (the slow "
+     "modes most, where spring damping, c w / (2 k), hardly acts), and never the body's motion "
+     "as a whole (momentum and angular momentum are kept). paper: not stated (\"Hooke's law "
+     "with damping\")"},
     {"k_area", CFG_DOUBLE, "M/(L^2 s^2)", "2000", 0, 1e9, NULL, F(k_area), 0,
      "triangle pressure: f = -k_area (S - S0) dS/dx. paper: equilibrium area S0 per triangle, "
      "stiffness not stated; 2000 makes the area mode as stiff as the springs (body keeps its area "
@@ -34,21 +41,18 @@ const CfgKey sim_cfg_keys[] = {
     {"period_max", CFG_DOUBLE, "s", "2", 1e-4, 1e4, NULL, F(period_max), 0,
      "longest oscillation period (GRN output 1). paper: not stated; 2 s gives >= 5 cycles in a "
      "10 s evaluation"},
-    {"strain_max", CFG_DOUBLE, "", "1", 0.05, 100, NULL, F(strain_max), 0,
-     "a spring with |len/L0 - 1| above this ends the run as invalid (fitness 0). paper: not "
-     "stated; 1 (doubled length) is far beyond the 0.4 that actuation asks for, so only a torn "
-     "or exploding body hits it"},
+    {"strain_max", CFG_DOUBLE, "", "10", 0.05, 100, NULL, F(strain_max), 0,
+     "a spring with |len/L0 - 1| above this ends the run as diverged (flag STRAIN, fitness 0). "
+     "paper: not stated (no such rule); 10 (eleven times the rest length) is reached only by a "
+     "simulation that is blowing up, never by a body however it moves (actuation asks for at most "
+     "0.4), so it guards against divergence without selecting against bodies that move hard "
+     "(at 1 it zeroed up to 64 of 80 gaits of a 256-cell body)"},
     {"gravity", CFG_DOUBLE, "L/s^2", "5", 0, 1e4, NULL, F(gravity), 0,
      "land gravity. paper: gravity on land, value not stated; 5 sags a 16-cell column by "
      "16 g m / k = 8 %, so bodies keep their shape"},
-    {"k_ground", CFG_DOUBLE, "M/s^2", "2000", 1, 1e9, NULL, F(k_ground), 0,
-     "penalty stiffness of the ground per node. paper: not stated; 2000 gives ~0.04 L penetration "
-     "under a 256-cell body and adds little to w_max"},
-    {"c_ground", CFG_DOUBLE, "M/s", "10", 0, 1e9, NULL, F(c_ground), 0,
-     "normal damping of a node in ground contact (no bounce). paper: not stated; 10 is about "
-     "critical for one node on k_ground/10"},
     {"friction", CFG_DOUBLE, "", "0.8", 0, 100, NULL, F(friction), 0,
-     "Coulomb friction coefficient node-ground (velocity projection, sticks exactly). paper: "
+     "Coulomb friction coefficient node-ground, bounded by the ground's normal impulse of the "
+     "same step (rigid inelastic ground: no penetration, no bounce; sticks exactly). paper: "
      "friction on land, value not stated; 0.8 (rubber-like) gives walkers grip"},
     {"drag_normal", CFG_DOUBLE, "M/L^2", "10", 0, 1e9, NULL, F(drag_normal), 0,
      "normal drag per outline edge, f = -C_n len |v_n| v_n. paper: Sfakiotakis & Tsakiris 2006 "

@@ -139,8 +139,6 @@ double sim_energy(const SimWorld *w, const SimParams *p, unsigned terms)
         e += 0.5 * w->mass[i] * (w->vx[i] * w->vx[i] + w->vy[i] * w->vy[i]);
         if (terms & SIM_TERM_GRAVITY)
             e += w->mass[i] * p->gravity * w->py[i];
-        if ((terms & SIM_TERM_GROUND) && w->py[i] < 0.0)
-            e += 0.5 * p->k_ground * w->py[i] * w->py[i];
     }
     if (terms & SIM_TERM_SPRING)
         for (int s = 0; s < w->n_springs; s++) {

@@ -81,8 +81,8 @@ const char *sim_scene_name(SimScene s);
 #define SIM_TERM_ACTUATION 2u  /* rest lengths follow equation (1) */
 #define SIM_TERM_AREA 4u       /* signed-area pressure per triangle */
 #define SIM_TERM_GRAVITY 8u
-#define SIM_TERM_GROUND 16u    /* penalty normal force at y < 0, with normal damping */
-#define SIM_TERM_FRICTION 32u  /* Coulomb friction as a velocity projection (needs GROUND) */
+#define SIM_TERM_GROUND 16u    /* rigid ground y = 0: an inelastic normal impulse after the kick */
+#define SIM_TERM_FRICTION 32u  /* Coulomb friction bounded by that impulse (needs GROUND) */
 #define SIM_TERM_DRAG 64u      /* normal + tangential quadratic drag per outline edge */
 #define SIM_TERM_COLLIDE 128u  /* outline nodes against outline edges (candidate list with skin) */
 #define SIM_TERM_VISCOUS 256u  /* per-node linear drag of the medium, implicit (disc scene) */
@@ -100,6 +100,7 @@ typedef struct SimParams {
     double node_mass;       /* M per node */
     double k_spring;        /* M/s^2, one shared Hooke constant */
     double c_spring;        /* M/s, damping along each spring */
+    double c_body;          /* 1/s, damping of velocities relative to the rigid motion */
     double k_area;          /* M/(L^2 s^2): f = -k_area (S - S0) dS/dx */
     double amplitude;       /* A of equation (1) (paper: 0.2) */
     double period_min;      /* s: GRN output 0 maps here; periods are clamped into [min, max] */
@@ -107,8 +108,6 @@ typedef struct SimParams {
     double strain_max;      /* |len/rest - 1| above this ends the run, flag STRAIN */
     /* land */
     double gravity;         /* L/s^2 */
-    double k_ground;        /* M/s^2 penalty stiffness per node */
-    double c_ground;        /* M/s normal damping per contacting node */
     double friction;        /* Coulomb mu */
     /* water */
     double drag_normal;     /* M/L^2: f_n = -drag_normal * len * |v_n| v_n per outline edge */
@@ -184,7 +183,8 @@ typedef struct SimWorld {
     int32_t *o_order_y;    /* outline nodes sorted by y */
     double *o_y;           /* their y, same order */
     double *ref_x, *ref_y; /* positions when the candidate list was built */
-    double *fn;            /* ground normal force per node (friction) */
+    double *fn;            /* per-node scratch: outline marks while setting edges, the ground
+                              penalty of backward Euler (its friction bound) */
     int pairs_valid;
     int64_t n_rebuilds;    /* candidate list rebuilds since creation (bench statistic) */
     int64_t be_newton;     /* backward Euler since creation: Newton iterations, */
@@ -230,7 +230,7 @@ double sim_triangle_area(const SimWorld *w, int a, int b, int c);
 void sim_world_com(const SimWorld *w, double *cx, double *cy);
 
 /* Stability: highest angular frequency (rad/s) of the body's stiffness
- * (springs + area, plus ground for land) by 30 power iterations on the
+ * (springs + area, plus the collision penalty) by 30 power iterations on the
  * linearised force Jacobian at the current positions (within ~2 %; never
  * above the Gershgorin bound, which is also returned if gersh != NULL). */
 double sim_w_max(const SimWorld *w, const SimParams *p, SimScene scene, double *gersh);
@@ -256,9 +256,9 @@ unsigned sim_step_general(SimWorld *w, const SimParams *p, unsigned terms, SimIn
                           int nsteps);
 unsigned sim_water_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
 unsigned sim_land_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
-/* Forces of a term set at the current state into w->fx, w->fy (and the
- * ground normal forces), without stepping: for benches (per-term cost)
- * and tests. Actuation uses the oscillator state of the last step.
+/* Forces of a term set at the current state into w->fx, w->fy, without
+ * stepping (the ground is a constraint of the step, not a force): for
+ * benches (per-term cost) and tests. Actuation uses the oscillator state of the last step.
  * Cannot fail. */
 void sim_forces(SimWorld *w, const SimParams *p, unsigned terms);
 
@@ -319,8 +319,9 @@ int sim_run_locomotion_with(SimWorld *w, SimScene scene, const SimParams *p, Sim
 int sim_build_lattice(SimWorld *w, const SimParams *p, int rows, int cols, double jitter, Rng *rng,
                       Status *st);
 
-/* Kinetic + spring + area + gravity + ground potential energy at rest
- * lengths L0 (no actuation), M L^2/s^2; for tests. */
+/* Kinetic + spring + area + gravity potential energy at rest lengths L0
+ * (no actuation), M L^2/s^2; for tests. (The ground stores none: it is
+ * rigid.) */
 double sim_energy(const SimWorld *w, const SimParams *p, unsigned terms);
 
 #endif

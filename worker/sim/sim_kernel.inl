@@ -90,21 +90,6 @@ SIM_ALWAYS_INLINE void area_forces(const SimWorld *w, const double ka, const dou
     }
 }
 
-/* Penalty normal force below y = 0 with normal damping, never pulling;
- * kept in w->fn for friction. */
-SIM_ALWAYS_INLINE void ground_forces(SimWorld *w, const double kg, const double cg, const double *py,
-                                     const double *vy, double *fy)
-{
-    double *fn = w->fn;
-    for (int i = 0; i < w->n_nodes; i++) {
-        double pen = -py[i];
-        double f = kg * pen - cg * vy[i];
-        f = (pen > 0.0 && f > 0.0) ? f : 0.0;
-        fn[i] = f;
-        fy[i] += f;
-    }
-}
-
 /* Resistive drag per outline edge (Sfakiotakis & Tsakiris 2006): edge
  * velocity v = (v_a + v_b)/2 split into normal and tangential parts,
  * f = -len (C_n |v_n| v_n n + C_t |v_t| v_t u), half to each end. */
@@ -132,8 +117,9 @@ SIM_ALWAYS_INLINE void drag_forces(const SimWorld *w, const double cn, const dou
 }
 
 /* Forces of ctx's terms at state (px, py, vx, vy) into (fx, fy), in a
- * fixed order (gravity or zero, springs, pressure, ground, drag,
- * collisions); ground normal forces into w->fn. ctx->k, ctx->c are the
+ * fixed order (gravity or zero, springs, pressure, drag, collisions); the
+ * ground is not a force but a constraint the integrators apply after the
+ * kick (ground_contact). ctx->k, ctx->c are the
  * spring constants (locomotion or disc). Uses w->act (already set for the
  * stage's time) when ACTUATION is on. */
 SIM_ALWAYS_INLINE void forces(const SimStepCtx *ctx, const double *px, const double *py, const double *vx,
@@ -157,27 +143,84 @@ SIM_ALWAYS_INLINE void forces(const SimStepCtx *ctx, const double *px, const dou
         spring_forces(w, (terms & SIM_TERM_ACTUATION) != 0, ctx->k, ctx->c, px, py, vx, vy, fx, fy);
     if (terms & SIM_TERM_AREA)
         area_forces(w, p->k_area, px, py, fx, fy);
-    if (terms & SIM_TERM_GROUND)
-        ground_forces(w, p->k_ground, p->c_ground, py, vy, fy);
     if (terms & SIM_TERM_DRAG)
         drag_forces(w, p->drag_normal, p->drag_tangential, px, py, vx, vy, fx, fy);
     if (terms & SIM_TERM_COLLIDE)
         sim_collide_forces(w, p, px, py, fx, fy);
 }
 
-/* Coulomb friction as a velocity projection after the kick: the tangential
- * (x) velocity loses at most mu F_n h / m; it stops exactly instead of
- * reversing, so static contact sticks and there is no step limit. */
-SIM_ALWAYS_INLINE void friction_project(const SimStepCtx *ctx, const double *fn, double *vx)
+/* Body damping ([sim] c_body): every node's velocity relaxes towards the
+ * body's rigid motion v_r = V + Omega x (r - R) (V, R the centre of mass's
+ * velocity and position, Omega = L / I the angular velocity of the
+ * velocities given), implicitly: v <- v_r + (v - v_r) / (1 + hc). The
+ * corrections m (v_r - v) sum to zero and have zero moment, so momentum
+ * and angular momentum are kept exactly (to rounding); only deformation is
+ * damped. Positions px, py; velocities (vx, vy) in place. */
+SIM_ALWAYS_INLINE void body_damp(const SimWorld *w, double hc, const double *px, const double *py,
+                                 double *vx, double *vy)
 {
-    SimWorld *w = ctx->w;
-    const double mu_h = ctx->p->friction * ctx->h;
-    for (int i = 0; i < w->n_nodes; i++) {
-        double dv = mu_h * fn[i] * w->inv_mass[i];
-        double v = vx[i];
-        double av = fabs(v);
-        double nv = av > dv ? av - dv : 0.0;
-        vx[i] = v < 0.0 ? -nv : nv;
+    const int n = w->n_nodes;
+    double M = 0.0, cx = 0.0, cy = 0.0, ux = 0.0, uy = 0.0;
+    for (int i = 0; i < n; i++) {
+        double m = w->mass[i];
+        M += m;
+        cx += m * px[i];
+        cy += m * py[i];
+        ux += m * vx[i];
+        uy += m * vy[i];
+    }
+    if (!(M > 0.0))
+        return;
+    cx /= M, cy /= M, ux /= M, uy /= M;
+    double L = 0.0, I = 0.0;
+    for (int i = 0; i < n; i++) {
+        double m = w->mass[i], rx = px[i] - cx, ry = py[i] - cy;
+        L += m * (rx * (vy[i] - uy) - ry * (vx[i] - ux));
+        I += m * (rx * rx + ry * ry);
+    }
+    const double om = I > 0.0 ? L / I : 0.0, f = 1.0 / (1.0 + hc);
+    for (int i = 0; i < n; i++) {
+        double gx = ux - om * (py[i] - cy), gy = uy + om * (px[i] - cx);
+        vx[i] = gx + (vx[i] - gx) * f;
+        vy[i] = gy + (vy[i] - gy) * f;
+    }
+}
+
+/* The ground y = 0 is rigid and the contact inelastic, at the velocity
+ * level (Moreau's time-stepping for unilateral contact, restitution 0): a
+ * node whose step would end at y_end < 0 receives the normal impulse (per
+ * unit mass, a velocity) J = -y_end / h that puts it on the ground, and
+ * Coulomb friction bounded by the same impulse: its tangential velocity u
+ * loses at most mu J and stops rather than reverses. At rest J = h N / m
+ * (N the node's load), so the bound is Coulomb's mu N h / m; in an impact
+ * J is the approach speed, so a landing foot can stop sliding. No
+ * penetration, no bounce, no contact stiffness: the ground adds no
+ * frequency to the step limit and no time scale to resolve. Returns J
+ * (0 off the ground); *v and *u are updated. */
+SIM_ALWAYS_INLINE double ground_contact(double mu, double h, double y_end, double *u, double *v)
+{
+    if (!(y_end < 0.0))
+        return 0.0;
+    double J = -y_end / h;
+    *v += J;
+    double dv = mu * J, au = fabs(*u);
+    double nu = au > dv ? au - dv : 0.0;
+    *u = *u < 0.0 ? -nu : nu;
+    return J;
+}
+
+/* The same constraint after a step that ignored it (RK4, backward Euler):
+ * the end state (x, y, u, v) of each node is corrected by the impulse and
+ * its displacement h J (first order, like the step's own contact). */
+SIM_ALWAYS_INLINE void ground_project(const SimStepCtx *ctx, double *px, double *py, double *vx, double *vy)
+{
+    const double mu = (ctx->terms & SIM_TERM_FRICTION) ? ctx->p->friction : 0.0, h = ctx->h;
+    for (int i = 0; i < ctx->w->n_nodes; i++) {
+        double u0 = vx[i], v0 = vy[i];
+        if (ground_contact(mu, h, py[i], &vx[i], &vy[i]) > 0.0) {
+            px[i] += h * (vx[i] - u0);
+            py[i] += h * (vy[i] - v0);
+        }
     }
 }
 

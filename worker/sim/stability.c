@@ -5,9 +5,10 @@
  * gradient of the triangle's signed area); the spring damping matrix is
  * C = (c/k) K_s. The highest angular frequency is w_max = sqrt(lambda_max
  * (M^-1 (K_s + K_a))), found by power iteration (30 products, Rayleigh
- * quotient), bounded above by Gershgorin row sums. Ground and collision
- * penalties add at most k_ground/m and k_collide/m to w^2 at a node; the
- * ground's normal damping adds c_ground/m to the damping rate. */
+ * quotient), bounded above by Gershgorin row sums. The collision penalty
+ * adds at most k_collide/m to w^2 at a node. The ground is a constraint
+ * applied by impulses (sim_kernel.inl), so it adds neither a frequency nor
+ * a damping rate. */
 #include "sim_internal.h"
 
 #include <math.h>
@@ -140,14 +141,10 @@ static double max_inv_mass(const SimWorld *w)
     return m;
 }
 
-/* Extra w^2 from contact penalties in the scene. */
+/* Extra w^2 from the collision penalty in the scene. */
 static double contact_w2(const SimWorld *w, const SimParams *p, SimScene scene)
 {
-    double im = max_inv_mass(w);
-    double e = (scene == SIM_SCENE_DISC || w->n_edges == 0) ? 0.0 : p->k_collide * im;
-    if (scene == SIM_SCENE_LAND)
-        e += p->k_ground * im;
-    return e;
+    return (scene == SIM_SCENE_DISC || w->n_edges == 0) ? 0.0 : p->k_collide * max_inv_mass(w);
 }
 
 double sim_w_max(const SimWorld *w, const SimParams *p, SimScene scene, double *gersh)
@@ -170,21 +167,17 @@ double sim_w_max(const SimWorld *w, const SimParams *p, SimScene scene, double *
 }
 
 /* The damping rate of the fastest damped mode: C = (c/k) K_s, so its top
- * eigenvalue is (c/k) lambda_max(K_s) (power iteration on springs only),
- * plus the ground's normal damping on land. */
+ * eigenvalue is (c/k) lambda_max(K_s) (power iteration on springs only). */
 static double damping_rate(const SimWorld *w, const SimParams *p, SimScene scene)
 {
     double ks = scene == SIM_SCENE_DISC ? p->disc_k : p->k_spring;
     double c = scene == SIM_SCENE_DISC ? p->disc_c : p->c_spring;
     if (!(ks > 0.0) || !(c > 0.0))
-        return scene == SIM_SCENE_LAND ? p->c_ground * max_inv_mass(w) : 0.0;
+        return 0.0;
     double lam = power_lambda(w, ks, 0.0);
     double gl = gershgorin_lambda(w, ks, 0.0);
     lam = lam > gl ? gl : lam;
-    double rate = (c / ks) * lam;
-    if (scene == SIM_SCENE_LAND)
-        rate += p->c_ground * max_inv_mass(w);
-    return rate;
+    return (c / ks) * lam;
 }
 
 static double critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ,

@@ -101,7 +101,8 @@ unsigned sim_check_state(const SimWorld *w, const SimParams *p)
 /* ---- integrators ------------------------------------------------------- */
 
 /* Semi-implicit (symplectic) Euler: v += h f/m (viscous medium implicit:
- * v = (v + h f/m) / (1 + h gamma/m)); friction projection; x += h v. */
+ * v = (v + h f/m) / (1 + h gamma/m)); the body damping (body_damp); the
+ * ground's impulse and friction (ground_contact); x += h v. */
 SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
 {
     /* A local copy whose address never leaves this function (forces() is
@@ -122,6 +123,9 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
     unsigned flags = 0;
     if (terms & SIM_TERM_ACTUATION)
         sim_set_act(w, sim_ramp_amp(p, w->t));
+    /* the locomotion scenes' body damping (not the disc scene's medium) */
+    const double c_body = (terms & SIM_TERM_VISCOUS) ? 0.0 : p->c_body;
+    const double mu = (terms & SIM_TERM_FRICTION) ? p->friction : 0.0;
     for (int step = 0; step < nsteps; step++) {
         forces(ctx, px, py, vx, vy, fx, fy);
         /* kick, friction projection and drift fused into one pass per node */
@@ -135,17 +139,27 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
                 px[i] += h * vx[i];
                 py[i] += h * vy[i];
             }
-        } else if (terms & SIM_TERM_FRICTION) {
-            const double mu_h = p->friction * h;
-            const double *fn = w->fn;
+        } else if (c_body > 0.0) {
+            /* the kick, the body damping (it needs every kicked velocity), then
+               the ground and the drift */
+            for (int i = 0; i < n; i++) {
+                double im = w->inv_mass[i];
+                vx[i] += h * fx[i] * im;
+                vy[i] += h * fy[i] * im;
+            }
+            body_damp(w, h * c_body, px, py, vx, vy);
+            for (int i = 0; i < n; i++) {
+                if (terms & SIM_TERM_GROUND)
+                    ground_contact(mu, h, py[i] + h * vy[i], &vx[i], &vy[i]);
+                px[i] += h * vx[i];
+                py[i] += h * vy[i];
+            }
+        } else if (terms & SIM_TERM_GROUND) {
             for (int i = 0; i < n; i++) {
                 double im = w->inv_mass[i];
                 double u = vx[i] + h * fx[i] * im;
                 double v = vy[i] + h * fy[i] * im;
-                double dv = mu_h * fn[i] * im; /* as friction_project */
-                double au = fabs(u);
-                double nu = au > dv ? au - dv : 0.0;
-                u = u < 0.0 ? -nu : nu;
+                ground_contact(mu, h, py[i] + h * v, &u, &v);
                 vx[i] = u;
                 vy[i] = v;
                 px[i] += h * u;
@@ -180,9 +194,9 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
 }
 
 /* The end of an RK4 step from (x0, u0) with the weighted slope sums
- * (ax, ay, au, aw): x = x0 + h/6 sum, the viscous medium implicitly, then
- * friction with the first stage's normal forces fn0 (x corrected by
- * h dv; sx is scratch). */
+ * (ax, ay, au, aw): x = x0 + h/6 sum, the viscous medium implicitly, the
+ * body damping, then the ground constraint on the end state
+ * (ground_project). */
 static void rk4_finish(const SimStepCtx *ctx, double *S)
 {
     SimWorld *w = ctx->w;
@@ -190,9 +204,7 @@ static void rk4_finish(const SimStepCtx *ctx, double *S)
     const double h = ctx->h;
     const int n = w->n_nodes;
     const double *x0 = S, *y0 = S + n, *u0 = S + 2 * n, *w0 = S + 3 * n;
-    double *sx = S + 4 * n;
     const double *ax = S + 8 * n, *ay = S + 9 * n, *au = S + 10 * n, *aw = S + 11 * n;
-    const double *fn0 = S + 12 * n;
     double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy;
     const double h6 = h / 6.0;
     for (int i = 0; i < n; i++) {
@@ -208,12 +220,10 @@ static void rk4_finish(const SimStepCtx *ctx, double *S)
             vy[i] *= d;
         }
     }
-    if (terms & SIM_TERM_FRICTION) {
-        memcpy(sx, vx, (size_t)n * sizeof *vx);
-        friction_project(ctx, fn0, vx);
-        for (int i = 0; i < n; i++)
-            px[i] += h * (vx[i] - sx[i]);
-    }
+    if (!(terms & SIM_TERM_VISCOUS) && ctx->p->c_body > 0.0)
+        body_damp(w, h * ctx->p->c_body, px, py, vx, vy);
+    if (terms & SIM_TERM_GROUND)
+        ground_project(ctx, px, py, vx, vy);
 }
 
 /* Classical RK4 on (x, v). Oscillators are advanced by half steps (the
@@ -231,7 +241,6 @@ static unsigned run_rk4(const SimStepCtx *ctx, int nsteps)
     double *x0 = S, *y0 = S + n, *u0 = S + 2 * n, *w0 = S + 3 * n;
     double *sx = S + 4 * n, *sy = S + 5 * n, *su = S + 6 * n, *sw = S + 7 * n;
     double *ax = S + 8 * n, *ay = S + 9 * n, *au = S + 10 * n, *aw = S + 11 * n; /* accumulators */
-    double *fn0 = S + 12 * n;
     double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
     if (terms & SIM_TERM_ACTUATION) {
         sim_osc_sync(w, w->t);
@@ -257,8 +266,6 @@ static unsigned run_rk4(const SimStepCtx *ctx, int nsteps)
                 sim_set_act(w, sim_ramp_amp(p, t0 + off[st] * h));
             }
             forces(ctx, sx, sy, su, sw, fx, fy);
-            if (st == 0 && (terms & SIM_TERM_FRICTION))
-                memcpy(fn0, w->fn, (size_t)n * sizeof *fn0);
             for (int i = 0; i < n; i++) {
                 double kx = su[i], ky = sw[i];
                 double kvx = fx[i] * w->inv_mass[i], kvy = fy[i] * w->inv_mass[i];
@@ -323,7 +330,7 @@ unsigned sim_step_general(SimWorld *w, const SimParams *p, unsigned terms, SimIn
                           int nsteps)
 {
     if (terms & SIM_TERM_FRICTION)
-        terms |= SIM_TERM_GROUND; /* friction needs the normal force */
+        terms |= SIM_TERM_GROUND; /* friction needs the ground's normal impulse */
     const SimStepCtx ctx = {w, p, terms, p->k_spring, p->c_spring, h};
     return step_any(&ctx, integ, nsteps);
 }
