@@ -18,25 +18,55 @@
 #include "app/cmd.h"
 #include "common/comm.h"
 #include "common/log.h"
+#include "common/farm_msg.h"
 #include "common/version.h"
 #include "master/master.h"
 #include "worker/evaluate/eval.h"
 #include "worker/worker_loop.h"
 
-static int eval_adapter(void *ctx, const Genome *g, int32_t generation, EvalResult *out,
+/* The evaluations a rank serves: the run's own, and the step guard's at
+ * a quarter of the run's step (a copy of [sim] with dt_scale x 1/4). */
+typedef struct Evaluator {
+    SimParams guard_sim;
+    EvalSetup *run, *guard;
+} Evaluator;
+
+static void evaluator_release(Evaluator *e)
+{
+    eval_setup_destroy(e->run);
+    eval_setup_destroy(e->guard);
+    memset(e, 0, sizeof *e);
+}
+
+static int evaluator_create(Evaluator *e, const AppConfig *app, Status *st)
+{
+    memset(e, 0, sizeof *e);
+    e->guard_sim = app->sim;
+    e->guard_sim.dt_scale *= FARM_STEP_GUARD_FACTOR;
+    e->run = eval_setup_create(&app->dev, &app->sim, &app->body, &app->eval, app->run.seed, st);
+    if (e->run)
+        e->guard = eval_setup_create(&app->dev, &e->guard_sim, &app->body, &app->eval, app->run.seed, st);
+    if (e->run && e->guard)
+        return 0;
+    evaluator_release(e);
+    return st->code ? st->code : ST_INVALID;
+}
+
+static int eval_adapter(void *ctx, uint32_t kind, const Genome *g, int32_t generation, EvalResult *out,
                         Status *st)
 {
-    return eval_genome(ctx, g, generation, out, st);
+    const Evaluator *e = ctx;
+    return eval_genome(kind == FARM_TASK_STEP_GUARD ? e->guard : e->run, g, generation, out, st);
 }
 
 /* A worker whose setup failed answers every task with that failure, so
  * the master stops the run with the worker's line instead of hanging. */
 static char g_setup_error[1024];
 
-static int eval_unavailable(void *ctx, const Genome *g, int32_t generation, EvalResult *out,
-                            Status *st)
+static int eval_unavailable(void *ctx, uint32_t kind, const Genome *g, int32_t generation,
+                            EvalResult *out, Status *st)
 {
-    (void)ctx, (void)g, (void)generation, (void)out;
+    (void)ctx, (void)kind, (void)g, (void)generation, (void)out;
     return st_fail(st, ST_INVALID, "evaluation setup failed: %s", g_setup_error);
 }
 
@@ -108,7 +138,7 @@ static int make_dir(const char *path, Status *st)
     return 0;
 }
 
-static int run_master(const EvolveArgs *a, AppConfig *app, EvalSetup *setup, Status *st, int *code)
+static int run_master(const EvolveArgs *a, AppConfig *app, Evaluator *setup, Status *st, int *code)
 {
     char hash[32];
     snprintf(hash, sizeof hash, "%016llx", (unsigned long long)cfg_identity_hash(&app->set));
@@ -122,6 +152,8 @@ static int run_master(const EvolveArgs *a, AppConfig *app, EvalSetup *setup, Sta
     r.stop_generation = a->generations > 0 ? (int)a->generations : app->run.generations;
     r.checkpoint_every = app->run.checkpoint_every;
     r.quiet = app->run.quiet;
+    r.step_guard = app->run.step_guard;
+    r.step_guard_warn = app->run.step_guard_warn;
     r.seed = app->run.seed;
     r.neat = &app->neat;
     r.n_inputs = DEV_N_INPUTS;
@@ -174,7 +206,7 @@ int cmd_evolve(int argc, char **argv)
     }
     EvolveArgs a;
     AppConfig app;
-    EvalSetup *setup = NULL;
+    Evaluator ev, *setup = NULL;
     int code = 0;
     memset(&app, 0, sizeof app);
     rc = parse_args(argc, argv, &a, &st);
@@ -193,9 +225,8 @@ int cmd_evolve(int argc, char **argv)
     /* Every rank reads the same file and arguments, so a bad config fails
      * everywhere the same way; only rank 0 says so. */
     if (!rc && (size == 1 || rank > 0)) {
-        setup = eval_setup_create(&app.dev, &app.sim, &app.body, &app.eval, app.run.seed, &st);
-        if (!setup)
-            rc = st.code ? st.code : ST_INVALID;
+        rc = evaluator_create(&ev, &app, &st);
+        setup = rc ? NULL : &ev;
     }
     if (rank == 0) {
         if (!rc)
@@ -220,7 +251,8 @@ int cmd_evolve(int argc, char **argv)
         worker_loop(eval_unavailable, NULL, 1000, NULL, &ws);
         code = exit_code(rc);
     }
-    eval_setup_destroy(setup);
+    if (setup)
+        evaluator_release(setup);
     app_config_release(&app);
     comm_finalize();
     return code;

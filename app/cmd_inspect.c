@@ -2,6 +2,7 @@
  * (format, generation, config hash, best fitness, population size,
  * history length), after checking its seal. Exit 0, 2 for a file that is
  * not an intact checkpoint, 1 when it cannot be read. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -12,6 +13,29 @@
 #include "common/schema.h"
 
 static int inspect_exit(int code) { return code == ST_IO || code == ST_NOMEM ? 1 : 2; }
+
+/* The step guard's columns: the last generation's relative changes and
+ * the largest over the run, per stage ("off" when the run had it off). */
+static void print_step_guard(const Bundle *hist)
+{
+    const char *names[2] = {"champion_step_error_d1", "champion_step_error_d2"};
+    for (int k = 0; k < 2; k++) {
+        const BundleArray *a = bundle_get(hist, names[k], BUNDLE_F64);
+        const double *v = a ? a->data : NULL;
+        size_t n = a ? a->n : 0, on = 0;
+        double worst = 0.0;
+        for (size_t i = 0; i < n; i++)
+            if (!isnan(v[i])) {
+                on++;
+                worst = fabs(v[i]) > fabs(worst) ? v[i] : worst;
+            }
+        if (!on)
+            printf("step error d%d    off (no [run] step_guard in this run)\n", k + 1);
+        else
+            printf("step error d%d    %+.3f at the last generation, largest %+.3f (champion at a quarter "
+                   "of the step)\n", k + 1, isnan(v[n - 1]) ? 0.0 : v[n - 1], worst);
+    }
+}
 
 int cmd_inspect(int argc, char **argv)
 {
@@ -73,6 +97,7 @@ int cmd_inspect(int argc, char **argv)
         printf("best last gen    %.17g\n", best_now);
         printf("population size  %d\n", n_pop);
         printf("history length   %zu\n", hg->n);
+        print_step_guard(&hist);
     }
     bundle_free(&pop);
     bundle_free(&champ);

@@ -145,43 +145,7 @@ static int write_csv(const char *path, const CvGenome *g, int n, int nudges, dou
     return 0;
 }
 
-/* The checkpoint's population (genome tables and fitness) and config. */
-static int load(const CvArgs *a, AppConfig *app, Bundle *pop, Status *st)
-{
-    CkptMeta meta;
-    memset(&meta, 0, sizeof meta);
-    CkptFile *f = ckpt_open(a->checkpoint, &meta, st);
-    if (!f)
-        return st->code;
-    int rc = ckpt_read_group(f, SCHEMA_GROUP_POPULATION, pop, st);
-    ckpt_close(f);
-    if (!rc) {
-        char origin[4400];
-        snprintf(origin, sizeof origin, "%s (config)", a->checkpoint);
-        const char *text = meta.config_resolved && *meta.config_resolved ? meta.config_resolved
-                                                                          : meta.config_text;
-        rc = app_config_load_text(app, text, origin, st);
-    }
-    ckpt_meta_free(&meta);
-    return rc;
-}
 
-/* order[0..top) = the indices of the top fitnesses, descending, ties in
- * file order (a stable selection). */
-static void rank_top(const double *fv, int n, int top, int *order)
-{
-    for (int i = 0; i < n; i++)
-        order[i] = i;
-    for (int k = 0; k < top; k++) {
-        int best = k;
-        for (int i = k + 1; i < n; i++)
-            if (fv[order[i]] > fv[order[best]])
-                best = i;
-        int t = order[best];
-        memmove(order + k + 1, order + k, sizeof(int) * (size_t)(best - k));
-        order[k] = t;
-    }
-}
 
 /* One genome scored at each step factor (sim's dt_scale times the run's,
  * restored after) and under each nudge (the evaluator's perturbation
@@ -213,61 +177,42 @@ int bench_convergence(int argc, char **argv)
         return rc;
     Status st;
     st_clear(&st);
-    AppConfig app;
-    memset(&app, 0, sizeof app);
-    Bundle pop;
-    bundle_init(&pop);
+    BenchBest best;
     CvGenome *g = NULL;
     EvalSetup *es = NULL;
     Genome gen;
     genome_init(&gen);
-    if ((rc = load(&a, &app, &pop, &st)))
+    if ((rc = bench_best_load(&best, a.checkpoint, a.top, &st)))
         goto out;
-    char origin[4400];
-    snprintf(origin, sizeof origin, "%s: /%s", a.checkpoint, SCHEMA_GROUP_POPULATION);
-    RecordGenomes tab;
-    if ((rc = record_genomes_open(&pop, &record_genome_names_ckpt, "", origin, &tab, &st)))
-        goto out;
-    int n = (int)tab.n;
-    const BundleArray *fit = bundle_get(&pop, SCHEMA_RES_FITNESS, BUNDLE_F64);
-    if (!fit || (int)fit->n != n) {
-        rc = st_fail(&st, ST_FORMAT, "%s/fitness missing or not one per genome", origin);
-        goto out;
-    }
-    int top = a.top < n ? a.top : n;
-    int *order = malloc(sizeof(int) * (size_t)(n > 0 ? n : 1));
+    AppConfig *app = &best.app;
+    const int top = best.top;
     g = calloc((size_t)(top > 0 ? top : 1), sizeof *g);
-    if (!order || !g) {
-        free(order);
+    if (!g) {
         rc = st_fail(&st, ST_NOMEM, "bench convergence: out of memory");
         goto out;
     }
-    const double *fv = fit->data;
-    rank_top(fv, n, top, order);
-    es = eval_setup_create(&app.dev, &app.sim, &app.body, &app.eval, app.run.seed, &st);
+    es = eval_setup_create(&app->dev, &app->sim, &app->body, &app->eval, app->run.seed, &st);
     if (!es) {
-        free(order);
         rc = st.code;
         goto out;
     }
-    const int scen = app.eval.scenario;
+    const int scen = app->eval.scenario;
     const char *scene1 = (scen == EVAL_WATER2LAND || scen == EVAL_WATER) ? "water" : "land";
     const char *scene2 = scen == EVAL_WATER2LAND ? "land" : scen == EVAL_LAND2WATER ? "water" : scene1;
     printf("bench convergence: %s, scenario %s, top %d of %d genomes, steps x1 x0.5 x0.25 x0.125 of the "
-           "run's, %d nudges of %g L\n", a.checkpoint, eval_scenario_name(scen), top, n, a.nudges, a.nudge);
+           "run's, %d nudges of %g L\n", a.checkpoint, eval_scenario_name(scen), top, best.n, a.nudges, a.nudge);
     for (int k = 0; k < top; k++) {
-        if ((rc = record_genome_get(&tab, (size_t)order[k], &gen, &st)))
+        if ((rc = bench_best_genome(&best, k, &gen, &st)))
             break;
         g[k].id = gen.id;
-        g[k].fitness = fv[order[k]];
-        if ((rc = score_genome(es, &app.sim, &gen, &a, &g[k], &st)))
+        g[k].fitness = best.fitness[best.order[k]];
+        if ((rc = score_genome(es, &app->sim, &gen, &a, &g[k], &st)))
             break;
         printf("  #%-3d genome %-8lld fitness %-9.4g d1 %9.4g %9.4g %9.4g %9.4g   d2 %9.4g %9.4g %9.4g %9.4g\n",
                k + 1, (long long)g[k].id, g[k].fitness, g[k].r[0].d1, g[k].r[1].d1, g[k].r[2].d1, g[k].r[3].d1,
                g[k].r[0].d2, g[k].r[1].d2, g[k].r[2].d2, g[k].r[3].d2);
         fflush(stdout);
     }
-    free(order);
     if (rc)
         goto out;
     int specialist = scen == EVAL_WATER || scen == EVAL_LAND;
@@ -282,8 +227,6 @@ out:
     genome_free(&gen);
     eval_setup_destroy(es);
     free(g);
-    bundle_free(&pop);
-    app_config_release(&app);
-    /* a file that is not a readable checkpoint is bad input, like a bad flag */
-    return rc == ST_FORMAT || rc == ST_REFUSED ? 2 : rc ? app_exit_code(rc) : 0;
+    bench_best_release(&best);
+    return rc ? bench_best_exit(rc) : 0;
 }

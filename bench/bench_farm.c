@@ -62,9 +62,10 @@ static double estimated_cost(const FarmBenchOpts *o, int32_t gen, int64_t id)
 
 static FarmBenchOpts g_opts;
 
-static int sleep_eval(void *ctx, const Genome *g, int32_t generation, EvalResult *out, Status *st)
+static int sleep_eval(void *ctx, uint32_t kind, const Genome *g, int32_t generation, EvalResult *out,
+                      Status *st)
 {
-    (void)ctx, (void)st;
+    (void)ctx, (void)kind, (void)st;
     double c = true_cost(&g_opts, generation, g->id), t0 = comm_now();
     if (c > 0)
         comm_sleep_us((long)(c * 1e6)); /* --mean-ms 0: free evaluations, the master's ceiling */

@@ -19,7 +19,14 @@
  * by halving its step, and on land the chaos floor is measured by nudging
  * the start by 1e-9 L; both are rows of the CSV ("reference_halving",
  * "chaos_1e-9"). --png runs tools/plot_workprecision.py (python3 +
- * matplotlib) on the CSV. */
+ * matplotlib) on the CSV.
+ *
+ * --genomes CHECKPOINT measures the bodies evolution keeps instead of
+ * random ones: the N best genomes of the checkpoint's population, each
+ * developed as its run develops it (the checkpoint's own config, then
+ * --set), give one body per scored stage; each scene's rows use the
+ * bodies of the stages in that scene (a water2land run: the larvae in
+ * water, the adults on land), with the run's [sim] parameters. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,7 +36,10 @@
 #include "app/app.h"
 #include "bench/bench.h"
 #include "bench/bench_util.h"
+#include "common/net.h"
 #include "common/rng.h"
+#include "worker/body/body.h"
+#include "worker/evaluate/eval.h"
 #include "worker/sim/sim.h"
 
 #define WP_MAX_BODIES 64
@@ -105,19 +115,86 @@ typedef struct RunOut {
     Traj tr;
 } RunOut;
 
-static void body(SimWorld *w, const SimParams *p, int side, int b, double nudge)
+/* --genomes: the evolved bodies of each scene (water, land), copied from
+ * the evaluator's meshes; wp_n[scene] of them. */
+static BodyMesh *wp_mesh[2][WP_MAX_BODIES];
+static int wp_n[2];
+
+static void body(SimWorld *w, const SimParams *p, int side, int b, double nudge, SimScene scene)
 {
-    Rng r;
-    rng_stream(&r, 7, 0, (uint64_t)b, RNG_PURPOSE_BENCH);
-    sim_build_lattice(w, p, side, side, 0.15, &r, NULL);
+    if (wp_n[0] + wp_n[1] > 0) {
+        body_fill_world(wp_mesh[scene == SIM_SCENE_LAND][b], p, w, NULL);
+    } else {
+        Rng r;
+        rng_stream(&r, 7, 0, (uint64_t)b, RNG_PURPOSE_BENCH);
+        sim_build_lattice(w, p, side, side, 0.15, &r, NULL);
+    }
     for (int i = 0; i < w->n_nodes && nudge != 0.0; i++)
         w->px[i] += nudge * (i % 2 ? 1.0 : -1.0);
+}
+
+/* Develops the best genomes of a checkpoint as their run did and keeps
+ * each scored stage's body under its scene. 0, or the exit status after
+ * one line. */
+static int load_genome_bodies(const char *path, int want, SimParams *sim_out)
+{
+    BenchBest best;
+    Status st;
+    st_clear(&st);
+    EvalSetup *es = NULL;
+    Genome g;
+    genome_init(&g);
+    Net net;
+    memset(&net, 0, sizeof net);
+    EvalPlan plan;
+    int rc = bench_best_load(&best, path, want, &st);
+    if (!rc)
+        rc = eval_plan_make(&best.app.eval, &best.app.dev, &plan, &st);
+    if (!rc && !(es = eval_setup_create(&best.app.dev, &best.app.sim, &best.app.body, &best.app.eval,
+                                         best.app.run.seed, &st)))
+        rc = st.code;
+    for (int k = 0; !rc && k < best.top; k++) {
+        if ((rc = bench_best_genome(&best, k, &g, &st)))
+            break;
+        net_free(&net);
+        memset(&net, 0, sizeof net);
+        if (net_build(&net, &g, best.app.dev.sigmoid_slope, best.app.dev.max_cells, &st))
+            continue; /* not a network (checkpointed genomes always are) */
+        dev_reset(es->embryo);
+        for (int q = 0; !rc && q < plan.n_stages; q++) {
+            const EvalStage *sg = &plan.stage[q];
+            if ((rc = dev_run(es->embryo, &net, sg->dev_steps, &st) ? st.code : 0))
+                break;
+            if (sg->scene == EVAL_NO_SCENE || dev_nonfinite(es->embryo))
+                continue;
+            if ((rc = eval_build_body(es, &net, &st)))
+                break;
+            int sc = sg->scene == SIM_SCENE_LAND;
+            if (!es->mesh->valid || wp_n[sc] >= WP_MAX_BODIES)
+                continue;
+            if (!(wp_mesh[sc][wp_n[sc]] = malloc(sizeof(BodyMesh)))) {
+                rc = st_fail(&st, ST_NOMEM, "bench workprecision: out of memory");
+                break;
+            }
+            *wp_mesh[sc][wp_n[sc]++] = *es->mesh;
+        }
+    }
+    if (!rc)
+        *sim_out = best.app.sim;
+    if (rc)
+        fprintf(stderr, "metamorph: %s\n", st.msg);
+    net_free(&net);
+    genome_free(&g);
+    eval_setup_destroy(es);
+    int code = rc ? bench_best_exit(rc) : 0;
+    bench_best_release(&best);
+    return code;
 }
 
 static void run_one(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double h, int side, int b,
                     double nudge, RunOut *o)
 {
-    body(w, p, side, b, nudge);
+    body(w, p, side, b, nudge, scene);
     o->tr.n = 0;
     SimRecorder rec = {on_frame, &o->tr, WP_SAMPLE};
     SimRunResult res;
@@ -210,9 +287,14 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
     for (int b = 0; b < nb; b++)
         var += ref[b].blew ? 0.0 : (dref[b] - mean) * (dref[b] - mean) / (nv - 1);
     double spread = sqrt(var);
-    printf("%s: %d bodies of %d masses (%d invalid in the reference), reference %s at %.3g s: distance mean "
-           "%.4g L, spread (sd) %.4g L\n",
-           sn, nb, side * side, nb - nv, sim_integrator_name(ref_int), ref_h, mean, spread);
+    if (wp_n[0] + wp_n[1] > 0)
+        printf("%s: %d evolved bodies (%d invalid in the reference), reference %s at %.3g s: distance mean "
+               "%.4g L, spread (sd) %.4g L\n",
+               sn, nb, nb - nv, sim_integrator_name(ref_int), ref_h, mean, spread);
+    else
+        printf("%s: %d bodies of %d masses (%d invalid in the reference), reference %s at %.3g s: distance "
+               "mean %.4g L, spread (sd) %.4g L\n",
+               sn, nb, side * side, nb - nv, sim_integrator_name(ref_int), ref_h, mean, spread);
     /* reference checks on the first few bodies: halving its step, and (both scenes) a 1e-9 nudge */
     int nc = nb < 4 ? nb : 4;
     for (int b = 0; b < nc && !wp_only; b++)
@@ -252,7 +334,7 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
         double hs[WP_MAX_BODIES];
         SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
         for (int b = 0; b < nb; b++) {
-            body(w, p, side, b, 0.0);
+            body(w, p, side, b, 0.0, scene);
             SimRunResult res;
             o[b].tr.n = 0;
             SimRecorder rec = {on_frame, &o[b].tr, WP_SAMPLE};
@@ -272,7 +354,7 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
 
 int bench_workprecision(int argc, char **argv)
 {
-    const char *csv = NULL, *png = NULL, *scene_arg = NULL;
+    const char *csv = NULL, *png = NULL, *scene_arg = NULL, *genomes = NULL;
     int nb = 24, side = 8;
     const ArgOpt opts[] = {
         {"--csv", ARG_STR, &csv, 0, 0, 0, "a file name", NULL},
@@ -281,15 +363,16 @@ int bench_workprecision(int argc, char **argv)
         {"--bodies", ARG_INT, &nb, 3, WP_MAX_BODIES, 0, NULL, NULL},
         {"--side", ARG_INT, &side, 3, 16, 0, NULL, NULL},
         {"--integrator", ARG_CHOICE, &wp_only, 0, 0, 0, "symplectic_euler|rk4|backward_euler", NULL},
+        {"--genomes", ARG_STR, &genomes, 0, 0, 0, "a checkpoint", NULL},
     };
     const ArgSpec spec = {"bench workprecision",
                           "bench workprecision [--scene water|land] [--csv FILE] [--png FILE] [--bodies N] "
-                          "[--side S] [--integrator symplectic_euler|rk4|backward_euler]",
+                          "[--side S] [--integrator symplectic_euler|rk4|backward_euler] [--genomes CHECKPOINT]",
                           opts, (int)(sizeof opts / sizeof opts[0]), NULL, 0, NULL};
     if (app_args(&spec, argc, argv))
         return 2;
     SimParams p;
-    int prc = bench_sim_params(&p);
+    int prc = genomes ? load_genome_bodies(genomes, nb, &p) : bench_sim_params(&p);
     if (prc)
         return prc;
     Status st;
@@ -306,7 +389,7 @@ int bench_workprecision(int argc, char **argv)
     if (out)
         fprintf(out, "scene,integrator,dt,fitness_error,traj_rms_error,cpu_s_per_sim_s,blew_up,"
                      "fitness_err_med_over_spread,fitness_err_p95_over_spread,rank_corr,bodies_blown,bodies\n");
-    SimWorld *w = sim_world_create(SIM_MAX_NODES, &st);
+    SimWorld *w = sim_world_create(BODY_MAX_SPRINGS, &st); /* any body_build mesh fits */
     if (!w) {
         fprintf(stderr, "metamorph: %s\n", st.msg);
         if (out)
@@ -321,8 +404,18 @@ int bench_workprecision(int argc, char **argv)
         SimScene scene = sc ? SIM_SCENE_LAND : SIM_SCENE_WATER;
         if (scene_arg && strcmp(scene_arg, sim_scene_name(scene)) != 0)
             continue;
-        scene_report(w, &p, scene, nb, side, out);
+        int n_scene = genomes ? wp_n[scene == SIM_SCENE_LAND] : nb;
+        if (n_scene < 3) {
+            if (genomes)
+                printf("%s: %d evolved bodies in this scene: too few for a row (3 or more)\n",
+                       sim_scene_name(scene), n_scene);
+            continue;
+        }
+        scene_report(w, &p, scene, n_scene, side, out);
     }
+    for (int sc = 0; sc < 2; sc++)
+        for (int b = 0; b < wp_n[sc]; b++)
+            free(wp_mesh[sc][b]);
     sim_world_destroy(w);
     if (out)
         fclose(out);

@@ -42,7 +42,7 @@
 #include "status.h"
 
 #define CKPT_FORMAT "metamorph-checkpoint"
-#define CKPT_FORMAT_VERSION 1
+#define CKPT_FORMAT_VERSION 2 /* 2: /history has the step guard's columns */
 #define CKPT_FILE "checkpoint.h5"
 #define CKPT_PREV_FILE "checkpoint.prev.h5"
 #define CKPT_TMP_FILE "checkpoint.h5.tmp"

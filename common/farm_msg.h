@@ -23,9 +23,14 @@
 #define FARM_MSG_HEADER 8
 
 typedef enum FarmTaskKind {
-    FARM_TASK_EVAL = 0, /* eval_genome under the run's config */
+    FARM_TASK_EVAL = 0,       /* eval_genome under the run's config */
+    FARM_TASK_STEP_GUARD = 1, /* the same at a quarter of the run's step ([sim] dt_scale x 1/4):
+                                 the generation's champion, re-scored (master: the step guard) */
     FARM_TASK_N
 } FarmTaskKind;
+
+/* The step factor of FARM_TASK_STEP_GUARD. */
+#define FARM_STEP_GUARD_FACTOR 0.25
 
 /* Encodes (generation, kind, g) into *buf (grown with realloc as needed;
  * *cap its size), *len the message size. 0, ST_NOMEM or ST_INVALID (also

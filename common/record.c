@@ -268,6 +268,13 @@ const RecordCol record_history_cols[] = {
     {"mean_cells_added", REC_F64, H(mean_cells_added), REC_CKPT, "population mean of cells_added"},
     {"mean_cells_removed", REC_F64, H(mean_cells_removed), REC_CKPT, "mean of cells_removed"},
     {"mean_size_ratio", REC_F64, H(mean_size_ratio), REC_CKPT, "mean of size_ratio"},
+    {"champion_quarter_d1", REC_F64, H(champion_quarter_d1), REC_CKPT,
+     "the best genome's d1 at a quarter of the step ([run] step_guard; NaN when off)"},
+    {"champion_quarter_d2", REC_F64, H(champion_quarter_d2), REC_CKPT, "its d2 likewise"},
+    {"champion_step_error_d1", REC_F64, H(champion_step_error_d1), REC_CKPT,
+     "(best_d1 - champion_quarter_d1) / champion_quarter_d1: > 0 when the run's step flatters "
+     "stage 1 (inf when only the quarter step gives 0; 0 when both do)"},
+    {"champion_step_error_d2", REC_F64, H(champion_step_error_d2), REC_CKPT, "the same for stage 2"},
 };
 #undef H
 const int record_history_n_cols = (int)(sizeof record_history_cols / sizeof record_history_cols[0]);

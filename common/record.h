@@ -111,6 +111,10 @@ typedef struct RecordHistoryRow {
         best_cells_created;
     double best_fitness, mean_fitness, best_d1, best_d2, best_size_ratio;
     double mean_cells_added, mean_cells_removed, mean_size_ratio;
+    /* the step guard ([run] step_guard): the champion re-scored at a quarter of the step, and
+       each stage's relative change (d - d_quarter) / d_quarter; NaN when the guard is off */
+    double champion_quarter_d1, champion_quarter_d2;
+    double champion_step_error_d1, champion_step_error_d2;
 } RecordHistoryRow;
 
 extern const RecordCol record_history_cols[];

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "common/comm.h"
+#include "common/farm_msg.h"
 #include "common/log.h"
 #include "master/farm_mpi.h"
 
@@ -191,7 +192,8 @@ static int evaluate(Master *m, Status *st)
         for (int i = 0; i < m->n && !rc; i++) {
             double t0 = comm_now();
             memset(&m->res[i], 0, sizeof m->res[i]);
-            rc = m->r->eval(m->r->eval_ctx, neat_pop_genome(m->pop, i), m->cur_gen, &m->res[i], st);
+            rc = m->r->eval(m->r->eval_ctx, FARM_TASK_EVAL, neat_pop_genome(m->pop, i), m->cur_gen,
+                            &m->res[i], st);
             m->res[i].genome_id = m->ids[i];
             m->res[i].generation = m->cur_gen;
             if (m->res[i].cpu_seconds <= 0)
@@ -268,7 +270,7 @@ static int timings_open(Timings *t, const char *dir, Status *st)
     if (fstat(t->fd, &sb) == 0 && sb.st_size == 0)
         return timings_append(t,
                               "generation,wall_s,evaluations,evals_per_s,eval_cpu_s,max_eval_s,"
-                              "master_s,workers\n",
+                              "master_s,workers,guard_s\n",
                               st);
     return 0;
 }
@@ -336,7 +338,7 @@ static int one_generation(Master *m, double *fit, GenClock *c, Status *st)
     if ((rc = evaluate(m, st)))
         return rc;
     c->te1 = comm_now();
-    if ((rc = master_record(m, st)))
+    if ((rc = master_record(m, st)) || (rc = master_step_guard(m, st)))
         return rc;
     m->gen_done++;
     m->need_advance = 1;
@@ -364,8 +366,9 @@ static int report(const Master *m, Timings *timings, const GenClock *c, double t
     double eps = wall > 0 ? m->n / wall : 0;
     if (timings->fd >= 0) {
         char row[256];
-        snprintf(row, sizeof row, "%d,%.6f,%d,%.3f,%.6f,%.6f,%.6f,%d\n", m->gen_done - 1, wall, m->n,
-                 eps, cpu, cpu_max, (c->te0 - c->t0) + (c->t1 - c->te1), m->n_workers);
+        snprintf(row, sizeof row, "%d,%.6f,%d,%.3f,%.6f,%.6f,%.6f,%d,%.6f\n", m->gen_done - 1, wall, m->n,
+                 eps, cpu, cpu_max, (c->te0 - c->t0) + (c->t1 - c->te1) - m->guard_s, m->n_workers,
+                 m->guard_s);
         int rc = timings_append(timings, row, st);
         if (rc)
             return rc;

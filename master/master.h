@@ -41,8 +41,8 @@ extern const int farm_cfg_n_keys;
 /* Evaluates one genome in-process (serial mode). Fills *out (genome_id and
  * generation included); returns 0 or a StatusCode (an outside failure:
  * the run stops). Genome-driven trouble is a flag in out, not a failure. */
-typedef int (*MasterEvalFn)(void *ctx, const Genome *g, int32_t generation, EvalResult *out,
-                            Status *st);
+typedef int (*MasterEvalFn)(void *ctx, uint32_t kind, const Genome *g, int32_t generation,
+                            EvalResult *out, Status *st);
 
 typedef struct MasterRun {
     const char *out_dir;     /* exists; DIR/checkpoint.h5 etc. */
@@ -50,6 +50,8 @@ typedef struct MasterRun {
     int stop_generation;     /* run until this many generations are completed */
     int checkpoint_every;    /* K */
     int quiet;               /* no progress line */
+    int step_guard;          /* re-score each generation's champion at a quarter of the step */
+    double step_guard_warn;  /* warn when a stage's relative change exceeds this */
     uint64_t seed;           /* run seed (NEAT streams) */
     const NeatParams *neat;
     int n_inputs, n_outputs; /* GRN: 6, 7 */

@@ -3,8 +3,14 @@
  * count) and each generation's champion, and the best-ever champion. */
 #include "master_internal.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "common/comm.h"
+#include "common/farm_msg.h"
+#include "common/log.h"
+#include "master/farm_mpi.h"
 
 void master_history_free(History *h)
 {
@@ -70,6 +76,10 @@ int master_record(Master *m, Status *st)
         .mean_cells_added = sum_add / n,
         .mean_cells_removed = sum_rem / n,
         .mean_size_ratio = sum_ratio / n,
+        .champion_quarter_d1 = NAN,
+        .champion_quarter_d2 = NAN,
+        .champion_step_error_d1 = NAN,
+        .champion_step_error_d2 = NAN,
     };
     genome_init(&m->h.champ[g]);
     if (genome_copy(&m->h.champ[g], neat_pop_genome(m->pop, best)))
@@ -82,5 +92,68 @@ int master_record(Master *m, Status *st)
         m->champ_gen = m->cur_gen;
         m->have_champ = 1;
     }
+    return 0;
+}
+
+/* (d - dq) / dq: 0 when both are 0, +inf when only dq is. */
+static double step_error(double d, double dq)
+{
+    if (dq > 0.0)
+        return (d - dq) / dq;
+    return d == dq ? 0.0 : INFINITY;
+}
+
+static const Genome *guard_genome(void *ctx, int task)
+{
+    (void)task;
+    return ctx;
+}
+
+int master_step_guard(Master *m, Status *st)
+{
+    if (!m->r->step_guard)
+        return 0;
+    double t0 = comm_now();
+    RecordHistoryRow *row = &m->h.row[m->h.n - 1];
+    const Genome *g = &m->h.champ[m->h.n - 1];
+    EvalResult q;
+    memset(&q, 0, sizeof q);
+    int rc;
+    if (m->n_workers == 0) {
+        rc = m->r->eval(m->r->eval_ctx, FARM_TASK_STEP_GUARD, g, m->cur_gen, &q, st);
+    } else { /* one task on the farm, the same path as the generation's */
+        FarmMpi fm;
+        memset(&fm, 0, sizeof fm);
+        fm.genome = guard_genome;
+        fm.ctx = (void *)g;
+        fm.generation = m->cur_gen;
+        fm.kind = FARM_TASK_STEP_GUARD;
+        fm.poll_us = m->r->farm->poll_us;
+        fm.buf = m->buf;
+        fm.cap = m->cap;
+        SchedOps ops = farm_mpi_ops(&fm);
+        int64_t id = g->id;
+        double cost = 1.0;
+        rc = sched_run(m->sched, &ops, 1, &id, &cost, m->cur_gen, &q, NULL, st);
+        m->buf = fm.buf;
+        m->cap = fm.cap;
+    }
+    if (rc)
+        return rc;
+    /* untrusted like any result: a non-finite distance is 0 */
+    q.d1 = isfinite(q.d1) && q.d1 > 0.0 ? q.d1 : 0.0;
+    q.d2 = isfinite(q.d2) && q.d2 > 0.0 ? q.d2 : 0.0;
+    row->champion_quarter_d1 = q.d1;
+    row->champion_quarter_d2 = q.d2;
+    row->champion_step_error_d1 = step_error(row->best_d1, q.d1);
+    row->champion_step_error_d2 = step_error(row->best_d2, q.d2);
+    double e1 = fabs(row->champion_step_error_d1), e2 = fabs(row->champion_step_error_d2);
+    if (e1 > m->r->step_guard_warn || e2 > m->r->step_guard_warn)
+        log_warn("generation %d: the champion's distances change by %.0f %% (d1 %.4g -> %.4g) and %.0f %% "
+                 "(d2 %.4g -> %.4g) at a quarter of the step: its score is partly a numerical artefact "
+                 "(step_guard_warn %g)",
+                 (int)m->cur_gen, 100.0 * row->champion_step_error_d1, row->best_d1, q.d1,
+                 100.0 * row->champion_step_error_d2, row->best_d2, q.d2, m->r->step_guard_warn);
+    m->guard_s = comm_now() - t0;
     return 0;
 }

@@ -56,6 +56,7 @@ typedef struct Master {
     int32_t cur_gen;
     int last_ckpt;
     int write_failed; /* a checkpoint or timings write failed: MASTER_WRITE_FAILED */
+    double guard_s; /* wall seconds of the last generation's step guard */
 } Master;
 
 static inline int master_exists(const char *p)
@@ -71,6 +72,14 @@ int master_alloc_pop_arrays(Master *m, Status *st);
 /* master_history.c: the history row and the champions of the generation
  * just evaluated (m->res). 0 or ST_NOMEM. */
 int master_record(Master *m, Status *st);
+
+/* master_history.c: the step guard of the generation just recorded: its
+ * champion re-scored at a quarter of the step (through eval, or one
+ * FARM_TASK_STEP_GUARD task on the farm), the row's guard columns filled
+ * (NaN when [run] step_guard is off), one warning line when a stage
+ * changes by more than [run] step_guard_warn. 0, or the evaluation's or
+ * the farm's StatusCode. */
+int master_step_guard(Master *m, Status *st);
 
 /* master_ckpt.c: writes the checkpoint of generation m->gen_done (signals
  * held off meanwhile); m->last_ckpt on success. 0 or a ckpt_write code

@@ -15,6 +15,15 @@ const CfgKey run_cfg_keys[] = {
      "work lost to a kill to about 10 generations"},
     {"quiet", CFG_BOOL, "", "false", 0, 1, NULL, F(quiet), CFG_NOT_IDENTITY,
      "no progress line per generation (evolve --quiet sets it)"},
+    {"step_guard", CFG_BOOL, "", "true", 0, 1, NULL, F(step_guard), 0,
+     "re-score every generation's champion at a quarter of its step and write the relative "
+     "change of each stage's distance to /history (champion_step_error_d1, _d2): shows when a "
+     "run's scores are numerical artefacts that selection exploits. Costs one evaluation at 4x "
+     "per generation, run after the generation's evaluations. paper: not stated"},
+    {"step_guard_warn", CFG_DOUBLE, "", "0.3", 0, 1e9, NULL, F(step_guard_warn), CFG_NOT_IDENTITY,
+     "one warning line when a stage of the champion changes by more than this (relative) at a "
+     "quarter of the step. paper: not stated; 0.3, the worst change the land convergence test "
+     "allows"},
 };
 #undef F
 const int run_cfg_n_keys = (int)(sizeof run_cfg_keys / sizeof run_cfg_keys[0]);

@@ -12,6 +12,8 @@ typedef struct RunParams {
     int generations;      /* stop after this many generations */
     int checkpoint_every; /* write DIR/checkpoint.h5 every K generations */
     int quiet;            /* no progress line per generation */
+    int step_guard;       /* re-score each generation's champion at a quarter of the step */
+    double step_guard_warn; /* one warning line when a stage's relative change exceeds this */
 } RunParams;
 
 extern const CfgKey run_cfg_keys[];

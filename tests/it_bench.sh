@@ -47,6 +47,18 @@ if len(rows) != 3 or bad:
     sys.exit(f"    re-scored at x1 differs from the checkpoint for genomes {bad}")
 EOF
 }
+# --genomes: the rows are measured on the bodies the checkpoint's best
+# genomes develop (each scene's own stage), and a foreign file is refused.
+workprecision_measures_evolved_bodies() {
+    run_tiny || return 1
+    local out
+    out=$("$bin" bench workprecision --genomes "$tmp/run/checkpoint.h5" --bodies 12 --scene land \
+        --integrator symplectic_euler --csv "$tmp/wp.csv") || return 1
+    grep -qE '^land: [0-9]+ evolved bodies' <<<"$out" || { echo "    $out"; return 1; }
+    [ "$(grep -c '^land,symplectic_euler,' "$tmp/wp.csv")" = 8 ] || { cat "$tmp/wp.csv"; return 1; }
+    printf 'not a checkpoint\n' > "$tmp/foreign.h5"
+    it_expect_fail 2 "foreign.h5: .*not a metamorph checkpoint" "$bin" bench workprecision --genomes "$tmp/foreign.h5"
+}
 scaling_writes_issue_columns() {
     local out
     out=$("$bin" bench scaling --scene water --csv "$tmp/sc.csv") || return 1
@@ -62,6 +74,7 @@ scaling_refuses_bad_flag() {
 it_check test_bench_convergence_refuses_foreign_file convergence_refuses_foreign_file
 it_check test_bench_convergence_refuses_bad_flag convergence_refuses_bad_flag
 it_check test_bench_convergence_reports_every_stage convergence_reports_every_stage
+it_check test_bench_workprecision_measures_evolved_bodies workprecision_measures_evolved_bodies
 it_check test_bench_scaling_writes_issue_columns scaling_writes_issue_columns
 it_check test_bench_scaling_refuses_bad_flag scaling_refuses_bad_flag
 it_summary

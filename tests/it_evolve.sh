@@ -184,7 +184,7 @@ def visit(name, obj):
 f.visititems(visit)
 a = f.attrs
 assert a['format'] in (b'metamorph-checkpoint', 'metamorph-checkpoint')
-assert int(a['format_version']) == 1 and int(a['generation']) == G
+assert int(a['format_version']) == 2 and int(a['generation']) == G
 for k in ('config_hash', 'config_text', 'config_resolved', 'git_rev', 'scenario'):
     assert k in a, k
 tables = ['node_offset', 'conn_offset', 'node_id', 'node_kind', 'node_act', 'conn_innov', 'conn_in',
@@ -203,7 +203,8 @@ h = f['history']
 for k in ['generation', 'best_fitness', 'mean_fitness', 'best_d1', 'best_d2', 'n_species',
           'best_cells_larva', 'best_cells_adult', 'best_cells_added', 'best_cells_removed',
           'best_cells_created', 'best_size_ratio', 'mean_cells_added', 'mean_cells_removed',
-          'mean_size_ratio']:
+          'mean_size_ratio', 'champion_quarter_d1', 'champion_quarter_d2', 'champion_step_error_d1',
+          'champion_step_error_d2']:
     assert len(h[k]) == G, 'history/' + k
 assert list(h['generation'][()]) == list(range(G))
 for k in tables:
@@ -219,7 +220,7 @@ PYEOF
 inspect_prints_the_summary() {
     local out
     out=$("$bin" inspect "$tmp/ref/checkpoint.h5") || return 1
-    for k in "format +metamorph-checkpoint 1" "generation +$G" "config hash +[0-9a-f]{16}" \
+    for k in "format +metamorph-checkpoint 2" "generation +$G" "config hash +[0-9a-f]{16}" \
         "best fitness +[0-9.e+-]+" "population size +[0-9]+" "history length +$G"; do
         grep -qE "^$k\$" <<<"$out" || { echo "    no line '$k' in: $out"; return 1; }
     done
@@ -236,6 +237,44 @@ export_then_eval_gives_the_champion_fitness() {
     got=$("$bin" eval "$cfg" "${extra[@]}" --genome "$tmp/champ.genome" 2>/dev/null | awk -F= '/^fitness=/ {print $2}')
     # both printed with %.17g: the same double prints the same text
     [ -n "$want" ] && [ "$want" = "$got" ] || { echo "    champion $want, eval $got"; return 1; }
+}
+
+# The step guard: every row of /history holds the generation's champion
+# re-scored at a quarter of the step, and that is what `eval` gives the
+# champion with [sim] dt_scale = 0.25, bit for bit; the rank-count and
+# resume tests above cover these columns too (they cmp whole files).
+step_guard_is_a_quarter_step_eval() {
+    local g=$((G - 1))
+    $py - "$tmp/ref/checkpoint.h5" $g > "$tmp/guard.txt" <<'PYEOF' || return 1
+import sys, h5py, numpy as np
+h = h5py.File(sys.argv[1], 'r')['history']
+for k in ('champion_quarter_d1', 'champion_quarter_d2', 'champion_step_error_d1', 'champion_step_error_d2'):
+    assert len(h[k]) == len(h['generation']) and np.all(~np.isnan(h[k][()])), k + ' missing or NaN'
+g = int(sys.argv[2])
+print('%r %r %d' % (float(h['champion_quarter_d1'][g]), float(h['champion_quarter_d2'][g]),
+                    int(h['champion/genome_id'][g])))
+PYEOF
+    local q1 q2 id
+    read -r q1 q2 id < "$tmp/guard.txt"
+    "$bin" export "$tmp/ref/checkpoint.h5" --genome "$id" --out "$tmp/guard.genome" >/dev/null || return 1
+    local out
+    out=$("$bin" eval "$cfg" "${extra[@]}" --genome "$tmp/guard.genome" --set sim.dt_scale=0.25 2>/dev/null) || return 1
+    $py - "$q1" "$q2" "$out" <<'PYEOF' || return 1
+import sys
+q1, q2 = float(sys.argv[1]), float(sys.argv[2])
+kv = dict(l.split('=', 1) for l in sys.argv[3].split() if '=' in l)
+d1, d2 = float(kv['d1']), float(kv['d2'])
+assert (d1, d2) == (q1, q2), 'history %r %r, eval at dt_scale 0.25 %r %r' % (q1, q2, d1, d2)
+PYEOF
+}
+
+# A run whose champion changes by more than [run] step_guard_warn says so
+# in one line per generation; the warning changes nothing in the files.
+step_guard_warns_past_its_bound() {
+    evolve1 --out "$tmp/warn" --generations $G --set run.step_guard_warn=1e-12 >/dev/null 2>"$tmp/warn.err" || return 1
+    [ "$(grep -c 'at a quarter of the step: its score is partly a numerical artefact' "$tmp/warn.err")" -ge 1 ] ||
+        { echo "    no warning:"; cat "$tmp/warn.err"; return 1; }
+    cmp "$tmp/ref/checkpoint.h5" "$tmp/warn/checkpoint.h5" || { echo "    the bound changed the checkpoint"; return 1; }
 }
 
 invalid_bodies_score_zero_and_the_run_goes_on() {
@@ -262,5 +301,7 @@ it_check test_evolve_refuses_foreign_hdf5 refuses_foreign_hdf5
 it_check test_evolve_h5py_reads_every_dataset_of_the_schema h5py_reads_every_dataset_of_the_schema
 it_check test_evolve_inspect_prints_the_summary inspect_prints_the_summary
 it_check test_evolve_export_then_eval_gives_the_champion_fitness export_then_eval_gives_the_champion_fitness
+it_check test_evolve_step_guard_is_a_quarter_step_eval step_guard_is_a_quarter_step_eval
+it_check test_evolve_step_guard_warns_past_its_bound step_guard_warns_past_its_bound
 it_check test_evolve_invalid_bodies_score_zero_and_the_run_goes_on invalid_bodies_score_zero_and_the_run_goes_on
 it_summary

@@ -138,7 +138,7 @@ refuses_missing_history() {
     mkdir -p "$c/land2water/seed-1"
     $PY -c "
 import h5py,sys
-f=h5py.File(sys.argv[1],'w'); f.attrs['format']='metamorph-checkpoint'; f.attrs['format_version']=1
+f=h5py.File(sys.argv[1],'w'); f.attrs['format']='metamorph-checkpoint'; f.attrs['format_version']=2
 f.attrs['scenario']='land2water'; f.create_group('history')" "$c/land2water/seed-1/checkpoint.h5" || return 1
     it_expect_fail 2 "dataset /history/generation is missing" \
         $PY "$top/tools/figures.py" "$c" --out "$tmp/o4" || return 1

@@ -54,7 +54,7 @@ def write_run(path, scenario, values):
     os.makedirs(os.path.dirname(path), exist_ok=True)
     with h5py.File(path, "w") as f:
         f.attrs["format"] = "metamorph-checkpoint"
-        f.attrs["format_version"] = np.int64(1)
+        f.attrs["format_version"] = np.int64(2)
         f.attrs["scenario"] = scenario
         f.attrs["generation"] = np.int64(G)
         h = f.create_group("history")

@@ -39,9 +39,10 @@ static int teardown(void **state)
 /* fitness = |sum of weights| (finite, deterministic); every 5th genome
  * (by id) NaN, every 7th -1, every 11th +inf; every 3rd an invalid body. */
 static int g_stop_at_call;
-static int synth_eval(void *ctx, const Genome *g, int32_t generation, EvalResult *out, Status *st)
+static int synth_eval(void *ctx, uint32_t kind, const Genome *g, int32_t generation, EvalResult *out,
+                      Status *st)
 {
-    (void)st;
+    (void)st, (void)kind;
     int *calls = ctx;
     (*calls)++;
     if (g_stop_at_call && *calls == g_stop_at_call)

@@ -58,7 +58,10 @@ METRICS = [
     ("mean_cells_removed", "cells removed (mean)"),
     ("mean_size_ratio", "adult/larva size (mean)"),
     ("n_species", "species"),
+    ("champion_step_error_d1", "champion's stage-1 change at a quarter of the step"),
+    ("champion_step_error_d2", "champion's stage-2 change at a quarter of the step"),
 ]
+STEP_GUARD = ["champion_step_error_d1", "champion_step_error_d2"]
 REQUIRED = [GEN, "best_fitness", "best_d1", "best_d2", "best_cells_added",
             "best_cells_removed", "best_size_ratio"]
 # a name figures.py plots that the checkpoint does not write is a bug here
@@ -292,7 +295,33 @@ def main(argv):
     written += [csv, md]
     for p in written:
         print(p)
+    for line in step_guard_lines(table):
+        print(line)
     return 0
+
+
+def step_guard_lines(table):
+    """One line per scenario: how far the champions' scores move at a quarter
+    of the step (/history/champion_step_error_*; [run] step_guard), so a
+    campaign whose scores are numerical artefacts says so."""
+    import numpy as np
+    out = []
+    for s in sorted(table):
+        v = table[s]["values"]
+        if not all(m in v for m in STEP_GUARD):
+            out.append(f"step guard: {s}: no champion_step_error columns (runs without [run] step_guard)")
+            continue
+        parts = []
+        for k, m in enumerate(STEP_GUARD):
+            a = np.abs(v[m][np.isfinite(v[m])])
+            if a.size == 0:
+                parts.append(f"stage {k + 1}: off")
+                continue
+            parts.append(f"stage {k + 1}: median {100 * np.median(a):.1f} %, 90th percentile "
+                         f"{100 * np.percentile(a, 90):.1f} %, largest {100 * a.max():.1f} %")
+        out.append(f"step guard: {s} ({table[s]['n_runs']} runs, every generation's champion at a "
+                   f"quarter of the step): " + "; ".join(parts))
+    return out
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ this file and the C names disagree and writes the file they imply to
 build/tests/mm_schema.py; copy that here rather than editing by hand.
 """
 FORMAT = "metamorph-checkpoint"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 ATTR_FORMAT = "format"
 ATTR_FORMAT_VERSION = "format_version"
 ATTR_CONFIG_HASH = "config_hash"
@@ -62,4 +62,8 @@ HISTORY_COLUMNS = (
     "mean_cells_added",
     "mean_cells_removed",
     "mean_size_ratio",
+    "champion_quarter_d1",
+    "champion_quarter_d2",
+    "champion_step_error_d1",
+    "champion_step_error_d2",
 )

@@ -58,12 +58,11 @@ int worker_loop(WorkerEvalFn fn, void *ctx, long poll_us, int64_t *n_done, Statu
         EvalResult res;
         memset(&res, 0, sizeof res);
         int erc = farm_msg_task_decode(buf, n, &gen, &kind, &g, &es);
-        /* serve: one branch per FarmTaskKind (farm_msg.h); today one kind */
-        if (!erc && kind != FARM_TASK_EVAL)
-            erc = st_fail(&es, ST_INVALID, "worker: task kind %u not served", (unsigned)kind);
+        /* serve: every FarmTaskKind goes to fn, which knows what each means
+           (farm_msg_task_decode refuses kinds >= FARM_TASK_N) */
         if (!erc) {
             double t0 = now_s();
-            erc = fn(ctx, &g, gen, &res, &es);
+            erc = fn(ctx, kind, &g, gen, &res, &es);
             if (res.cpu_seconds <= 0)
                 res.cpu_seconds = now_s() - t0;
         }

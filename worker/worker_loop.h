@@ -19,8 +19,10 @@
 #include "common/result.h"
 #include "common/status.h"
 
-typedef int (*WorkerEvalFn)(void *ctx, const Genome *g, int32_t generation, EvalResult *out,
-                            Status *st);
+/* Evaluates g for a task of this kind (common/farm_msg.h FarmTaskKind;
+ * kinds below FARM_TASK_N reach it). */
+typedef int (*WorkerEvalFn)(void *ctx, uint32_t kind, const Genome *g, int32_t generation,
+                            EvalResult *out, Status *st);
 
 /* Makes this process ignore SIGUSR1 / SIGTERM / SIGINT. Cannot fail. */
 void worker_ignore_signals(void);
