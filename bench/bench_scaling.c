@@ -15,8 +15,9 @@
  * over a grid of 5 periods (log-spaced over [sim] period_min..period_max)
  * x 4 wave numbers w (0.5, 1, 1.5, 2 waves per body length) x 2
  * directions x 2 modes (compression, bending): 80 gaits per body and
- * scene, each run exactly as an evaluation runs a stage (warm-up +
- * evaluation, the scene's distance rule).
+ * scene, each scored exactly as an evaluation scores a stage of that
+ * scene (eval_score_mesh: warm-up + evaluation, the scene's distance
+ * rule, [eval] land_runs nudged runs and their median on land).
  *
  * Output: a table and CSV `scene,cells,best_distance,best_period,
  * best_waves,n_strain,n_nonfinite` (best over the grid; how many gaits
@@ -35,6 +36,7 @@
 #include "app/app.h"
 #include "bench/bench.h"
 #include "worker/body/body.h"
+#include "worker/evaluate/eval.h"
 
 #define SC_PI 3.14159265358979323846
 #define SC_N_SIZES 6
@@ -120,9 +122,7 @@ static int parse_args(int argc, char **argv, const char **config, const char **c
  * period grid, the --all file. */
 typedef struct ScCtx {
     const AppConfig *app;
-    BodyWork *bw;
-    BodyMesh *mesh;
-    SimWorld *w;
+    EvalSetup *es; /* its body work, mesh and world; scores the way evaluations do */
     FILE *fa;
     double periods[SC_N_PERIODS];
 } ScCtx;
@@ -132,35 +132,34 @@ typedef struct ScCtx {
  * its line. */
 static int run_grid(ScCtx *c, int scene, double xmin, double len, double ymid, ScRow *r, Status *st)
 {
-    const BodyMesh *mesh = c->mesh;
-    const SimParams *sp = &c->app->sim;
+    BodyMesh *mesh = c->es->mesh;
+    /* a stage of this scene, scored as the config scores one ([eval] land_runs on land) */
+    EvalStage stage = {0, scene, 0, 0, 1, 0.0};
+    eval_stage_runs(&c->app->eval, &stage);
     for (int pk = 0; pk < SC_N_PERIODS; pk++)
         for (int wk = 0; wk < SC_N_WAVES; wk++)
             for (int dir = -1; dir <= 1; dir += 2)
                 for (int mode = 0; mode < 2; mode++) {
-                    double per[BODY_MAX_NODES], ph[BODY_MAX_NODES];
                     for (int i = 0; i < mesh->n_nodes; i++) {
-                        per[i] = c->periods[pk];
-                        ph[i] = dir * 2.0 * SC_PI * sc_waves[wk] * (mesh->px[i] - xmin) / len;
+                        mesh->period[i] = c->periods[pk];
+                        mesh->phase[i] = dir * 2.0 * SC_PI * sc_waves[wk] * (mesh->px[i] - xmin) / len;
                         if (mode == 1 && mesh->py[i] > ymid)
-                            ph[i] += SC_PI;
+                            mesh->phase[i] += SC_PI;
                     }
-                    SimRunResult rr;
-                    int rc;
-                    if ((rc = body_fill_world(mesh, sp, c->w, st)) ||
-                        (rc = sim_world_set_oscillators(c->w, per, ph, mesh->n_nodes, st)) ||
-                        (rc = sim_run_locomotion(c->w, (SimScene)scene, sp, NULL, &rr, st))) {
+                    EvalStageRecord rec;
+                    int rc = eval_score_mesh(c->es, &stage, &rec, st);
+                    if (rc) {
                         fprintf(stderr, "metamorph: bench scaling: %s\n", st->msg);
                         return app_exit_code(rc);
                     }
-                    r->n_strain += (rr.flags & SIM_FLAG_STRAIN) != 0;
-                    r->n_nonfinite += (rr.flags & SIM_FLAG_NONFINITE) != 0;
+                    r->n_strain += (rec.flags & SIM_FLAG_STRAIN) != 0;
+                    r->n_nonfinite += (rec.flags & SIM_FLAG_NONFINITE) != 0;
                     if (c->fa)
                         fprintf(c->fa, "%s,%d,%d,%.6g,%.6g,%d,%s,%.9g,%u\n", sim_scene_name(scene),
                                 r->cells, mesh->n_nodes, c->periods[pk], sc_waves[wk], dir,
-                                mode ? "bending" : "compression", rr.distance, rr.flags);
-                    if (rr.distance > r->best) {
-                        r->best = rr.distance;
+                                mode ? "bending" : "compression", rec.distance, rec.flags);
+                    if (rec.distance > r->best) {
+                        r->best = rec.distance;
                         r->best_period = c->periods[pk];
                         r->best_waves = sc_waves[wk];
                         r->best_dir = dir;
@@ -174,13 +173,13 @@ static int run_grid(ScCtx *c, int scene, double xmin, double len, double ymid, S
  * or the exit status after its line. */
 static int scale_row(ScCtx *c, int scene, int n, ScRow *r, Status *st)
 {
-    BodyMesh *mesh = c->mesh;
+    BodyMesh *mesh = c->es->mesh;
     double x[BODY_MAX_NODES], y[BODY_MAX_NODES], u[BODY_MAX_NODES];
     ellipse_body(n, x, y);
     for (int i = 0; i < n; i++)
         u[i] = 0.5;
     BodyEmbryo be = {n, x, y, u, u};
-    if (body_build(&c->app->body, &c->app->sim, &be, c->app->dev.link_factor, c->bw, mesh, st) ||
+    if (body_build(&c->app->body, &c->app->sim, &be, c->app->dev.link_factor, c->es->body_work, mesh, st) ||
         !mesh->valid) {
         fprintf(stderr, "metamorph: bench scaling: no body of %d cells: %s\n", n,
                 mesh->valid ? st->msg : body_reason_name(mesh->reason));
@@ -234,19 +233,17 @@ int bench_scaling(int argc, char **argv)
     AppConfig app;
     Status st;
     st_clear(&st);
-    ScCtx c = {&app, NULL, NULL, NULL, NULL, {0}};
+    ScCtx c = {&app, NULL, NULL, {0}};
     if (app_config_load(&app, config, &st)) {
         fprintf(stderr, "metamorph: %s\n", st.msg);
         rc = app_exit_code(st.code);
         goto out;
     }
     const SimParams *sp = &app.sim;
-    c.bw = body_work_create();
-    c.mesh = malloc(sizeof *c.mesh);
-    c.w = sim_world_create(BODY_MAX_SPRINGS, &st);
+    c.es = eval_setup_create(&app.dev, &app.sim, &app.body, &app.eval, app.run.seed, &st);
     c.fa = all ? fopen(all, "w") : NULL;
-    if (!c.bw || !c.mesh || !c.w || (all && !c.fa)) {
-        fprintf(stderr, "metamorph: bench scaling: %s\n", all && !c.fa ? strerror(errno) : "out of memory");
+    if (!c.es || (all && !c.fa)) {
+        fprintf(stderr, "metamorph: bench scaling: %s\n", !c.es ? st.msg : strerror(errno));
         rc = 1;
         goto out;
     }
@@ -292,9 +289,7 @@ int bench_scaling(int argc, char **argv)
 out:
     if (c.fa)
         fclose(c.fa);
-    sim_world_destroy(c.w);
-    free(c.mesh);
-    body_work_destroy(c.bw);
+    eval_setup_destroy(c.es);
     app_config_release(&app);
     return rc;
 }

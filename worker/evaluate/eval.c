@@ -136,6 +136,13 @@ int eval_build_body(const EvalSetup *s, Net *net, Status *st)
 
 /* ---- the plan --------------------------------------------------------- */
 
+void eval_stage_runs(const EvalParams *p, EvalStage *g)
+{
+    int land = g->scene == SIM_SCENE_LAND; /* land: the median of [eval] land_runs nudged runs */
+    g->runs = land ? p->land_runs : 1;
+    g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
+}
+
 int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Status *st)
 {
     memset(plan, 0, sizeof *plan);
@@ -168,11 +175,8 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
     default:
         return st_fail(st, ST_INVALID, "eval: scenario %d unknown", p->scenario);
     }
-    for (int k = 0; k < plan->n_stages; k++) /* land: the median of [eval] land_runs nudged runs */
-        if (plan->stage[k].scene == SIM_SCENE_LAND) {
-            plan->stage[k].runs = p->land_runs;
-            plan->stage[k].nudge = p->land_runs > 1 ? p->land_nudge : 0.0;
-        }
+    for (int k = 0; k < plan->n_stages; k++)
+        eval_stage_runs(p, &plan->stage[k]);
     return 0;
 }
 
@@ -236,6 +240,8 @@ static int scene_run(const EvalSetup *s, const EvalStage *g, int run, EvalStageR
     return 0;
 }
 
+static int score_runs(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st);
+
 /* The stage's scene on the embryo's current state: body, runs, distance.
  * Returns 0, or a StatusCode for a programming error. */
 static int stage_scene(const EvalSetup *s, Net *net, const EvalStage *g, EvalStageRecord *rec,
@@ -256,14 +262,34 @@ static int stage_scene(const EvalSetup *s, Net *net, const EvalStage *g, EvalSta
         rec->flags |= g->invalid_flag;
         return 0;
     }
+    return score_runs(s, g, rec, st);
+}
+
+/* The runs of a stage on the body in s->mesh (s->world filled from it):
+ * rec's body, masses, flags, median distance and simulated time. */
+static int score_runs(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st)
+{
     rec->body = EVAL_BODY_RUN;
     rec->masses = s->mesh->n_nodes;
     double d[EVAL_MAX_RUNS];
+    int rc = 0;
     for (int r = 0; r < g->runs && !rc; r++)
         rc = scene_run(s, g, r, rec, &d[r], st);
     if (!rc)
         rec->distance = g->runs == 1 ? d[0] : stats_median(d, g->runs);
     return rc;
+}
+
+int eval_score_mesh(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st)
+{
+    memset(rec, 0, sizeof *rec);
+    if (!s->mesh->valid) {
+        rec->body = EVAL_BODY_INVALID;
+        rec->flags |= g->invalid_flag;
+        return 0;
+    }
+    int rc = body_fill_world(s->mesh, s->sim, s->world, st);
+    return rc ? rc : score_runs(s, g, rec, st);
 }
 
 /* Development up to step `until`, stopping at the observer's steps on the

@@ -232,4 +232,17 @@ int eval_genome(const EvalSetup *setup, const Genome *g, int32_t generation, Eva
 int eval_genome_plan(const EvalSetup *setup, const EvalPlan *plan, const EvalObserver *obs,
                      const Genome *g, int32_t generation, EvalResult *out, Status *st);
 
+/* The runs and nudge [eval] gives a stage of g->scene (land:
+ * land_runs, nudged by land_nudge past the first; water: one run). */
+void eval_stage_runs(const EvalParams *p, EvalStage *g);
+
+/* Scores the body in s->mesh (a caller's, e.g. a benchmark's; the
+ * world is filled from it) in stage g's scene exactly as an evaluation
+ * scores a stage: g->runs runs, the later ones nudged, their median;
+ * fills rec (body, masses, flags, distance, sim_seconds, run 0's result).
+ * An invalid mesh gives EVAL_BODY_INVALID and g's invalid flag. 0, or a
+ * StatusCode for a programming error (a world too small, a forced step
+ * refused). */
+int eval_score_mesh(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st);
+
 #endif
