@@ -19,7 +19,7 @@
 #include <string.h>
 
 struct DevState {
-    int cap, n, step, next_id, n_died, n_detached, nonfinite, first_alive;
+    int cap, n, step, next_id, n_died, n_detached, nonfinite, first_alive, n_div_tried, n_div_refused;
     double ax, ay, t;
     double *px, *py, *vx, *vy, *theta, *m1, *m2;
     int32_t *id, *birth;
@@ -177,6 +177,7 @@ void dev_reset(DevEmbryo *e)
     e->step = 0;
     e->next_id = 1;
     e->n_died = e->n_detached = e->nonfinite = 0;
+    e->n_div_tried = e->n_div_refused = 0;
     e->first_alive = 1;
     e->ax = e->ay = 0.0;
     e->n_links = 0;
@@ -299,6 +300,8 @@ void dev_save(const DevEmbryo *e, DevState *s)
     s->step = e->step;
     s->next_id = e->next_id;
     s->n_died = e->n_died;
+    s->n_div_tried = e->n_div_tried;
+    s->n_div_refused = e->n_div_refused;
     s->n_detached = e->n_detached;
     s->nonfinite = e->nonfinite;
     s->first_alive = e->first_alive;
@@ -320,6 +323,8 @@ void dev_restore(DevEmbryo *e, const DevState *s)
     e->step = s->step;
     e->next_id = s->next_id;
     e->n_died = s->n_died;
+    e->n_div_tried = s->n_div_tried;
+    e->n_div_refused = s->n_div_refused;
     e->n_detached = s->n_detached;
     e->nonfinite = s->nonfinite;
     e->first_alive = s->first_alive;
@@ -346,6 +351,8 @@ int dev_step(const DevEmbryo *e) { return e->step; }
 int dev_cells_created(const DevEmbryo *e) { return e->next_id; }
 int dev_cells_died(const DevEmbryo *e) { return e->n_died; }
 int dev_cells_detached(const DevEmbryo *e) { return e->n_detached; }
+int dev_divisions_tried(const DevEmbryo *e) { return e->n_div_tried; }
+int dev_divisions_refused(const DevEmbryo *e) { return e->n_div_refused; }
 int dev_nonfinite(const DevEmbryo *e) { return e->nonfinite; }
 const double *dev_x(const DevEmbryo *e) { return e->w->px; }
 const double *dev_y(const DevEmbryo *e) { return e->w->py; }

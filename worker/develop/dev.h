@@ -134,6 +134,8 @@ int dev_step(const DevEmbryo *e);       /* steps run since reset */
 int dev_cells_created(const DevEmbryo *e); /* ever created, the first cell included */
 int dev_cells_died(const DevEmbryo *e);    /* removed by apoptosis so far */
 int dev_cells_detached(const DevEmbryo *e); /* removed by the one-piece rule so far */
+int dev_divisions_tried(const DevEmbryo *e);   /* divisions wanted: alive, not inhibited, room in max_cells */
+int dev_divisions_refused(const DevEmbryo *e); /* of those, refused: the spot was occupied */
 int dev_nonfinite(const DevEmbryo *e);     /* 1 once a position went non-finite */
 /* Writes the live cells (up to cap) into out, evaluating net once on the
  * current state for period/phase (the state is not changed). Returns the

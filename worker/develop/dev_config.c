@@ -28,11 +28,17 @@ const CfgKey dev_cfg_keys[] = {
     {"link_factor", CFG_DOUBLE, "diameters", "1.5", 0.5, 10, NULL, F(link_factor), 0,
      "Delaunay links longer than this many cell diameters are dropped. paper: 1.5 (\"150% of "
      "cell's diameter\")"},
-    {"free_factor", CFG_DOUBLE, "diameters", "0.75", 0.05, 0.95, NULL, F(free_factor), 0,
+    {"free_factor", CFG_DOUBLE, "diameters", "0.5", 0.05, 0.95, NULL, F(free_factor), 0,
      "a division spot (one diameter from the mother) is occupied when a cell centre lies within "
-     "this many diameters of it. paper: not stated (\"space in the direction of division is not "
-     "occupied\"); 0.75 blocks directions within about 45 degrees of a touching neighbour and "
-     "leaves the hexagonal gap 60 degrees away free"},
+     "this many diameters of it. paper: \"allowed to occur if and only if the space in the "
+     "direction of division is not occupied already by another cell\"; 0.5 (one radius) reads it "
+     "literally: the spot is occupied when it lies inside another cell's disc, so a cell may "
+     "divide into the gap between two touching neighbours (the discs then push apart, the "
+     "paper's elastic collisions) and bodies grow inside, not only at the rim. 0.75 (before) "
+     "refused a direction within 45 degrees of any touching neighbour: interior cells never "
+     "divided, 93.6 % of 251k wanted divisions of 2000 random genomes were refused, and no adult "
+     "reached 256 cells; at 0.5, 92.4 % of 492k, 0.1 % reach 256 and created cells go up to 469 "
+     "(bench growth)"},
     {"coord_scale", CFG_DOUBLE, "L", "8", 1e-3, 1e6, NULL, F(coord_scale), 0,
      "GRN x, y inputs = (position - first cell's position) / coord_scale. paper: not stated "
      "(\"scaled\"); 8 L is about the radius of a round 256-cell embryo, so inputs stay near "

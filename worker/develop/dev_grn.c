@@ -168,10 +168,13 @@ static int divisions(DevEmbryo *e, int n, int n_dying)
             continue;
         if (n - n_dying + n_born >= e->p.max_cells)
             break;
+        e->n_div_tried++;
         double th = e->new_theta[i];
         double tx = w->px[i] + diam * cos(th), ty = w->py[i] + diam * sin(th);
-        if (spot_occupied(e, n, n_born, tx, ty, free2, inv))
+        if (spot_occupied(e, n, n_born, tx, ty, free2, inv)) {
+            e->n_div_refused++;
             continue;
+        }
         e->theta[i] = th;
         e->dx[n_born] = tx;
         e->dy[n_born] = ty;

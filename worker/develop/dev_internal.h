@@ -23,6 +23,7 @@ struct DevEmbryo {
     int32_t *id, *birth;
     double *m1, *m2;   /* morphogen outputs of the last update */
     int step, next_id, n_died, n_detached, nonfinite;
+    int n_div_tried, n_div_refused; /* divisions wanted (alive, uninhibited) / refused: spot occupied */
     int first_alive;
     double ax, ay;     /* the first cell's position (frozen when it is gone) */
 

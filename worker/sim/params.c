@@ -84,6 +84,8 @@ const CfgKey sim_cfg_keys[] = {
      "drag and contact not in the estimate and gives 7-8 ms steps: rank correlation of distance "
      "with a converged reference 0.97 (water) / 0.89 (land) over 24 random bodies; 0.25 buys "
      "0.99 / 0.90 at twice the cost (README work-precision)"},
+    {"dt_safety_land", CFG_DOUBLE, "", "0.5", 0.01, 1, NULL, F(dt_safety_land), 0,
+     "dt_safety on land. paper: step not stated"},
     {"dt_fixed", CFG_DOUBLE, "s", "0", 0, 10, NULL, F(dt_fixed), 0,
      "force this step (0 = choose per body); a step above the body's limit is refused. paper: "
      "not stated"},

@@ -119,7 +119,8 @@ typedef struct SimParams {
     /* stepping */
     int integrator_water;   /* SimIntegrator */
     int integrator_land;    /* SimIntegrator */
-    double dt_safety;       /* h = dt_safety * h_crit (h_crit from w_max and damping) */
+    double dt_safety;       /* h = dt_safety * h_crit (h_crit from w_max and damping); water */
+    double dt_safety_land;  /* the same on land */
     double dt_fixed;        /* s; 0 = choose per body; > limit is refused */
     double dt_max;          /* s: upper bound on the chosen step */
     double dt_scale;        /* multiplies the chosen (or fixed) step: convergence checks */
@@ -242,7 +243,8 @@ double sim_critical_dt(const SimWorld *w, const SimParams *p, SimScene scene, Si
 /* Chooses the step for a run: dt_fixed if set (refused with ST_CONFIG,
  * naming the limit, when above dt_safety-free critical step or when the
  * shortest period would get fewer than steps_per_period steps), else
- * min(dt_safety * h_crit, dt_max, T_min / steps_per_period); either is then
+ * min(dt_safety * h_crit, dt_max, T_min / steps_per_period) (dt_safety_land
+ * on land); either is then
  * multiplied by dt_scale (1: the run's step). *w_max (may
  * be NULL) receives the body's highest frequency, rad/s. */
 int sim_choose_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double *dt,
