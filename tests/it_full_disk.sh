@@ -41,8 +41,9 @@ setup_rc=$?
 
 # Every file of DIR with its checksum (what "as they were" means).
 snapshot() { (cd "$1" && find . -type f | sort | xargs sha256sum); }
-# The run's own error lines: stderr without info lines and mpirun's banner.
-own_errors() { grep -a '^metamorph: ' "$1" | grep -av '^metamorph: info: '; }
+# The run's own error lines: stderr without info lines, warnings (the step
+# guard's notes on the run's numerics) and mpirun's banner.
+own_errors() { grep -a '^metamorph: ' "$1" | grep -avE '^metamorph: (info|warn): '; }
 
 # rc, stderr file, file, error: exit 74 and exactly one line "FILE: cannot write: ERROR".
 says_one_line() {

@@ -61,7 +61,10 @@ genome_file_pictures() {
         [ "$n" -ge 1 ] && [ "$n" -le 3 ] || { echo "    $n $f frames, expected 1..3"; return 1; }
         [ "$(png_size "$out/frames/${f}_0000.png")" = 200x150 ] || { echo "    frame size"; return 1; }
     done
-    grep -q "^larva cells 56 body ok" "$out/render.txt" || { cat "$out/render.txt"; return 1; }
+    # the cells the evaluator counts for this genome (same config: the defaults)
+    local cells
+    cells=$("$bin" eval configs/tiny.ini --genome "$genome" 2>/dev/null | awk -F= '/^cells_larva=/ {print $2}')
+    grep -q "^larva cells $cells body ok" "$out/render.txt" || { echo "    eval: $cells cells"; cat "$out/render.txt"; return 1; }
 }
 
 # The videos, through the real ffmpeg (a dependency: `make deps`), checked
