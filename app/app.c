@@ -25,6 +25,19 @@ int app_config_defaults(AppConfig *app, Status *st)
     return cfg_set_defaults(&app->set, st);
 }
 
+/* [eval] scenario against [eval] stages (eval_params_resolve), each named
+ * by where it was set: origin (the file or text) or --set. */
+static int resolve_eval(AppConfig *app, const char *origin, Status *st)
+{
+    const char *where[2];
+    const char *keys[2] = {"scenario", "stages"};
+    for (int k = 0; k < 2; k++) {
+        int o = cfg_key_origin(&app->set, "eval", keys[k]);
+        where[k] = o == CFG_FROM_TEXT ? origin : o == CFG_FROM_SET ? "--set" : NULL;
+    }
+    return eval_params_resolve(&app->eval, &app->dev, where[0], where[1], st);
+}
+
 int app_config_load(AppConfig *app, const char *path, Status *st)
 {
     int rc = app_config_defaults(app, st);
@@ -41,7 +54,7 @@ int app_config_load(AppConfig *app, const char *path, Status *st)
         if (rc)
             return rc;
     }
-    return 0;
+    return resolve_eval(app, path ? path : "defaults", st);
 }
 
 int app_config_load_text(AppConfig *app, const char *text, const char *origin, Status *st)
@@ -51,7 +64,7 @@ int app_config_load_text(AppConfig *app, const char *text, const char *origin, S
         rc = cfg_load_text(&app->set, text, origin, st);
     for (int i = 0; !rc && i < app_n_sets; i++)
         rc = cfg_apply_override(&app->set, app_sets[i], st);
-    return rc;
+    return rc ? rc : resolve_eval(app, origin, st);
 }
 
 void app_config_release(AppConfig *app)

@@ -316,7 +316,7 @@ static int apply_one(CfgSet *set, const char *section, const char *name, const c
         return -1;
     }
     int slot = key_slot(set, s, k);
-    if (dup_check && set->seen[slot]) {
+    if (dup_check && set->seen[slot] == CFG_FROM_TEXT) {
         snprintf(msg, nmsg, "[%s] %s: duplicate key", section, name);
         return -1;
     }
@@ -325,8 +325,7 @@ static int apply_one(CfgSet *set, const char *section, const char *name, const c
         snprintf(msg, nmsg, "[%s] %s: %s", section, name, why);
         return -1;
     }
-    if (dup_check)
-        set->seen[slot] = 1;
+    set->seen[slot] = dup_check ? CFG_FROM_TEXT : CFG_FROM_SET;
     return 0;
 }
 
@@ -438,6 +437,8 @@ int cfg_apply_override(CfgSet *set, const char *assignment, Status *st)
     for (size_t n = strlen(value); n > 0 && isspace((unsigned char)value[n - 1]); n--)
         value[n - 1] = '\0';
     char msg[768];
+    if (ensure_seen(set) < 0)
+        return st_fail(st, ST_NOMEM, "--set %s: out of memory", assignment);
     if (apply_one(set, section, name, value, 0, msg, sizeof msg) < 0)
         return st_fail(st, ST_CONFIG, "--set %s: %s", assignment, msg);
     return 0;
@@ -535,6 +536,15 @@ uint64_t cfg_identity_hash(const CfgSet *set)
     uint64_t h = cfg_fnv1a(text, strlen(text), CFG_FNV_OFFSET);
     free(text);
     return h;
+}
+
+int cfg_key_origin(const CfgSet *set, const char *section, const char *key)
+{
+    int s = find_section(set, section);
+    int k = s < 0 ? -1 : find_key(&set->sections[s], key);
+    if (k < 0)
+        return -1;
+    return set->seen ? set->seen[key_slot(set, s, k)] : CFG_FROM_DEFAULT;
 }
 
 void cfg_set_release(CfgSet *set)

@@ -58,9 +58,17 @@ typedef struct CfgSection {
 typedef struct CfgSet {
     CfgSection *sections;
     int n_sections;
-    /* Internal: one "seen" flag per key, for duplicate detection. */
+    /* Internal: per key, where its value came from (CfgOrigin), for
+       duplicate detection and cfg_key_origin. */
     unsigned char *seen;
 } CfgSet;
+
+/* Where a key's value came from. */
+typedef enum CfgOrigin {
+    CFG_FROM_DEFAULT = 0, /* the table's default */
+    CFG_FROM_TEXT = 1,    /* the file (or text) loaded last */
+    CFG_FROM_SET = 2      /* a --set override */
+} CfgOrigin;
 
 /* Writes every key's default into its struct. Returns 0, or ST_CONFIG if
  * a table default does not parse (a programming error, reported in st). */
@@ -102,6 +110,10 @@ uint64_t cfg_identity_hash(const CfgSet *set);
 /* FNV-1a 64 of a byte range (also used for genome and file hashes). */
 uint64_t cfg_fnv1a(const void *data, size_t n, uint64_t h);
 #define CFG_FNV_OFFSET 0xcbf29ce484222325ULL
+
+/* Where section.key's current value came from (CfgOrigin), or -1 for a
+ * key the set does not have. Cannot fail. */
+int cfg_key_origin(const CfgSet *set, const char *section, const char *key);
 
 /* Releases internal state. Accepts NULL. */
 void cfg_set_release(CfgSet *set);

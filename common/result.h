@@ -14,17 +14,20 @@
 #define EVAL_FLAG_INVALID_LARVA 4u /* no soft body could be built (0-2 cells, collinear): d1 = 0 */
 #define EVAL_FLAG_INVALID_ADULT 8u /* same for the adult: d2 = 0 */
 #define EVAL_FLAG_CELL_LIMIT 16u   /* more than dev.max_cells_created cells made: fitness x penalty */
+#define EVAL_FLAG_INVALID_STAGE 32u /* no body in a scored stage between the first and the last */
 
 typedef struct EvalResult {
     int64_t genome_id;
     int32_t generation;
     uint32_t flags;
-    double d1, d2;         /* distances of stage 1 (larva), stage 2 (adult), length units */
-    double fitness;        /* sqrt(d1 d2), x penalty when over the cell limit, 0 when invalid */
-    int32_t cells_larva;   /* live cells at step 600 */
-    int32_t cells_adult;   /* live cells at step 1200 */
-    int32_t cells_added;   /* cells created during metamorphosis (steps 600-1200) */
-    int32_t cells_removed; /* cells dead by apoptosis during metamorphosis */
+    double d1, d2;         /* distances of the first scored stage (larva) and the last (adult),
+                              length units (a specialist: d2 = d1) */
+    double fitness;        /* geometric mean of the scored stages' distances (sqrt(d1 d2) for
+                              two), x penalty when over the cell limit, 0 when invalid */
+    int32_t cells_larva;   /* live cells at the end of the first stage (step 600) */
+    int32_t cells_adult;   /* live cells at the end of the last stage (step 1200) */
+    int32_t cells_added;   /* cells created after the first stage (metamorphosis, 600-1200) */
+    int32_t cells_removed; /* cells dead by apoptosis after the first stage */
     int32_t cells_created; /* cells ever created (including the first) */
     int32_t masses_larva, masses_adult; /* point masses in each soft body */
     double size_ratio;     /* cells_adult / cells_larva (0 if no larva) */

@@ -46,6 +46,26 @@ both_orders_run() {
     [ "$(grep '^cells_' <<<"$a")" = "$(grep '^cells_' <<<"$b")" ] || return 1
     "$bin" eval "$cfg" --random 3 --set eval.scenario=land | grep -q '^scenario=land$'
 }
+# [eval] stages: the paper's order written as a list is the same life bit
+# for bit; a three-stage list prints scenario=stages; bad lists and both
+# keys set are one line, exit 2
+stages_lists() {
+    local a b c
+    a=$("$bin" eval "$cfg" --genome "$here/../docs/render/genome-12.genome" | stable) || return 1
+    b=$("$bin" eval "$cfg" --genome "$here/../docs/render/genome-12.genome" \
+        --set eval.stages="water:600, land:600" | stable) || return 1
+    [ "$a" = "$b" ] || { diff <(echo "$a") <(echo "$b"); return 1; }
+    c=$("$bin" eval "$cfg" --genome "$here/../docs/render/genome-12.genome" \
+        --set eval.stages="water:600,land:600,water:600") || return 1
+    grep -q '^scenario=stages$' <<<"$c" || return 1
+    it_expect_fail 2 "^metamorph eval: --set: \[eval\] stages = 'water:600, sea:600': stage 2 'sea:600': unknown environment 'sea' \(expected water, land" \
+        "$bin" eval "$cfg" --random 1 --set eval.stages="water:600, sea:600" || return 1
+    it_expect_fail 2 "stage 1 'land:6x': expected STEPS an integer" \
+        "$bin" eval "$cfg" --random 1 --set eval.stages=land:6x || return 1
+    printf '[eval]\nscenario = land2water\nstages = land:600\n' >"$tmp/both.ini"
+    it_expect_fail 2 "^metamorph eval: $tmp/both.ini: \[eval\] scenario = land2water and \[eval\] stages = 'land:600' are both set" \
+        "$bin" eval "$tmp/both.ini" --random 1
+}
 bad_scenario_exits_2() {
     it_expect_fail 2 "eval.*scenario" "$bin" eval "$cfg" --random 1 --set eval.scenario=air
 }
@@ -84,6 +104,7 @@ it_check test_eval_prints_keys_in_order prints_keys_in_order
 it_check test_eval_same_genome_same_output same_genome_same_output
 it_check test_eval_genome_file_round_trip genome_file_round_trip
 it_check test_eval_both_orders_run both_orders_run
+it_check test_eval_stages_lists stages_lists
 it_check test_eval_bad_scenario_exits_2 bad_scenario_exits_2
 it_check test_eval_bad_flags_exit_2 bad_flags_exit_2
 it_check test_eval_bad_files_exit_2 bad_files_exit_2

@@ -247,6 +247,106 @@ static void test_config_identity_hash_ignores_non_identity_and_comments(void **s
     assert_true(cfg_identity_hash(&fx->set) != h1);
 }
 
+/* Each key says where its value came from: the table, the text, --set. */
+static void test_config_key_origin_default_text_set(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    assert_int_equal(cfg_key_origin(&fx->set, "sim", "n"), CFG_FROM_DEFAULT);
+    assert_int_equal(load(fx, "[sim]\nn = 5\n", &st), 0);
+    assert_int_equal(cfg_key_origin(&fx->set, "sim", "n"), CFG_FROM_TEXT);
+    assert_int_equal(cfg_key_origin(&fx->set, "sim", "k_spring"), CFG_FROM_DEFAULT);
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.k_spring=3", &st), 0);
+    assert_int_equal(cfg_key_origin(&fx->set, "sim", "k_spring"), CFG_FROM_SET);
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.n=6", &st), 0);
+    assert_int_equal(cfg_key_origin(&fx->set, "sim", "n"), CFG_FROM_SET);
+    assert_int_equal(cfg_key_origin(&fx->set, "sim", "nope"), -1);
+    assert_int_equal(cfg_key_origin(&fx->set, "none", "n"), -1);
+}
+
+/* A config file of text in a temporary file; its path in path. */
+static void write_config(char *path, size_t n, const char *text)
+{
+    snprintf(path, n, "/tmp/test_config_%d.ini", (int)getpid());
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* [eval] scenario is the shorthand of [eval] stages: a list given on its
+ * own (file or --set) replaces the default scenario; one that is a
+ * scenario's plan resolves to that scenario (one run identity); both set
+ * is one line naming where each came from. */
+static void test_config_stages_and_scenario(void **state)
+{
+    (void)state;
+    char path[256];
+    AppConfig app, base;
+    Status st;
+    st_clear(&st);
+    assert_int_equal(app_config_load(&base, NULL, &st), 0);
+    uint64_t h_default = cfg_identity_hash(&base.set);
+    app_config_release(&base);
+
+    write_config(path, sizeof path, "[eval]\nstages = water:600,land:600\n");
+    assert_int_equal(app_config_load(&app, path, &st), 0);
+    assert_int_equal(app.eval.scenario, EVAL_WATER2LAND);
+    assert_string_equal(app.eval.stages, "");
+    assert_true(cfg_identity_hash(&app.set) == h_default);
+    app_config_release(&app);
+
+    write_config(path, sizeof path, "[eval]\nstages = water:600,  land:600 , water:300\n");
+    assert_int_equal(app_config_load(&app, path, &st), 0);
+    assert_int_equal(app.eval.scenario, EVAL_STAGES);
+    assert_string_equal(app.eval.stages, "water:600, land:600, water:300");
+    /* the resolved config loads back to the same run */
+    uint64_t h3 = cfg_identity_hash(&app.set);
+    char *resolved = cfg_dump_string(&app.set, 1);
+    app_config_release(&app);
+    assert_int_equal(app_config_load_text(&app, resolved, "resolved", &st), 0);
+    assert_true(cfg_identity_hash(&app.set) == h3);
+    free(resolved);
+    app_config_release(&app);
+
+    write_config(path, sizeof path, "[eval]\nscenario = land2water\nstages = water:10\n");
+    assert_int_equal(app_config_load(&app, path, &st), ST_CONFIG);
+    assert_non_null(strstr(st.msg, path));
+    assert_non_null(strstr(st.msg, "[eval] scenario = land2water and [eval] stages = 'water:10' are "
+                                   "both set"));
+    assert_null(strchr(st.msg, '\n'));
+    app_config_release(&app);
+
+    /* --set eval.stages over a file that names its scenario: both set */
+    write_config(path, sizeof path, "[eval]\nscenario = water2land\n");
+    const char *sets[1] = {"eval.stages=land:1200"};
+    memcpy(app_sets, sets, sizeof sets);
+    app_n_sets = 1;
+    assert_int_equal(app_config_load(&app, path, &st), ST_CONFIG);
+    assert_non_null(strstr(st.msg, "(--set) are both set"));
+    app_config_release(&app);
+    /* ... and over a file that does not: the list replaces the default */
+    write_config(path, sizeof path, "[run]\nseed = 3\n");
+    assert_int_equal(app_config_load(&app, path, &st), 0);
+    assert_int_equal(app.eval.scenario, EVAL_STAGES);
+    assert_string_equal(app.eval.stages, "land:1200");
+    app_config_release(&app);
+    /* a bad list: the key, the value, what was expected */
+    sets[0] = "eval.stages=water:600, sea:600";
+    memcpy(app_sets, sets, sizeof sets);
+    assert_int_equal(app_config_load(&app, path, &st), ST_CONFIG);
+    assert_string_equal(st.msg, "--set: [eval] stages = 'water:600, sea:600': stage 2 'sea:600': "
+                                "unknown environment 'sea' (expected water, land or grow)");
+    app_config_release(&app);
+    app_n_sets = 0;
+
+    write_config(path, sizeof path, "[eval]\nscenario = stages\n");
+    assert_int_equal(app_config_load(&app, path, &st), ST_CONFIG);
+    assert_non_null(strstr(st.msg, "scenario = stages: expected [eval] stages too"));
+    app_config_release(&app);
+    unlink(path);
+}
+
 /* Loads a shipped config through the whole application table. */
 static void load_app(const char *path)
 {
@@ -366,6 +466,8 @@ int main(void)
                                         teardown),
         cmocka_unit_test_setup_teardown(test_config_identity_hash_ignores_non_identity_and_comments,
                                         setup, teardown),
+        cmocka_unit_test_setup_teardown(test_config_key_origin_default_text_set, setup, teardown),
+        cmocka_unit_test(test_config_stages_and_scenario),
         cmocka_unit_test(test_config_shipped_configs_load),
         cmocka_unit_test(test_config_paper_configs_are_population_300_and_2000_generations),
         cmocka_unit_test(test_config_every_key_has_doc_unit_and_valid_default),

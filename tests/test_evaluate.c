@@ -473,6 +473,201 @@ static void test_evaluate_observer_sees_the_same_life(void **state)
     eval_setup_destroy(s);
 }
 
+/* ---- stages lists ------------------------------------------------------ */
+
+static void test_evaluate_stages_parse_and_refuse(void **state)
+{
+    (void)state;
+    EvalStageSpec sp[EVAL_MAX_STAGES];
+    int n = 0;
+    char why[512], buf[256];
+    assert_int_equal(eval_stages_parse(" water:600 ,land:0,  grow:5,water:7", sp, &n, why, sizeof why), 0);
+    assert_int_equal(n, 4);
+    assert_int_equal(sp[0].scene, SIM_SCENE_WATER);
+    assert_int_equal(sp[0].dev_steps, 600);
+    assert_int_equal(sp[1].scene, SIM_SCENE_LAND);
+    assert_int_equal(sp[1].dev_steps, 0);
+    assert_int_equal(sp[2].scene, EVAL_NO_SCENE);
+    eval_stages_format(sp, n, buf, sizeof buf);
+    assert_string_equal(buf, "water:600, land:0, grow:5, water:7");
+    assert_int_equal(eval_stages_parse("land:1200", sp, &n, why, sizeof why), 0);
+    assert_int_equal(n, 1);
+    /* eight is the most */
+    assert_int_equal(eval_stages_parse("water:1,land:1,water:1,land:1,water:1,land:1,water:1,land:1", sp,
+                                       &n, why, sizeof why), 0);
+    assert_int_equal(n, EVAL_MAX_STAGES);
+    struct { const char *text, *why; } bad[] = {
+        {"", "stage 1 '': expected SCENE:STEPS"},
+        {"water", "stage 1 'water': expected SCENE:STEPS"},
+        {"water:600,", "stage 2 '': expected SCENE:STEPS"},
+        {"water:600, air:600", "stage 2 'air:600': unknown environment 'air' (expected water, land or grow)"},
+        {"land:-1", "stage 1 'land:-1': expected STEPS an integer 0..10000000"},
+        {"land:1e3", "stage 1 'land:1e3': expected STEPS an integer"},
+        {"land:10000001", "expected STEPS an integer 0..10000000"},
+        {"land:", "stage 1 'land:': expected STEPS"},
+        {"grow:600", "no stage is scored"},
+        {"water:1,land:1,water:1,land:1,water:1,land:1,water:1,land:1,water:1", "9 stages, expected 1 to 8"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        why[0] = '\0';
+        if (eval_stages_parse(bad[i].text, sp, &n, why, sizeof why) != -1 || !strstr(why, bad[i].why))
+            fail_msg("'%s': got '%s', expected '%s'", bad[i].text, why, bad[i].why);
+    }
+}
+
+static EvalPlan plan_of(const Fix *f)
+{
+    EvalPlan p;
+    Status st;
+    st_clear(&st);
+    if (eval_plan_make(&f->eval, &f->dev, &p, &st))
+        fail_msg("eval_plan_make: %s", st.msg);
+    return p;
+}
+
+static void set_stages(Fix *f, const char *text)
+{
+    f->eval.scenario = EVAL_STAGES;
+    snprintf(f->eval.stages, sizeof f->eval.stages, "%s", text);
+}
+
+/* The paper's two plans written as stages lists are the same plans and
+ * give the same bits; grow:L, land:A is the land specialist. */
+static void test_evaluate_stages_equal_their_scenarios(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    Genome g;
+    make_patterned(&g, 9);
+    char text[64];
+    const int scen[3] = {EVAL_WATER2LAND, EVAL_LAND2WATER, EVAL_LAND};
+    const char *lists[3] = {"water:%d, land:%d", "land:%d, water:%d", "grow:%d, land:%d"};
+    for (int k = 0; k < 3; k++) {
+        f.eval.scenario = scen[k];
+        f.eval.stages[0] = '\0';
+        EvalPlan a = plan_of(&f);
+        EvalSetup *s = setup_of(&f);
+        EvalResult ra, rb;
+        evaluate(s, &g, &ra);
+        eval_setup_destroy(s);
+        snprintf(text, sizeof text, lists[k], f.dev.larva_steps, f.dev.adult_steps);
+        set_stages(&f, text);
+        EvalPlan b = plan_of(&f);
+        assert_memory_equal(&a, &b, sizeof a);
+        s = setup_of(&f);
+        evaluate(s, &g, &rb);
+        eval_setup_destroy(s);
+        assert_same_result(&ra, &rb);
+        /* and the resolved config writes the list as the scenario */
+        Status st;
+        st_clear(&st);
+        assert_int_equal(eval_params_resolve(&f.eval, &f.dev, NULL, "x.ini", &st), 0);
+        assert_int_equal(f.eval.scenario, scen[k]);
+        assert_string_equal(f.eval.stages, "");
+    }
+    if (!(f.dev.larva_steps > 0))
+        fail_msg("no larva stage");
+    set_stages(&f, "water:600, land:600, water:600");
+    Status st;
+    st_clear(&st);
+    assert_int_equal(eval_params_resolve(&f.eval, &f.dev, NULL, "x.ini", &st), 0);
+    assert_int_equal(f.eval.scenario, EVAL_STAGES);
+    /* both set */
+    assert_int_equal(eval_params_resolve(&f.eval, &f.dev, NULL, "x.ini", &st), 0);
+    f.eval.scenario = EVAL_LAND;
+    assert_int_equal(eval_params_resolve(&f.eval, &f.dev, "x.ini", "x.ini", &st), ST_CONFIG);
+    assert_string_equal(st.msg, "x.ini: [eval] scenario = land and [eval] stages = 'water:600, land:600, "
+                                "water:600' are both set: scenario is a shorthand for a stages list; "
+                                "keep one");
+    genome_free(&g);
+}
+
+typedef struct Rec3 {
+    int n;
+    int slot[EVAL_MAX_STAGES], cells[EVAL_MAX_STAGES], created[EVAL_MAX_STAGES];
+    double dist[EVAL_MAX_STAGES];
+} Rec3;
+
+static int rec3_stage(void *u, const EvalSetup *es, Net *net, int k, const EvalStage *g,
+                      const EvalStageRecord *r, Status *st)
+{
+    (void)es, (void)net, (void)st;
+    Rec3 *s = u;
+    s->slot[k] = g->slot;
+    s->dist[k] = r->distance;
+    s->cells[k] = r->cells;
+    s->created[k] = r->created;
+    s->n++;
+    return 0;
+}
+
+static EvalResult eval_stages(Fix *f, const Genome *g, const char *text, Rec3 *rec)
+{
+    set_stages(f, text);
+    EvalPlan plan = plan_of(f);
+    EvalSetup *s = setup_of(f);
+    memset(rec, 0, sizeof *rec);
+    EvalObserver obs = {rec, NULL, NULL, 0, NULL, rec3_stage};
+    EvalResult r;
+    Status st;
+    st_clear(&st);
+    if (eval_genome_plan(s, &plan, &obs, g, 0, &r, &st))
+        fail_msg("eval_genome_plan: %s", st.msg);
+    eval_setup_destroy(s);
+    return r;
+}
+
+/* Three stages with a return to water: each stage's body is the one the
+ * uninterrupted development has at its step (development resumes from
+ * the exact saved state after every stage, not only the first), so a
+ * stage scores the same whether or not the others were scored; fitness
+ * is the cube root of the product of the three distances. */
+static void test_evaluate_three_stages_resume_exactly(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    Genome g;
+    make_patterned(&g, 31);
+    Rec3 all, last, middle;
+    EvalResult r = eval_stages(&f, &g, "water:600, land:600, water:600", &all);
+    EvalResult rl = eval_stages(&f, &g, "grow:600, grow:600, water:600", &last);
+    EvalResult rm = eval_stages(&f, &g, "grow:600, land:600, grow:600", &middle);
+    assert_int_equal(all.n, 3);
+    for (int k = 0; k < 3; k++)
+        assert_int_equal(all.slot[k], k);
+    /* the same development whatever is scored (grow stages are counted only) */
+    assert_int_equal(all.cells[0], rl.cells_larva);
+    assert_int_equal(all.cells[2], last.cells[2]);
+    assert_int_equal(all.cells[2], rl.cells_adult);
+    assert_int_equal(all.cells[1], middle.cells[1]);
+    assert_int_equal(all.created[1], middle.created[1]);
+    assert_int_equal(r.cells_created, rl.cells_created);
+    if (!(all.dist[0] > 0.0 && all.dist[1] > 0.0 && all.dist[2] > 0.0))
+        fail_msg("genome 31 no longer moves in all three stages: the test shows nothing");
+    assert_true(all.dist[2] == last.dist[2] && rl.d1 == all.dist[2]); /* bits */
+    assert_true(all.dist[1] == middle.dist[1] && rm.d1 == all.dist[1]);
+    assert_true(r.d1 == all.dist[0] && r.d2 == all.dist[2]);
+    assert_int_equal(r.flags, 0);
+    assert_true(r.fitness == cbrt(all.dist[0] * all.dist[1] * all.dist[2]));
+    assert_int_equal(r.cells_larva, all.cells[0]);
+    assert_int_equal(r.cells_adult, all.cells[2]);
+    /* the GRN's clock spans the whole life: a genome that stops dividing a third
+       of the way through (inhibitor = sigmoid(3 t - 1) > 0 from t = 1/3) stops
+       at step 400 of a 1200-step life and at step 600 of an 1800-step one */
+    Genome h;
+    make_patterned(&h, 33);
+    assert_true(genome_add_conn(&h, 13, DEV_IN_TIME, DEV_N_INPUTS + DEV_OUT_INHIBIT, 3.0, 1) >= 0);
+    assert_true(genome_add_conn(&h, 14, DEV_IN_BIAS, DEV_N_INPUTS + DEV_OUT_INHIBIT, -1.0, 1) >= 0);
+    Rec3 two, three;
+    const EvalResult r2 = eval_stages(&f, &h, "water:600, land:600", &two);
+    EvalResult r3 = eval_stages(&f, &h, "water:600, land:600, water:600", &three);
+    assert_true(r2.cells_larva < r3.cells_larva);
+    genome_free(&h);
+    genome_free(&g);
+}
+
 /* A stage run several times (the room a robust score needs): unnudged
  * runs are the same run, so the median is that distance, and the
  * simulated time adds up; nudged runs are reproducible. */
@@ -515,6 +710,9 @@ int main(void)
         cmocka_unit_test(test_evaluate_plan_of_each_scenario),
         cmocka_unit_test(test_evaluate_observer_sees_the_same_life),
         cmocka_unit_test(test_evaluate_stage_runs_and_median),
+        cmocka_unit_test(test_evaluate_stages_parse_and_refuse),
+        cmocka_unit_test(test_evaluate_stages_equal_their_scenarios),
+        cmocka_unit_test(test_evaluate_three_stages_resume_exactly),
         cmocka_unit_test(test_evaluate_cell_cap_penalty),
         cmocka_unit_test(test_evaluate_both_orders_match_specialists),
         cmocka_unit_test(test_evaluate_single_cell_is_invalid),

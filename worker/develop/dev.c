@@ -195,6 +195,8 @@ void dev_set_observer(DevEmbryo *e, DevUpdateFn fn, void *user)
 
 void dev_set_timing(DevEmbryo *e, int on) { e->timing = on; }
 
+void dev_set_life_steps(DevEmbryo *e, int n_steps) { e->life_steps = n_steps > 0 ? n_steps : 0; }
+
 int dev_run(DevEmbryo *e, Net *net, int n_steps, Status *st)
 {
     if (net->n_inputs != DEV_N_INPUTS || net->n_outputs != DEV_N_OUTPUTS || net->cap < e->cap) {

@@ -12,7 +12,8 @@
  * (worker/delaunay) no longer than link_factor x diameter.
  *
  * The GRN (common/net) is shared by all cells: inputs 0..5 = bias (1),
- * time (step / (larva_steps + adult_steps), 0 -> 1), x and y relative to
+ * time (step / (larva_steps + adult_steps), 0 -> 1; a life of other
+ * stages sets its span, dev_set_life_steps), x and y relative to
  * the first cell divided by coord_scale, morphogen 1 and 2 inputs (mean of
  * the neighbours' morphogen outputs of the previous update, 0 for a cell
  * without neighbours); outputs 0..6 = DEV_OUT_* below. Outputs are signed
@@ -117,6 +118,11 @@ void dev_reset(DevEmbryo *e);
  * output counts or a smaller batch capacity, or when the triangulation
  * fails. */
 int dev_run(DevEmbryo *e, Net *net, int n_steps, Status *st);
+/* The span of the GRN's time input: it runs 0 -> 1 over n_steps steps of
+ * development (a life of several stages: their total); n_steps <= 0
+ * restores the default, larva_steps + adult_steps. Kept by dev_reset,
+ * dev_save / dev_restore. Cannot fail. */
+void dev_set_life_steps(DevEmbryo *e, int n_steps);
 /* Observer called after every update (NULL: none). */
 void dev_set_observer(DevEmbryo *e, DevUpdateFn fn, void *user);
 

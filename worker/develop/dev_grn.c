@@ -17,7 +17,7 @@ void dev_grn_eval(DevEmbryo *e, Net *net)
         e->ax = w->px[0];
         e->ay = w->py[0];
     }
-    const int total = e->p.larva_steps + e->p.adult_steps;
+    const int total = e->life_steps > 0 ? e->life_steps : e->p.larva_steps + e->p.adult_steps;
     const double t = total > 0 ? (double)e->step / (double)total : 0.0;
     const double inv_scale = 1.0 / e->p.coord_scale;
     for (int i = 0; i < n; i++) {

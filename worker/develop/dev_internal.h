@@ -18,6 +18,7 @@ struct DevEmbryo {
     DevParams p;
     SimParams sp;
     int cap;
+    int life_steps; /* the GRN time input's span (dev_set_life_steps); 0: larva + adult steps */
     SimWorld *w; /* px, py, vx, vy, n_nodes: the cells */
     double *theta;     /* orientation (division direction), rad */
     int32_t *id, *birth;

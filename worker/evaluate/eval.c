@@ -3,16 +3,30 @@
 #include "common/clock.h"
 #include "common/stats.h"
 
+#include <ctype.h>
+#include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #define F(x) offsetof(EvalParams, x)
 const CfgKey eval_cfg_keys[] = {
-    {"scenario", CFG_ENUM, "", "water2land", 0, 0, "water2land|land2water|water|land",
+    {"scenario", CFG_ENUM, "", "water2land", 0, 0, "water2land|land2water|water|land|stages",
      F(scenario), 0,
      "environments of the two stages: larva then adult (water2land, land2water), or a one-stage "
-     "specialist (water, land). paper: both orders evolved; specialists were the comparison"},
+     "specialist (water, land); the shorthand of `stages` (stages: the life cycle is that list, "
+     "as the resolved config writes it). paper: both orders evolved; specialists were the "
+     "comparison"},
+    {"stages", CFG_STRING, "", "", 0, 0, NULL, F(stages), 0,
+     "the life cycle, 1 to 8 stages SCENE:STEPS in order, each an environment (water, land) and "
+     "the development steps before it, e.g. water:600, land:600 (water2land), water:600, "
+     "land:600, water:600 (a return), land:1200 (a specialist); grow:N develops N steps "
+     "unscored. Development resumes from the exact saved state before each stage; fitness = the "
+     "geometric mean of the stage distances (x the cell-limit penalty); the GRN time input runs "
+     "0 -> 1 over the total. Empty: `scenario` gives the plan; setting both is an error. paper: "
+     "two stages of 600 steps; 'straightforward to extend to a larger number of stages (or "
+     "consider ability to return to a previous one)'"},
     {"specialist_stage", CFG_ENUM, "", "adult", 0, 0, "adult|larva", F(specialist_stage), 0,
      "development length of a specialist: adult = dev.larva_steps + dev.adult_steps, larva = "
      "dev.larva_steps. paper: not stated; adult gives a specialist the growth time of the "
@@ -36,12 +50,126 @@ void eval_params_default(EvalParams *p)
     p->specialist_stage = EVAL_STAGE_ADULT;
     p->land_runs = 1;
     p->land_nudge = 1e-3;
+    p->stages[0] = '\0';
 }
 
 const char *eval_scenario_name(int scenario)
 {
-    static const char *names[] = {"water2land", "land2water", "water", "land"};
-    return scenario >= 0 && scenario < 4 ? names[scenario] : "?";
+    static const char *names[] = {"water2land", "land2water", "water", "land", "stages"};
+    return scenario >= 0 && scenario < 5 ? names[scenario] : "?";
+}
+
+/* ---- stages lists ------------------------------------------------------ */
+
+/* The environments a stage may name, in the order messages list them. */
+static const int stage_scenes[] = {SIM_SCENE_WATER, SIM_SCENE_LAND, EVAL_NO_SCENE};
+#define N_STAGE_SCENES ((int)(sizeof stage_scenes / sizeof stage_scenes[0]))
+
+const char *eval_stage_scene_name(int scene)
+{
+    if (scene == EVAL_NO_SCENE)
+        return "grow";
+    for (int i = 0; i < N_STAGE_SCENES; i++)
+        if (stage_scenes[i] == scene)
+            return sim_scene_name((SimScene)scene);
+    return "?";
+}
+
+/* "water, land or grow" */
+static void scene_choices(char *buf, size_t size)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < N_STAGE_SCENES && len < size; i++)
+        len += (size_t)snprintf(buf + len, size - len, "%s%s", i == 0 ? "" : i + 1 < N_STAGE_SCENES ? ", " : " or ",
+                                eval_stage_scene_name(stage_scenes[i]));
+}
+
+/* One item "SCENE:STEPS" (blanks around either trimmed) of length len. */
+static int parse_stage(const char *item, size_t len, int k, EvalStageSpec *out, char *why, size_t nwhy)
+{
+    char buf[CFG_STRING_MAX], choices[96];
+    while (len && isspace((unsigned char)*item))
+        item++, len--;
+    while (len && isspace((unsigned char)item[len - 1]))
+        len--;
+    if (len >= sizeof buf)
+        len = sizeof buf - 1;
+    memcpy(buf, item, len);
+    buf[len] = '\0';
+    scene_choices(choices, sizeof choices);
+    char *colon = strchr(buf, ':');
+    if (!len || !colon) {
+        snprintf(why, nwhy, "stage %d '%s': expected SCENE:STEPS (e.g. water:600), SCENE %s", k + 1,
+                 buf, choices);
+        return -1;
+    }
+    *colon = '\0';
+    char *name = buf, *steps = colon + 1;
+    for (size_t n = strlen(name); n && isspace((unsigned char)name[n - 1]); n--)
+        name[n - 1] = '\0';
+    while (isspace((unsigned char)*steps))
+        steps++;
+    out->scene = -2;
+    for (int i = 0; i < N_STAGE_SCENES; i++)
+        if (strcmp(name, eval_stage_scene_name(stage_scenes[i])) == 0)
+            out->scene = stage_scenes[i];
+    if (out->scene == -2) {
+        snprintf(why, nwhy, "stage %d '%s:%s': unknown environment '%s' (expected %s)", k + 1, name,
+                 steps, name, choices);
+        return -1;
+    }
+    char *end;
+    errno = 0;
+    long v = strtol(steps, &end, 10);
+    if (end == steps || *end || errno || v < 0 || v > EVAL_MAX_STAGE_STEPS) {
+        snprintf(why, nwhy, "stage %d '%s:%s': expected STEPS an integer 0..%d (development steps "
+                 "before the stage)", k + 1, name, steps, EVAL_MAX_STAGE_STEPS);
+        return -1;
+    }
+    out->dev_steps = (int)v;
+    return 0;
+}
+
+int eval_stages_parse(const char *text, EvalStageSpec *spec, int *n, char *why, size_t nwhy)
+{
+    int k = 0, scored = 0;
+    const char *p = text;
+    for (;;) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        if (k == EVAL_MAX_STAGES) {
+            int total = k + 1;
+            for (const char *q = p; (q = strchr(q, ',')); q++)
+                total++;
+            snprintf(why, nwhy, "%d stages, expected 1 to %d", total, EVAL_MAX_STAGES);
+            return -1;
+        }
+        if (parse_stage(p, len, k, &spec[k], why, nwhy))
+            return -1;
+        scored += spec[k].scene != EVAL_NO_SCENE;
+        k++;
+        if (!comma)
+            break;
+        p = comma + 1;
+    }
+    if (!scored) {
+        snprintf(why, nwhy, "no stage is scored (grow only develops): expected at least one stage "
+                 "in an environment");
+        return -1;
+    }
+    *n = k;
+    return 0;
+}
+
+void eval_stages_format(const EvalStageSpec *spec, int n, char *buf, size_t size)
+{
+    size_t len = 0;
+    if (size)
+        buf[0] = '\0';
+    for (int k = 0; k < n && len < size; k++)
+        len += (size_t)snprintf(buf + len, size - len, "%s%s:%d", k ? ", " : "",
+                                eval_stage_scene_name(spec[k].scene), spec[k].dev_steps);
 }
 
 EvalSetup *eval_setup_create(const DevParams *dev, const SimParams *sim, const BodyParams *body,
@@ -143,12 +271,38 @@ void eval_stage_runs(const EvalParams *p, EvalStage *g)
     g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
 }
 
+/* One stage per item; the scored ones numbered in order; the first scored
+ * flags the larva, the last the adult, the others INVALID_STAGE (one
+ * scored stage: both, as a specialist's). */
+static void plan_of_specs(const EvalStageSpec *spec, int n, EvalPlan *plan)
+{
+    int scored = 0, last = -1;
+    for (int k = 0; k < n; k++)
+        if (spec[k].scene != EVAL_NO_SCENE)
+            scored++, last = k;
+    plan->n_stages = n;
+    plan->specialist = scored == 1;
+    for (int k = 0, slot = 0; k < n; k++) {
+        EvalStage *g = &plan->stage[k];
+        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0};
+        plan->life_steps += spec[k].dev_steps;
+        if (spec[k].scene == EVAL_NO_SCENE)
+            continue;
+        g->slot = slot++;
+        g->invalid_flag = scored == 1 ? EVAL_FLAG_INVALID_LARVA | EVAL_FLAG_INVALID_ADULT
+                          : g->slot == 0 ? EVAL_FLAG_INVALID_LARVA
+                          : k == last    ? EVAL_FLAG_INVALID_ADULT
+                                         : EVAL_FLAG_INVALID_STAGE;
+    }
+}
+
 int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Status *st)
 {
     memset(plan, 0, sizeof *plan);
     int L = dp->larva_steps, A = dp->adult_steps;
     const unsigned LARVA = EVAL_FLAG_INVALID_LARVA, ADULT = EVAL_FLAG_INVALID_ADULT;
     EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0};
+    plan->life_steps = L + A;
     switch (p->scenario) {
     case EVAL_WATER2LAND:
     case EVAL_LAND2WATER: {
@@ -172,6 +326,16 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
         }
         break;
     }
+    case EVAL_STAGES: {
+        EvalStageSpec spec[EVAL_MAX_STAGES];
+        int n;
+        char why[512];
+        if (eval_stages_parse(p->stages, spec, &n, why, sizeof why))
+            return st_fail(st, ST_CONFIG, "[eval] stages = '%s': %s", p->stages, why);
+        plan->life_steps = 0;
+        plan_of_specs(spec, n, plan);
+        break;
+    }
     default:
         return st_fail(st, ST_INVALID, "eval: scenario %d unknown", p->scenario);
     }
@@ -180,12 +344,74 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
     return 0;
 }
 
+void eval_plan_text(const EvalPlan *plan, char *buf, size_t size)
+{
+    EvalStageSpec spec[EVAL_MAX_STAGES];
+    int n = plan->n_stages < EVAL_MAX_STAGES ? plan->n_stages : EVAL_MAX_STAGES;
+    for (int k = 0; k < n; k++)
+        spec[k] = (EvalStageSpec){plan->stage[k].scene, plan->stage[k].dev_steps};
+    eval_stages_format(spec, n, buf, size);
+}
+
+static int same_plan(const EvalPlan *a, const EvalPlan *b)
+{
+    if (a->n_stages != b->n_stages || a->specialist != b->specialist || a->life_steps != b->life_steps)
+        return 0;
+    for (int k = 0; k < a->n_stages; k++) {
+        const EvalStage *x = &a->stage[k], *y = &b->stage[k];
+        if (x->dev_steps != y->dev_steps || x->scene != y->scene || x->slot != y->slot ||
+            x->invalid_flag != y->invalid_flag || x->runs != y->runs || x->nudge != y->nudge)
+            return 0;
+    }
+    return 1;
+}
+
+int eval_params_resolve(EvalParams *p, const DevParams *dp, const char *scen_where,
+                        const char *stages_where, Status *st)
+{
+    const char *sw = stages_where ? stages_where : "defaults";
+    if (!p->stages[0]) {
+        if (p->scenario == EVAL_STAGES)
+            return st_fail(st, ST_CONFIG, "%s: [eval] scenario = stages: expected [eval] stages too "
+                           "(a list like stages = water:600, land:600)", scen_where ? scen_where : sw);
+        return 0;
+    }
+    if (scen_where && p->scenario != EVAL_STAGES) {
+        if (strcmp(scen_where, sw) == 0)
+            return st_fail(st, ST_CONFIG, "%s: [eval] scenario = %s and [eval] stages = '%s' are both "
+                           "set: scenario is a shorthand for a stages list; keep one", sw,
+                           eval_scenario_name(p->scenario), p->stages);
+        return st_fail(st, ST_CONFIG, "[eval] scenario = %s (%s) and [eval] stages = '%s' (%s) are "
+                       "both set: scenario is a shorthand for a stages list; keep one",
+                       eval_scenario_name(p->scenario), scen_where, p->stages, sw);
+    }
+    EvalParams q = *p;
+    q.scenario = EVAL_STAGES;
+    EvalPlan mine, theirs;
+    Status local;
+    st_clear(&local);
+    if (eval_plan_make(&q, dp, &mine, &local))
+        return st_fail(st, ST_CONFIG, "%s: %s", sw, local.msg);
+    /* a scenario's plan is written as that scenario: one run identity */
+    for (int sc = EVAL_WATER2LAND; sc < EVAL_STAGES; sc++) {
+        q.scenario = sc;
+        if (eval_plan_make(&q, dp, &theirs, &local) == 0 && same_plan(&mine, &theirs)) {
+            p->scenario = sc;
+            p->stages[0] = '\0';
+            return 0;
+        }
+    }
+    p->scenario = EVAL_STAGES;
+    eval_plan_text(&mine, p->stages, sizeof p->stages);
+    return 0;
+}
+
 static int plan_check(const EvalPlan *plan, Status *st)
 {
-    int ok = plan->n_stages >= 1 && plan->n_stages <= EVAL_MAX_STAGES;
+    int ok = plan->n_stages >= 1 && plan->n_stages <= EVAL_MAX_STAGES && plan->life_steps >= 0;
     for (int k = 0; ok && k < plan->n_stages; k++) {
         const EvalStage *g = &plan->stage[k];
-        ok = g->dev_steps >= 0 && g->slot >= 0 && g->slot <= 1 && g->runs >= 1 &&
+        ok = g->dev_steps >= 0 && g->slot >= 0 && g->slot < EVAL_MAX_STAGES && g->runs >= 1 &&
              g->runs <= EVAL_MAX_RUNS && g->nudge >= 0.0 &&
              (g->scene == EVAL_NO_SCENE || g->scene == SIM_SCENE_WATER || g->scene == SIM_SCENE_LAND);
     }
@@ -320,13 +546,28 @@ static int develop_to(const EvalSetup *s, Net *net, int until, const EvalObserve
     }
 }
 
+/* The geometric mean of n distances: the paper's sqrt(dL dA) for two,
+ * bit for bit. */
+static double geometric_mean(const double *d, int n)
+{
+    if (n == 1)
+        return d[0];
+    if (n == 2)
+        return sqrt(d[0] * d[1]);
+    double prod = 1.0;
+    for (int k = 0; k < n; k++)
+        prod *= d[k];
+    return n == 3 ? cbrt(prod) : pow(prod, 1.0 / n);
+}
+
 /* Result of the stage records, as eval.h's plan says. */
 static void summarize(const EvalSetup *s, const EvalPlan *plan, const EvalStageRecord *rec,
                       EvalResult *out)
 {
     const EvalStageRecord *first = &rec[0], *last = &rec[plan->n_stages - 1];
-    double d[2] = {0.0, 0.0};
-    int32_t masses[2] = {0, 0};
+    double d[EVAL_MAX_STAGES] = {0.0};
+    int32_t masses[EVAL_MAX_STAGES] = {0};
+    int n_slots = 0;
     unsigned flags = 0;
     double sim_s = 0.0;
     for (int k = 0; k < plan->n_stages; k++) {
@@ -336,13 +577,15 @@ static void summarize(const EvalSetup *s, const EvalPlan *plan, const EvalStageR
         if (g->scene != EVAL_NO_SCENE) {
             d[g->slot] = rec[k].distance;
             masses[g->slot] = rec[k].masses;
+            n_slots = g->slot + 1 > n_slots ? g->slot + 1 : n_slots;
         }
     }
-    if (plan->specialist) {
+    if (plan->specialist) { /* its one distance is the larva's and the adult's */
         if (flags & EVAL_FLAG_INVALID_LARVA)
             flags |= EVAL_FLAG_INVALID_ADULT;
         d[1] = d[0];
         masses[1] = masses[0];
+        n_slots = 2;
     }
     out->cells_larva = first->cells;
     out->cells_adult = last->cells;
@@ -351,11 +594,11 @@ static void summarize(const EvalSetup *s, const EvalPlan *plan, const EvalStageR
     out->cells_created = last->created;
     out->size_ratio = first->cells > 0 ? (double)last->cells / (double)first->cells : 0.0;
     out->masses_larva = masses[0];
-    out->masses_adult = masses[1];
+    out->masses_adult = n_slots ? masses[n_slots - 1] : 0;
     out->sim_seconds = sim_s;
     out->d1 = d[0];
-    out->d2 = d[1];
-    double f = sqrt(d[0] * d[1]);
+    out->d2 = n_slots ? d[n_slots - 1] : 0.0;
+    double f = n_slots ? geometric_mean(d, n_slots) : 0.0;
     if (last->created > s->dev->max_cells_created) {
         flags |= EVAL_FLAG_CELL_LIMIT;
         f *= s->dev->cell_limit_penalty;
@@ -446,6 +689,7 @@ int eval_genome_plan(const EvalSetup *s, const EvalPlan *plan, const EvalObserve
         return 0;
     }
     dev_set_timing(s->embryo, s->dev_timing);
+    dev_set_life_steps(s->embryo, plan->life_steps);
     dev_reset(s->embryo);
     EvalStageRecord rec[EVAL_MAX_STAGES];
     memset(rec, 0, sizeof rec);

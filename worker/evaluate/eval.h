@@ -7,11 +7,24 @@
  *   f = sqrt(d1 d2), x dev.cell_limit_penalty when more than
  *   dev.max_cells_created cells were ever created.
  *
- * Scenarios ([eval] scenario): water2land (scene 1 water, scene 2 land),
- * land2water, and the one-stage specialists water and land (the paper's
- * comparison baseline): develop for [eval] specialist_stage's length
- * (adult: larva_steps + adult_steps, larva: larva_steps), one scene,
- * d1 = d2 = its distance, f = that distance (x penalty).
+ * The life cycle is [eval] stages, 1 to EVAL_MAX_STAGES stages SCENE:STEPS
+ * (the environment and the development steps before it): water:600,
+ * land:600 is the paper's water2land, water:600, land:600, water:600 a
+ * return, land:1200 a specialist; a stage `grow:N` develops N steps and
+ * is counted, not scored. Development resumes from the exact saved state
+ * before each stage (the paper's two, generalised); fitness is the
+ * geometric mean of the scored stages' distances (sqrt(d1 d2) for two),
+ * x penalty.
+ *
+ * [eval] scenario is the shorthand for the paper's plans: water2land
+ * (scene 1 water, scene 2 land), land2water, and the one-stage
+ * specialists water and land (the paper's comparison baseline): develop
+ * for [eval] specialist_stage's length (adult: larva_steps + adult_steps,
+ * larva: larva_steps), one scene, d1 = d2 = its distance, f = that
+ * distance (x penalty). Setting both scenario and stages is an error;
+ * eval_params_resolve writes a stages list that is a scenario's plan as
+ * that scenario (so the two spellings are one run identity), any other
+ * as scenario = stages.
  *
  * Bodies: cells have diameter 1 L (sim's length unit), so the soft body
  * takes the centres as they are; the link rule is dev.link_factor
@@ -20,11 +33,12 @@
  * [0, 1] and then through sim's ranges.
  *
  * Flags (common/result.h): an invalid body (fewer than 3 cells, collinear,
- * no short triangle) sets INVALID_LARVA / INVALID_ADULT and that distance
- * 0; a non-finite embryo or simulation sets NONFINITE, a strained spring
- * STRAIN, both making the fitness 0; a genome whose network cannot be
- * built (a cycle, a link naming a missing node) sets both INVALID flags.
- * None of these is an error.
+ * no short triangle) sets INVALID_LARVA (the first scored stage) /
+ * INVALID_ADULT (the last) / INVALID_STAGE (one between) and that
+ * distance 0; a non-finite embryo or simulation sets NONFINITE, a
+ * strained spring STRAIN, both making the fitness 0; a genome whose
+ * network cannot be built (a cycle, a link naming a missing node) sets
+ * both INVALID flags. None of these is an error.
  *
  * No randomness is used: development and locomotion are deterministic, so
  * the same genome gives the same bits whatever the rank or the order
@@ -52,8 +66,12 @@ typedef enum EvalScenario {
     EVAL_WATER2LAND = 0,
     EVAL_LAND2WATER = 1,
     EVAL_WATER = 2, /* specialist */
-    EVAL_LAND = 3   /* specialist */
+    EVAL_LAND = 3,  /* specialist */
+    EVAL_STAGES = 4 /* the plan is [eval] stages */
 } EvalScenario;
+
+#define EVAL_MAX_STAGES 8
+#define EVAL_MAX_STAGE_STEPS 10000000 /* development steps of one stage */
 
 typedef enum EvalSpecialistStage { EVAL_STAGE_ADULT = 0, EVAL_STAGE_LARVA = 1 } EvalSpecialistStage;
 
@@ -63,6 +81,7 @@ typedef struct EvalParams {
     int specialist_stage; /* EvalSpecialistStage */
     int land_runs;        /* a land stage's distance: the median of this many runs */
     double land_nudge;    /* L: runs 1.. of a land stage move every node by up to this */
+    char stages[CFG_STRING_MAX]; /* the life cycle "SCENE:STEPS, ..." ("": scenario's) */
 } EvalParams;
 
 extern const CfgKey eval_cfg_keys[];
@@ -70,8 +89,40 @@ extern const int eval_cfg_n_keys;
 
 /* The table's defaults. Cannot fail. */
 void eval_params_default(EvalParams *p);
-/* "water2land", "land2water", "water", "land"; "?" otherwise. */
+/* "water2land", "land2water", "water", "land", "stages"; "?" otherwise. */
 const char *eval_scenario_name(int scenario);
+
+/* One stage of an [eval] stages list: a SimScene or EVAL_NO_SCENE
+ * ("grow"), and the development steps before it. */
+typedef struct EvalStageSpec {
+    int scene;
+    int dev_steps;
+} EvalStageSpec;
+
+/* A stage's environment name: sim_scene_name, "grow" for EVAL_NO_SCENE;
+ * "?" otherwise. */
+const char *eval_stage_scene_name(int scene);
+/* Parses a stages list, "SCENE:STEPS, ..." (1..EVAL_MAX_STAGES items,
+ * SCENE water, land or grow, STEPS 0..EVAL_MAX_STAGE_STEPS, at least one
+ * stage scored), into spec[0..*n). 0, or -1 with the reason in why
+ * ("stage 2 'lnd:600': unknown environment 'lnd' (expected ...)"). */
+int eval_stages_parse(const char *text, EvalStageSpec *spec, int *n, char *why, size_t nwhy);
+/* The canonical text of n stages, "water:600, land:600", into buf
+ * (truncated to size). Cannot fail. */
+void eval_stages_format(const EvalStageSpec *spec, int n, char *buf, size_t size);
+
+/* After a config is loaded: scen_where / stages_where say where [eval]
+ * scenario / stages were set ("configs/x.ini", "--set"; NULL: their
+ * defaults). Both set (scenario other than `stages`, stages not empty)
+ * is ST_CONFIG "WHERE: [eval] scenario = X and [eval] stages = 'Y' are
+ * both set: ..."; so are a stages list eval_stages_parse refuses and
+ * scenario = stages without a list. Then a list whose plan is a
+ * scenario's (with dp's stage lengths and p's specialist_stage) becomes
+ * that scenario with stages "", any other scenario = stages with the
+ * list in canonical form; without a list p is unchanged. 0 or ST_CONFIG
+ * (p unchanged). */
+int eval_params_resolve(EvalParams *p, const DevParams *dp, const char *scen_where,
+                        const char *stages_where, Status *st);
 
 /* Time split of the evaluations run on a setup since it was created or
  * eval_times_reset, in seconds of this thread's CPU time (robust to a
@@ -79,7 +130,7 @@ const char *eval_scenario_name(int scenario);
  * is n_triangulations, and `triangulate` is development's own (wall-clock)
  * measure of them when dev_timing is on. */
 typedef struct EvalTimes {
-    double develop, triangulate, body, scene[2], total;
+    double develop, triangulate, body, scene[EVAL_MAX_STAGES], total; /* scene[slot] */
     int64_t n_eval, n_triangulations;
 } EvalTimes;
 
@@ -132,30 +183,30 @@ int eval_build_body(const EvalSetup *s, Net *net, Status *st);
  * the cells are counted (EvalStageRecord); then, unless scene is
  * EVAL_NO_SCENE, the body of that moment is built and run in the scene
  * `runs` times and its distance (the median of the runs) fills result
- * slot `slot` (0: d1 and masses_larva, 1: d2 and masses_adult); when a
+ * slot `slot` (the scored stages numbered 0, 1, ... in order); when a
  * stage follows, development resumes from the exact state before the
  * body was built (the paper's dev_save / dev_restore). The result's
- * larva numbers are stage 0's census, its adult numbers the last
- * stage's; fitness = sqrt(d1 d2) (d2 = d1 for a specialist), x penalty.
+ * larva numbers are stage 0's census and slot 0's distance and masses,
+ * its adult numbers the last stage's census and the last slot's; fitness
+ * = the geometric mean of the slots' distances (a specialist's one slot
+ * counts as both larva and adult: sqrt(d1 d1)), x penalty.
  *
  * eval_plan_make maps [eval] scenario to it:
  *   water2land  {L, water, slot 0}, {A, land, slot 1}   (L = dev.larva_steps,
  *   land2water  {L, land, slot 0}, {A, water, slot 1}    A = dev.adult_steps)
  *   water|land, specialist_stage = adult   {L, none}, {A, scene, slot 0}
  *   water|land, specialist_stage = larva   {L, scene, slot 0}
- * An N-stage life cycle (issue 16: [eval] stages = water:600, land:600,
- * water:600) is a plan of N scene stages, slot k each, once EvalResult
- * holds N distances and fitness becomes their geometric mean: the stage
- * loop, the observer and the records are already per stage. */
+ *   stages      one stage per item, in order (grow: none)
+ * and the GRN's time input runs over life_steps: L + A for a scenario
+ * (also the larva specialist's), the stages' total for a list. */
 
-#define EVAL_MAX_STAGES 8
 #define EVAL_NO_SCENE (-1)
 #define EVAL_MAX_RUNS 15
 
 typedef struct EvalStage {
     int dev_steps;         /* development steps before the scene, >= 0 */
     int scene;             /* SimScene, or EVAL_NO_SCENE (a census only) */
-    int slot;              /* result slot of the distance: 0 (d1) or 1 (d2) */
+    int slot;              /* result slot of the distance: 0..EVAL_MAX_STAGES - 1 */
     unsigned invalid_flag; /* EVAL_FLAG_INVALID_* ORed in when no body or run is valid */
     int runs;              /* scene runs, 1..EVAL_MAX_RUNS; distance = their median */
     double nudge;          /* L: runs 1.. move every node by up to +-nudge (uniform, from
@@ -167,6 +218,7 @@ typedef struct EvalPlan {
     int n_stages; /* 1..EVAL_MAX_STAGES */
     EvalStage stage[EVAL_MAX_STAGES];
     int specialist; /* one scene: d2 = d1, masses_adult = masses_larva */
+    int life_steps; /* the GRN time input's span (dev_set_life_steps); 0: larva + adult steps */
 } EvalPlan;
 
 /* What stage k left behind, for the result and for an observer. */
@@ -190,8 +242,12 @@ typedef struct EvalStageRecord {
 } EvalStageRecord;
 
 /* The plan of p's scenario and dp's stage lengths (table above). 0, or
- * ST_INVALID for an unknown scenario. */
+ * ST_INVALID for an unknown scenario, ST_CONFIG for a stages list
+ * eval_stages_parse refuses. */
 int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Status *st);
+/* The plan's stages as a stages list ("water:600, land:600"; a census
+ * stage is grow) into buf. Cannot fail. */
+void eval_plan_text(const EvalPlan *plan, char *buf, size_t size);
 
 /* Watches one life without changing it (Box2D's b2DebugDraw): the
  * evaluator calls it, it never re-runs development. Any callback may be
