@@ -5,8 +5,11 @@
  *   d1 d2 fitness flags cells_larva cells_adult cells_added cells_removed
  *   cells_created seconds
  * followed by masses_larva masses_adult size_ratio sim_seconds scenario
- * genome_id. `seconds` is the evaluation's CPU time (the only line that
- * changes between identical runs).
+ * genome_id, then the life cycle (stages=water:600, land:600) and for each
+ * stage K = 1.. stageK_scene stageK_steps stageK_distance stageK_cells
+ * stageK_added stageK_removed stageK_masses stageK_flags. `seconds` is the
+ * evaluation's CPU time (the only line that changes between identical
+ * runs).
  * Exit 0; 2 for a bad flag, config or genome file (one line on stderr);
  * 1 for an internal failure. */
 #include <errno.h>
@@ -59,7 +62,7 @@ static int parse_args(int argc, char **argv, EvalArgs *a)
     return 2;
 }
 
-static void print_result(const EvalResult *r, int scenario)
+static void print_result(const EvalResult *r, int scenario, const EvalPlan *plan)
 {
     printf("d1=%.17g\nd2=%.17g\nfitness=%.17g\nflags=%u\n", r->d1, r->d2, r->fitness,
            (unsigned)r->flags);
@@ -70,6 +73,18 @@ static void print_result(const EvalResult *r, int scenario)
     printf("masses_larva=%d\nmasses_adult=%d\nsize_ratio=%.17g\nsim_seconds=%.17g\n",
            (int)r->masses_larva, (int)r->masses_adult, r->size_ratio, r->sim_seconds);
     printf("scenario=%s\ngenome_id=%" PRId64 "\n", eval_scenario_name(scenario), r->genome_id);
+    char stages[256];
+    eval_plan_text(plan, stages, sizeof stages);
+    printf("stages=%s\n", stages);
+    for (int k = 0; k < plan->n_stages; k++) {
+        const EvalStage *g = &plan->stage[k];
+        printf("stage%d_scene=%s\nstage%d_steps=%d\nstage%d_distance=%.17g\nstage%d_cells=%d\n"
+               "stage%d_added=%d\nstage%d_removed=%d\nstage%d_masses=%d\nstage%d_flags=%u\n",
+               k + 1, eval_stage_scene_name(g->scene), k + 1, g->dev_steps, k + 1,
+               r->stage_distance[k], k + 1, (int)r->stage_cells[k], k + 1, (int)r->stage_added[k],
+               k + 1, (int)r->stage_removed[k], k + 1, (int)r->stage_masses[k], k + 1,
+               (unsigned)r->stage_flags[k]);
+    }
 }
 
 /* The genome to evaluate (--genome or --random), of the evaluator's shape,
@@ -123,12 +138,15 @@ int cmd_eval(int argc, char **argv)
         goto done;
     }
     EvalResult r;
-    rc = eval_genome(setup, &g, (int32_t)a.generation, &r, &st);
+    EvalPlan plan;
+    rc = eval_plan_make(&app.eval, &app.dev, &plan, &st);
+    if (!rc)
+        rc = eval_genome_plan(setup, &plan, NULL, &g, (int32_t)a.generation, &r, &st);
     if (rc) {
         fprintf(stderr, "metamorph eval: %s\n", st.msg);
         code = rc == ST_CONFIG ? 2 : 1;
     } else {
-        print_result(&r, app.eval.scenario);
+        print_result(&r, app.eval.scenario, &plan);
     }
 done:
     eval_setup_destroy(setup);

@@ -145,6 +145,15 @@ static int run_master(const EvolveArgs *a, AppConfig *app, Evaluator *setup, Sta
     char *resolved = cfg_dump_string(&app->set, 1);
     if (!resolved)
         return st_fail(st, ST_NOMEM, "evolve: out of memory");
+    EvalPlan plan;
+    char stages[256];
+    if (eval_plan_make(&app->eval, &app->dev, &plan, st)) { /* resolved at load: not expected */
+        free(resolved);
+        master_stop_workers();
+        *code = exit_code(st->code);
+        return st->code;
+    }
+    eval_plan_text(&plan, stages, sizeof stages);
     MasterRun r;
     memset(&r, 0, sizeof r);
     r.out_dir = a->out;
@@ -164,6 +173,8 @@ static int run_master(const EvolveArgs *a, AppConfig *app, Evaluator *setup, Sta
     r.config_resolved = resolved;
     r.git_rev = mm_git_rev();
     r.scenario = eval_scenario_name(app->eval.scenario);
+    r.stages = stages;
+    r.n_stages = plan.n_stages;
     r.eval = setup ? eval_adapter : NULL;
     r.eval_ctx = setup;
     master_install_signal_handlers();

@@ -1,7 +1,9 @@
 /* cmd_inspect.c - `metamorph inspect FILE.h5`: what a checkpoint holds
- * (format, generation, config hash, best fitness, population size,
- * history length), after checking its seal. Exit 0, 2 for a file that is
- * not an intact checkpoint, 1 when it cannot be read. */
+ * (format, generation, config hash, life cycle, best fitness and the
+ * champion's distance per stage, the last generation's best per stage,
+ * population size, history length, the step guard), after checking its
+ * seal. Exit 0, 2 for a file that is not an intact checkpoint, 1 when it
+ * cannot be read. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -34,6 +36,46 @@ static void print_step_guard(const Bundle *hist)
         else
             printf("step error d%d    %+.3f at the last generation, largest %+.3f (champion at a quarter "
                    "of the step)\n", k + 1, isnan(v[n - 1]) ? 0.0 : v[n - 1], worst);
+    }
+}
+
+/* Row `row` of a 2-D dataset (rows x stages), or NULL when it has no
+ * such row; *n its stages. */
+static const void *stage_row(const Bundle *b, const char *name, BundleType t, size_t row, size_t *n)
+{
+    const BundleArray *a = bundle_get(b, name, t);
+    if (!a || !a->cols || (row + 1) * a->cols > a->n)
+        return NULL;
+    *n = a->cols;
+    return (const char *)a->data + row * a->cols * bundle_elem_size(t);
+}
+
+/* The life cycle and, per stage, the champion's distance and the last
+ * generation's best genome's cells (added, removed) and step error. */
+static void print_stages(const char *stages, const Bundle *champ, const Bundle *hist, size_t n_hist)
+{
+    printf("stages           %s\n", stages);
+    EvalStageSpec spec[EVAL_MAX_STAGES];
+    int ns = 0;
+    char why[256];
+    if (eval_stages_parse(stages, spec, &ns, why, sizeof why))
+        ns = 0;
+    size_t n = 0, nc = 0, na = 0, nr = 0, ne = 0;
+    const double *d = stage_row(champ, "stage_distance", BUNDLE_F64, 0, &n);
+    size_t last = n_hist ? n_hist - 1 : 0;
+    const int64_t *c = n_hist ? stage_row(hist, "best_stage_cells", BUNDLE_I64, last, &nc) : NULL;
+    const int64_t *ad = n_hist ? stage_row(hist, "best_stage_added", BUNDLE_I64, last, &na) : NULL;
+    const int64_t *rm = n_hist ? stage_row(hist, "best_stage_removed", BUNDLE_I64, last, &nr) : NULL;
+    const double *e = n_hist ? stage_row(hist, "champion_step_error_stage", BUNDLE_F64, last, &ne) : NULL;
+    for (size_t k = 0; d && k < n; k++) {
+        printf("stage %zu %-7s  champion distance %.6g", k + 1,
+               (int)k < ns ? eval_stage_scene_name(spec[k].scene) : "?", d[k]);
+        if (c && k < nc && ad && k < na && rm && k < nr)
+            printf("; last generation's best: %lld cells (+%lld, -%lld)", (long long)c[k],
+                   (long long)ad[k], (long long)rm[k]);
+        if (e && k < ne && !isnan(e[k]))
+            printf(", step error %+.3f", e[k]);
+        putchar('\n');
     }
 }
 
@@ -97,6 +139,7 @@ int cmd_inspect(int argc, char **argv)
         printf("best last gen    %.17g\n", best_now);
         printf("population size  %d\n", n_pop);
         printf("history length   %zu\n", hg->n);
+        print_stages(m.stages, &champ, &hist, hg->n);
         print_step_guard(&hist);
     }
     bundle_free(&pop);

@@ -110,6 +110,16 @@ int cmd_render(int argc, char **argv)
                         "drawing %s\n",
                 in.scenario, eval_scenario_name(app.eval.scenario),
                 eval_scenario_name(app.eval.scenario));
+    else if (!rc && in.stages[0]) {
+        EvalPlan plan;
+        char stages[256];
+        if (eval_plan_make(&app.eval, &app.dev, &plan, &st) == 0) {
+            eval_plan_text(&plan, stages, sizeof stages);
+            if (strcmp(stages, in.stages) != 0)
+                fprintf(stderr, "metamorph: render: warning: the checkpoint says stages %s, the config "
+                                "%s; drawing %s\n", in.stages, stages, stages);
+        }
+    }
     if (!rc && (in.genome.n_inputs != DEV_N_INPUTS || in.genome.n_outputs != DEV_N_OUTPUTS))
         rc = st_fail(&st, ST_INVALID, "%s: genome %lld has %d inputs and %d outputs, expected %d and %d",
                      a.checkpoint ? a.checkpoint : a.genome_file, (long long)in.genome.id,
@@ -132,18 +142,28 @@ int cmd_render(int argc, char **argv)
             printf("%s\n", sum->files[i]);
         if (sum->video_note[0]) /* no video is not a failed render: exit 0 */
             fprintf(stderr, "metamorph: %s\n", sum->video_note);
-        for (int k = 0; k < 2; k++) {
+        for (int k = 0; k < sum->n_names; k++) {
             const RenderStageInfo *s = &sum->stage[k];
             if (s->frames > 0)
-                printf("%s/frames/%s_0000.png .. %04d.png (%d frames)\n", a.out,
-                       k ? "adult" : "larva", s->frames - 1, s->frames);
+                printf("%s/frames/%s_0000.png .. %04d.png (%d frames)\n", a.out, sum->name[k],
+                       s->frames - 1, s->frames);
             else if (!s->valid && s->why)
-                printf("%s: no soft body (%s), %d cells\n", k ? "adult" : "larva", s->why,
-                       s->cells);
+                printf("%s: no soft body (%s), %d cells\n", sum->name[k], s->why, s->cells);
         }
         if (in.have_scores)
             printf("checkpoint %s: d1 %.17g, d2 %.17g; render: d1 %.17g, d2 %.17g\n", in.where, in.d1,
-                   in.d2, sum->stage[0].distance, sum->stage[1].distance);
+                   in.d2, sum->stage[0].distance, sum->stage[sum->n_names > 2 ? sum->n_names - 1 : 1].distance);
+        EvalPlan plan;
+        if (in.have_scores && sum->n_names > 2 && eval_plan_make(&app.eval, &app.dev, &plan, &st) == 0) {
+            printf("checkpoint %s: stage distances", in.where);
+            for (int k = 0; k < in.n_stages && k < plan.n_stages; k++)
+                if (plan.stage[k].scene != EVAL_NO_SCENE)
+                    printf(" %.17g", in.stage_distance[k]);
+            printf("; render:");
+            for (int k = 0; k < sum->n_names; k++)
+                printf(" %.17g", sum->stage[k].distance);
+            putchar('\n');
+        }
     }
     free(sum);
     render_input_free(&in);

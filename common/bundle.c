@@ -35,7 +35,17 @@ int bundle_put(Bundle *b, const char *name, BundleType type, const void *data, s
     strcpy(a->name, name);
     a->type = type;
     a->n = n;
+    a->cols = 0;
     b->count++;
+    return 0;
+}
+
+int bundle_put_rows(Bundle *b, const char *name, BundleType type, const void *data, size_t rows,
+                    size_t cols)
+{
+    if (cols < 1 || bundle_put(b, name, type, data, rows * cols))
+        return -1;
+    b->arr[b->count - 1].cols = cols;
     return 0;
 }
 

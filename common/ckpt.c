@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <hdf5.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -105,13 +106,22 @@ static int put_array(hid_t group, const BundleArray *a, hid_t gcpl, const char *
         loc = sub;
         part = slash + 1;
     }
-    hsize_t dims[1] = {(hsize_t)a->n};
-    hid_t sid = H5Screate_simple(1, dims, NULL);
+    /* a 2-D array (rows x cols, row-major) is a 2-D dataset, chunked by
+       whole rows */
+    int rank = a->cols ? 2 : 1;
+    hsize_t cols = a->cols ? (hsize_t)a->cols : 1, rows = (hsize_t)a->n / cols;
+    hsize_t dims[2] = {rows, cols};
+    if (rank == 1)
+        dims[0] = (hsize_t)a->n;
+    hid_t sid = H5Screate_simple(rank, dims, NULL);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_obj_track_times(dcpl, 0);
     if (a->n >= CHUNK_MIN) {
-        hsize_t chunk[1] = {a->n < CHUNK_ELEMS ? (hsize_t)a->n : CHUNK_ELEMS};
-        H5Pset_chunk(dcpl, 1, chunk);
+        hsize_t per = CHUNK_ELEMS / cols > 0 ? CHUNK_ELEMS / cols : 1;
+        hsize_t chunk[2] = {rows < per ? rows : per, cols};
+        if (rank == 1)
+            chunk[0] = a->n < CHUNK_ELEMS ? (hsize_t)a->n : CHUNK_ELEMS;
+        H5Pset_chunk(dcpl, rank, chunk);
         H5Pset_shuffle(dcpl);
         H5Pset_deflate(dcpl, 6);
     }
@@ -197,7 +207,8 @@ int ckpt_write_file(const char *path, const CkptMeta *m, const CkptGroup *groups
         (rc = put_str_attr(f, SCHEMA_ATTR_CONFIG_RESOLVED, m->config_resolved, path, st)) ||
         (rc = put_str_attr(f, SCHEMA_ATTR_GIT_REV, m->git_rev, path, st)) ||
         (rc = put_i64_attr(f, SCHEMA_ATTR_GENERATION, m->generation, path, st)) ||
-        (rc = put_str_attr(f, SCHEMA_ATTR_SCENARIO, m->scenario, path, st)))
+        (rc = put_str_attr(f, SCHEMA_ATTR_SCENARIO, m->scenario, path, st)) ||
+        (rc = put_str_attr(f, SCHEMA_ATTR_STAGES, m->stages, path, st)))
         goto done;
     for (int g = 0; g < n_groups && !rc; g++) {
         hid_t gid = open_or_make_group(f, groups[g].path, gcpl);
@@ -411,6 +422,7 @@ void ckpt_meta_free(CkptMeta *m)
     free(m->config_resolved);
     free(m->git_rev);
     free(m->scenario);
+    free(m->stages);
     memset(m, 0, sizeof *m);
 }
 
@@ -475,8 +487,10 @@ CkptFile *ckpt_open(const char *path, CkptMeta *m, Status *st)
         goto fail;
     }
     if (m->format_version != CKPT_FORMAT_VERSION) {
-        st_fail(st, ST_REFUSED, "%s: format_version %lld, this build reads %d", path,
-                (long long)m->format_version, CKPT_FORMAT_VERSION);
+        st_fail(st, ST_REFUSED, "%s: checkpoint format version %lld, this build reads version %d "
+                "(written by %s metamorph: open it with the build that wrote it)", path,
+                (long long)m->format_version, CKPT_FORMAT_VERSION,
+                m->format_version < CKPT_FORMAT_VERSION ? "an older" : "a newer");
         goto fail;
     }
     if (get_str_attr(cf->file, SCHEMA_ATTR_CONFIG_HASH, &m->config_hash, path, st) ||
@@ -484,7 +498,8 @@ CkptFile *ckpt_open(const char *path, CkptMeta *m, Status *st)
         get_str_attr(cf->file, SCHEMA_ATTR_CONFIG_RESOLVED, &m->config_resolved, path, st) ||
         get_str_attr(cf->file, SCHEMA_ATTR_GIT_REV, &m->git_rev, path, st) ||
         get_i64_attr(cf->file, SCHEMA_ATTR_GENERATION, &m->generation, path, st) ||
-        get_str_attr(cf->file, SCHEMA_ATTR_SCENARIO, &m->scenario, path, st))
+        get_str_attr(cf->file, SCHEMA_ATTR_SCENARIO, &m->scenario, path, st) ||
+        get_str_attr(cf->file, SCHEMA_ATTR_STAGES, &m->stages, path, st))
         goto fail;
     return cf;
 fail:
@@ -505,10 +520,10 @@ typedef struct ReadCtx {
 static int read_dataset(ReadCtx *c, hid_t did, const char *rel)
 {
     hid_t sid = H5Dget_space(did), ft = H5Dget_type(did);
-    hsize_t dims[1] = {0};
+    hsize_t dims[2] = {0, 0};
     int nd = sid >= 0 ? H5Sget_simple_extent_ndims(sid) : -1;
     BundleType bt = BUNDLE_U8;
-    int ok = nd == 1;
+    int ok = nd == 1 || nd == 2;
     if (ok) {
         H5Sget_simple_extent_dims(sid, dims, NULL);
         H5T_class_t cls = H5Tget_class(ft);
@@ -527,16 +542,21 @@ static int read_dataset(ReadCtx *c, hid_t did, const char *rel)
     if (ft >= 0)
         H5Tclose(ft);
     if (!ok)
-        return st_fail(c->st, ST_FORMAT, "%s: dataset %s/%s: expected a 1-D array of int64, "
-                       "uint64, float64 or uint8", c->f->path, c->group, rel);
-    size_t n = (size_t)dims[0];
+        return st_fail(c->st, ST_FORMAT, "%s: dataset %s/%s: expected a 1-D or 2-D array of "
+                       "int64, uint64, float64 or uint8", c->f->path, c->group, rel);
+    size_t cols = nd == 2 ? (size_t)dims[1] : 0;
+    if (nd == 2 && (cols == 0 || dims[0] > SIZE_MAX / cols))
+        return st_fail(c->st, ST_FORMAT, "%s: dataset %s/%s: a 2-D array of %llu x %llu", c->f->path,
+                       c->group, rel, (unsigned long long)dims[0], (unsigned long long)dims[1]);
+    size_t n = (size_t)dims[0] * (cols ? cols : 1);
     void *buf = malloc(n ? n * bundle_elem_size(bt) : 1);
     if (!buf)
         return st_fail(c->st, ST_NOMEM, "%s: out of memory for %s/%s", c->f->path, c->group, rel);
     int rc = 0;
     if (n && H5Dread(did, mem_type(bt), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0)
         rc = st_fail(c->st, ST_FORMAT, "%s: dataset %s/%s: unreadable", c->f->path, c->group, rel);
-    else if (bundle_put(c->out, rel, bt, buf, n) != 0)
+    else if (cols ? bundle_put_rows(c->out, rel, bt, buf, n / cols, cols) != 0
+                  : bundle_put(c->out, rel, bt, buf, n) != 0)
         rc = st_fail(c->st, ST_FORMAT, "%s: group %s: too many datasets or name %s too long",
                      c->f->path, c->group, rel);
     free(buf);

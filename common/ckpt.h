@@ -42,7 +42,8 @@
 #include "status.h"
 
 #define CKPT_FORMAT "metamorph-checkpoint"
-#define CKPT_FORMAT_VERSION 2 /* 2: /history has the step guard's columns */
+#define CKPT_FORMAT_VERSION 3 /* 2: /history has the step guard's columns; 3: per-stage
+                                 results (stage_* datasets, the stages attribute) */
 #define CKPT_FILE "checkpoint.h5"
 #define CKPT_PREV_FILE "checkpoint.prev.h5"
 #define CKPT_TMP_FILE "checkpoint.h5.tmp"
@@ -58,6 +59,7 @@ typedef struct CkptMeta {
     char *git_rev;
     int64_t generation;    /* generations completed */
     char *scenario;
+    char *stages;          /* the life cycle, "water:600, land:600" */
 } CkptMeta;
 
 /* One group of the file: every array of b becomes path/name. */

@@ -247,6 +247,17 @@ const RecordCol record_result_cols[] = {
     {"sim_seconds", REC_F64, R(sim_seconds), 0, "simulated locomotion time, s"},
     {"cpu_seconds", REC_F64, R(cpu_seconds), 0, "the evaluation's CPU time on its worker, s (never "
                                                 "in a checkpoint: it depends on the clock)"},
+    {"n_stages", REC_I32, R(n_stages), 0, "stages of the life (the file: the columns of the stage_* datasets)"},
+    {"stage_distance", REC_F64, R(stage_distance), REC_CKPT | REC_NONNEG | REC_CHAMPION | REC_STAGES,
+     "each stage's distance, L (0: a grow stage, no body, a flagged run)"},
+    {"stage_cells", REC_I32, R(stage_cells), REC_CKPT | REC_STAGES,
+     "live cells at the end of each stage's development"},
+    {"stage_added", REC_I32, R(stage_added), REC_CKPT | REC_STAGES,
+     "cells created during each stage's development (stage 1: besides the first cell)"},
+    {"stage_removed", REC_I32, R(stage_removed), REC_CKPT | REC_STAGES,
+     "cells dead by apoptosis during each stage's development"},
+    {"stage_flags", REC_U32, R(stage_flags), REC_CKPT | REC_STAGES, "EVAL_FLAG_* of each stage"},
+    {"stage_masses", REC_I32, R(stage_masses), REC_STAGES, "point masses of each stage's soft body"},
 };
 #undef R
 const int record_result_n_cols = (int)(sizeof record_result_cols / sizeof record_result_cols[0]);
@@ -275,15 +286,40 @@ const RecordCol record_history_cols[] = {
      "(best_d1 - champion_quarter_d1) / champion_quarter_d1: > 0 when the run's step flatters "
      "stage 1 (inf when only the quarter step gives 0; 0 when both do)"},
     {"champion_step_error_d2", REC_F64, H(champion_step_error_d2), REC_CKPT, "the same for stage 2"},
+    {"best_stage_distance", REC_F64, H(best_stage_distance), REC_CKPT | REC_STAGES,
+     "the best genome's distance in each stage"},
+    {"best_stage_cells", REC_I64, H(best_stage_cells), REC_CKPT | REC_STAGES,
+     "its live cells at the end of each stage's development"},
+    {"best_stage_added", REC_I64, H(best_stage_added), REC_CKPT | REC_STAGES,
+     "its cells created during each stage's development (stage k > 1: the transition k-1 -> k)"},
+    {"best_stage_removed", REC_I64, H(best_stage_removed), REC_CKPT | REC_STAGES,
+     "its cells removed by apoptosis during each stage's development"},
+    {"mean_stage_added", REC_F64, H(mean_stage_added), REC_CKPT | REC_STAGES,
+     "population mean of stage_added"},
+    {"mean_stage_removed", REC_F64, H(mean_stage_removed), REC_CKPT | REC_STAGES,
+     "population mean of stage_removed"},
+    {"champion_quarter_stage_distance", REC_F64, H(champion_quarter_stage_distance),
+     REC_CKPT | REC_STAGES, "the best genome's distance in each stage at a quarter of the step "
+     "([run] step_guard; NaN when off)"},
+    {"champion_step_error_stage", REC_F64, H(champion_step_error_stage), REC_CKPT | REC_STAGES,
+     "(best_stage_distance - champion_quarter_stage_distance) / champion_quarter_stage_distance, as "
+     "champion_step_error_d1"},
 };
 #undef H
 const int record_history_n_cols = (int)(sizeof record_history_cols / sizeof record_history_cols[0]);
 
 size_t record_type_bytes(RecordType t) { return t == REC_I32 || t == REC_U32 ? 4 : 8; }
 
-int64_t record_get_i64(const RecordCol *col, const void *row)
+int record_col_count(const RecordCol *col) { return col->flags & REC_STAGES ? RESULT_MAX_STAGES : 1; }
+
+static char *field_at(const RecordCol *col, const void *row, int k)
 {
-    const char *p = (const char *)row + col->offset;
+    return (char *)row + col->offset + (size_t)k * record_type_bytes(col->type);
+}
+
+int64_t record_get_i64(const RecordCol *col, const void *row, int k)
+{
+    const char *p = field_at(col, row, k);
     switch (col->type) {
     case REC_I32: { int32_t v; memcpy(&v, p, 4); return v; }
     case REC_U32: { uint32_t v; memcpy(&v, p, 4); return v; }
@@ -292,18 +328,18 @@ int64_t record_get_i64(const RecordCol *col, const void *row)
     }
 }
 
-double record_get_f64(const RecordCol *col, const void *row)
+double record_get_f64(const RecordCol *col, const void *row, int k)
 {
     if (col->type != REC_F64)
-        return (double)record_get_i64(col, row);
+        return (double)record_get_i64(col, row, k);
     double v;
-    memcpy(&v, (const char *)row + col->offset, 8);
+    memcpy(&v, field_at(col, row, k), 8);
     return v;
 }
 
-void record_set_i64(const RecordCol *col, void *row, int64_t v)
+void record_set_i64(const RecordCol *col, void *row, int k, int64_t v)
 {
-    char *p = (char *)row + col->offset;
+    char *p = field_at(col, row, k);
     switch (col->type) {
     case REC_I32: { int32_t x = (int32_t)v; memcpy(p, &x, 4); break; }
     case REC_U32: { uint32_t x = (uint32_t)v; memcpy(p, &x, 4); break; }
@@ -312,35 +348,43 @@ void record_set_i64(const RecordCol *col, void *row, int64_t v)
     }
 }
 
-void record_set_f64(const RecordCol *col, void *row, double v)
+void record_set_f64(const RecordCol *col, void *row, int k, double v)
 {
     if (col->type != REC_F64) {
-        record_set_i64(col, row, (int64_t)v);
+        record_set_i64(col, row, k, (int64_t)v);
         return;
     }
-    memcpy((char *)row + col->offset, &v, 8);
+    memcpy(field_at(col, row, k), &v, 8);
 }
 
 static int wanted(const RecordCol *c, unsigned want) { return (c->flags & want) == want; }
 
 int record_cols_put(Bundle *b, const RecordCol *cols, int n_cols, unsigned want, const void *rows,
-                    size_t stride, size_t n, Status *st)
+                    size_t stride, size_t n, int n_stages, Status *st)
 {
-    void *buf = malloc((n ? n : 1) * 8);
+    if (n_stages < 1 || n_stages > RESULT_MAX_STAGES)
+        return st_fail(st, ST_INVALID, "columns: %d stages, expected 1..%d", n_stages,
+                       RESULT_MAX_STAGES);
+    size_t per = (size_t)n_stages;
+    void *buf = malloc((n ? n : 1) * per * 8);
     int rc = buf ? 0 : st_fail(st, ST_NOMEM, "columns: out of memory for %zu rows", n);
     for (int c = 0; c < n_cols && !rc; c++) {
         const RecordCol *col = &cols[c];
         if (!wanted(col, want))
             continue;
-        int f64 = col->type == REC_F64;
+        int f64 = col->type == REC_F64, staged = (col->flags & REC_STAGES) != 0;
+        int m = staged ? n_stages : 1;
         for (size_t i = 0; i < n; i++) {
             const void *row = (const char *)rows + i * stride;
-            if (f64)
-                ((double *)buf)[i] = record_get_f64(col, row);
-            else
-                ((int64_t *)buf)[i] = record_get_i64(col, row);
+            for (int k = 0; k < m; k++) {
+                if (f64)
+                    ((double *)buf)[i * (size_t)m + (size_t)k] = record_get_f64(col, row, k);
+                else
+                    ((int64_t *)buf)[i * (size_t)m + (size_t)k] = record_get_i64(col, row, k);
+            }
         }
-        if (bundle_put(b, col->name, f64 ? BUNDLE_F64 : BUNDLE_I64, buf, n))
+        BundleType bt = f64 ? BUNDLE_F64 : BUNDLE_I64;
+        if (staged ? bundle_put_rows(b, col->name, bt, buf, n, per) : bundle_put(b, col->name, bt, buf, n))
             rc = st_fail(st, ST_NOMEM, "columns: cannot add %s (bundle full or out of memory)",
                          col->name);
     }
@@ -349,28 +393,49 @@ int record_cols_put(Bundle *b, const RecordCol *cols, int n_cols, unsigned want,
 }
 
 int record_cols_get(const Bundle *b, const RecordCol *cols, int n_cols, unsigned want, void *rows,
-                    size_t stride, size_t n, const char *origin, Status *st)
+                    size_t stride, size_t n, int n_stages, const char *origin, Status *st)
 {
+    if (n_stages < 1 || n_stages > RESULT_MAX_STAGES)
+        return st_fail(st, ST_INVALID, "%s: %d stages, expected 1..%d", origin, n_stages,
+                       RESULT_MAX_STAGES);
     for (int c = 0; c < n_cols; c++) {
         const RecordCol *col = &cols[c];
         if (!wanted(col, want))
             continue;
-        int f64 = col->type == REC_F64;
+        int f64 = col->type == REC_F64, staged = (col->flags & REC_STAGES) != 0;
+        size_t m = staged ? (size_t)n_stages : 1;
         const BundleArray *a = bundle_get(b, col->name, f64 ? BUNDLE_F64 : BUNDLE_I64);
-        if (!a || a->n != n)
+        if (!a || a->cols != (staged ? m : 0) || a->n != n * m) {
+            const char *type = f64 ? "float64" : "int64";
+            if (staged)
+                return st_fail(st, ST_FORMAT, "%s/%s: expected %zu x %zu %s values (genomes or "
+                               "generations x stages), found %s", origin, col->name, n, m, type,
+                               a ? "another shape" : "none");
             return st_fail(st, ST_FORMAT, "%s/%s: expected %zu %s values, found %s", origin,
-                           col->name, n, f64 ? "float64" : "int64", a ? "another length" : "none");
+                           col->name, n, type, a ? "another length" : "none");
+        }
         for (size_t i = 0; i < n; i++) {
             void *row = (char *)rows + i * stride;
-            if (!f64) {
-                record_set_i64(col, row, ((const int64_t *)a->data)[i]);
-                continue;
+            for (int k = 0; k < record_col_count(col); k++) {
+                size_t at = i * m + (size_t)k;
+                if ((size_t)k >= m) {
+                    record_set_i64(col, row, k, 0);
+                    continue;
+                }
+                if (!f64) {
+                    record_set_i64(col, row, k, ((const int64_t *)a->data)[at]);
+                    continue;
+                }
+                double v = ((const double *)a->data)[at];
+                if ((col->flags & REC_NONNEG) && (!isfinite(v) || v < 0)) {
+                    if (staged)
+                        return st_fail(st, ST_FORMAT, "%s/%s[%zu][%d] = %g: expected finite >= 0",
+                                       origin, col->name, i, k, v);
+                    return st_fail(st, ST_FORMAT, "%s/%s[%zu] = %g: expected finite >= 0", origin,
+                                   col->name, i, v);
+                }
+                record_set_f64(col, row, k, v);
             }
-            double v = ((const double *)a->data)[i];
-            if ((col->flags & REC_NONNEG) && (!isfinite(v) || v < 0))
-                return st_fail(st, ST_FORMAT, "%s/%s[%zu] = %g: expected finite >= 0", origin,
-                               col->name, i, v);
-            record_set_f64(col, row, v);
         }
     }
     return 0;

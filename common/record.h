@@ -88,7 +88,10 @@ typedef enum RecordType { REC_I32, REC_U32, REC_I64, REC_F64 } RecordType;
 
 #define REC_CKPT 1u     /* a dataset of the checkpoint (else: the wire only) */
 #define REC_NONNEG 2u   /* on reading: finite and >= 0, else ST_FORMAT */
-#define REC_CHAMPION 4u /* also a scalar of /champion */
+#define REC_CHAMPION 4u /* also a scalar (a row, for REC_STAGES) of /champion */
+#define REC_STAGES 8u   /* a per-stage field: an array of RESULT_MAX_STAGES of the type; the
+                           wire holds them all, a file a 2-D dataset of rows x the run's
+                           stage count (n_stages of record_cols_put / _get) */
 
 typedef struct RecordCol {
     const char *name; /* dataset name */
@@ -104,7 +107,8 @@ extern const RecordCol record_result_cols[];
 extern const int record_result_n_cols;
 
 /* One generation of the run's history (the best genome's numbers,
- * population means, the species count), /history's columns. */
+ * population means, the species count), /history's columns; the
+ * per-stage ones (REC_STAGES) stage by stage. */
 typedef struct RecordHistoryRow {
     int64_t generation, n_species;
     int64_t best_cells_larva, best_cells_adult, best_cells_added, best_cells_removed,
@@ -115,6 +119,14 @@ typedef struct RecordHistoryRow {
        each stage's relative change (d - d_quarter) / d_quarter; NaN when the guard is off */
     double champion_quarter_d1, champion_quarter_d2;
     double champion_step_error_d1, champion_step_error_d2;
+    /* per stage: the best genome's distance, cells, cells added and removed during the stage's
+       development; the population's means of those two; the step guard's distance and change */
+    double best_stage_distance[RESULT_MAX_STAGES];
+    int64_t best_stage_cells[RESULT_MAX_STAGES], best_stage_added[RESULT_MAX_STAGES],
+        best_stage_removed[RESULT_MAX_STAGES];
+    double mean_stage_added[RESULT_MAX_STAGES], mean_stage_removed[RESULT_MAX_STAGES];
+    double champion_quarter_stage_distance[RESULT_MAX_STAGES];
+    double champion_step_error_stage[RESULT_MAX_STAGES];
 } RecordHistoryRow;
 
 extern const RecordCol record_history_cols[];
@@ -122,22 +134,27 @@ extern const int record_history_n_cols;
 
 /* Bytes a field of type t takes in a file's or the wire's image (8 or 4). */
 size_t record_type_bytes(RecordType t);
-/* The field of col in row as int64 / double (ints widened). */
-int64_t record_get_i64(const RecordCol *col, const void *row);
-double record_get_f64(const RecordCol *col, const void *row);
-/* Stores v into the field (narrowed to its type). */
-void record_set_i64(const RecordCol *col, void *row, int64_t v);
-void record_set_f64(const RecordCol *col, void *row, double v);
+/* Fields of col in a row: RESULT_MAX_STAGES for REC_STAGES, else 1. */
+int record_col_count(const RecordCol *col);
+/* Field k (0 <= k < record_col_count) of col in row as int64 / double
+ * (ints widened). */
+int64_t record_get_i64(const RecordCol *col, const void *row, int k);
+double record_get_f64(const RecordCol *col, const void *row, int k);
+/* Stores v into field k (narrowed to its type). */
+void record_set_i64(const RecordCol *col, void *row, int k, int64_t v);
+void record_set_f64(const RecordCol *col, void *row, int k, double v);
 
 /* Appends one dataset per column of cols having every flag of `want`
  * (0: all), n rows of stride bytes from rows: int64 for integer fields,
- * float64 for doubles. */
+ * float64 for doubles; a REC_STAGES column as n x n_stages (its first
+ * n_stages fields, 1..RESULT_MAX_STAGES; ST_INVALID otherwise). */
 int record_cols_put(Bundle *b, const RecordCol *cols, int n_cols, unsigned want, const void *rows,
-                    size_t stride, size_t n, Status *st);
-/* Reads those datasets back into n rows (each exactly n long, of its
- * type; REC_NONNEG columns checked). origin names the group in messages
- * ("FILE: dataset /population"). */
+                    size_t stride, size_t n, int n_stages, Status *st);
+/* Reads those datasets back into n rows (each exactly n long, a
+ * REC_STAGES one n x n_stages, of its type; REC_NONNEG columns checked;
+ * the per-stage fields past n_stages set to 0). origin names the group in
+ * messages ("FILE: dataset /population"). */
 int record_cols_get(const Bundle *b, const RecordCol *cols, int n_cols, unsigned want, void *rows,
-                    size_t stride, size_t n, const char *origin, Status *st);
+                    size_t stride, size_t n, int n_stages, const char *origin, Status *st);
 
 #endif

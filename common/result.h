@@ -8,6 +8,10 @@
 
 #include <stdint.h>
 
+/* Stages a life may have ([eval] stages; worker/evaluate's EVAL_MAX_STAGES):
+ * the per-stage arrays below hold this many, the first n_stages used. */
+#define RESULT_MAX_STAGES 8
+
 /* flags: 0 means a clean evaluation. */
 #define EVAL_FLAG_NONFINITE 1u     /* a simulation went non-finite: fitness 0 */
 #define EVAL_FLAG_STRAIN 2u        /* strain beyond the bound: fitness 0 */
@@ -35,6 +39,16 @@ typedef struct EvalResult {
     double cpu_seconds;    /* wall time of the evaluation on its worker: never
                               written to checkpoints (they must not depend on
                               the clock), only to timings */
+    /* per stage of the life, in order (stage k of [eval] stages; 0 beyond n_stages) */
+    int32_t n_stages;                             /* stages of the life, 1..RESULT_MAX_STAGES */
+    double stage_distance[RESULT_MAX_STAGES];     /* L: its distance (0: a grow stage, no body,
+                                                     a flagged run) */
+    int32_t stage_cells[RESULT_MAX_STAGES];       /* live cells at the end of its development */
+    int32_t stage_added[RESULT_MAX_STAGES];       /* cells created during its development (stage
+                                                     1: besides the first cell) */
+    int32_t stage_removed[RESULT_MAX_STAGES];     /* cells dead by apoptosis during it */
+    int32_t stage_masses[RESULT_MAX_STAGES];      /* point masses of its soft body */
+    uint32_t stage_flags[RESULT_MAX_STAGES];      /* EVAL_FLAG_* of its body and scene */
 } EvalResult;
 
 #endif

@@ -23,6 +23,7 @@
 #define SCHEMA_ATTR_GIT_REV "git_rev"
 #define SCHEMA_ATTR_GENERATION "generation"
 #define SCHEMA_ATTR_SCENARIO "scenario"
+#define SCHEMA_ATTR_STAGES "stages" /* the life cycle, "water:600, land:600" */
 
 /* ---- groups ------------------------------------------------------------ */
 #define SCHEMA_GROUP_NEAT "neat"             /* the NEAT state (below) */

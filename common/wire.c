@@ -194,7 +194,8 @@ size_t wire_result_size(void)
 {
     size_t n = 16; /* magic, version, checksum */
     for (int c = 0; c < record_result_n_cols; c++)
-        n += record_type_bytes(record_result_cols[c].type);
+        n += record_type_bytes(record_result_cols[c].type) *
+             (size_t)record_col_count(&record_result_cols[c]);
     return n;
 }
 
@@ -207,15 +208,18 @@ void wire_result_encode(const EvalResult *r, uint8_t buf[WIRE_RESULT_MAX])
     p += 8;
     for (int c = 0; c < record_result_n_cols; c++) {
         const RecordCol *col = &record_result_cols[c];
-        const uint8_t *f = (const uint8_t *)r + col->offset;
-        if (record_type_bytes(col->type) == 4) {
-            uint32_t v;
-            memcpy(&v, f, 4);
-            put_u32(p, v), p += 4;
-        } else {
-            uint64_t v;
-            memcpy(&v, f, 8); /* int64 or the double's bits */
-            put_u64(p, v), p += 8;
+        size_t w = record_type_bytes(col->type);
+        for (int k = 0; k < record_col_count(col); k++) {
+            const uint8_t *f = (const uint8_t *)r + col->offset + (size_t)k * w;
+            if (w == 4) {
+                uint32_t v;
+                memcpy(&v, f, 4);
+                put_u32(p, v), p += 4;
+            } else {
+                uint64_t v;
+                memcpy(&v, f, 8); /* int64 or the double's bits */
+                put_u64(p, v), p += 8;
+            }
         }
     }
     put_u64(p, cfg_fnv1a(buf, (size_t)(p - buf), CFG_FNV_OFFSET));
@@ -238,13 +242,16 @@ int wire_result_decode(EvalResult *r, const uint8_t *buf, size_t len, Status *st
     memset(&t, 0, sizeof t);
     for (int c = 0; c < record_result_n_cols; c++) {
         const RecordCol *col = &record_result_cols[c];
-        uint8_t *f = (uint8_t *)&t + col->offset;
-        if (record_type_bytes(col->type) == 4) {
-            uint32_t v = get_u32(p);
-            memcpy(f, &v, 4), p += 4;
-        } else {
-            uint64_t v = get_u64(p);
-            memcpy(f, &v, 8), p += 8;
+        size_t w = record_type_bytes(col->type);
+        for (int k = 0; k < record_col_count(col); k++) {
+            uint8_t *f = (uint8_t *)&t + col->offset + (size_t)k * w;
+            if (w == 4) {
+                uint32_t v = get_u32(p);
+                memcpy(f, &v, 4), p += 4;
+            } else {
+                uint64_t v = get_u64(p);
+                memcpy(f, &v, 8), p += 8;
+            }
         }
     }
     *r = t;

@@ -23,10 +23,11 @@
  * reads past len and allocates only after the counts are checked against
  * len.
  *
- * EvalResult image, version 2: "MMRS", u16 version, u16 0, then the
- * fields of common/result.h in the order of record_result_cols
- * (common/record.h: a field added there travels without another edit),
- * 4 or 8 bytes each (doubles as their bits), then u64 FNV-1a:
+ * EvalResult image, version 3 (3: the per-stage fields): "MMRS", u16
+ * version, u16 0, then the fields of common/result.h in the order of
+ * record_result_cols (common/record.h: a field added there travels
+ * without another edit), 4 or 8 bytes each (doubles as their bits; a
+ * per-stage column all RESULT_MAX_STAGES of its fields), then u64 FNV-1a:
  * wire_result_size() bytes, at most WIRE_RESULT_MAX. */
 #ifndef MM_WIRE_H
 #define MM_WIRE_H
@@ -39,7 +40,7 @@
 #include "common/status.h"
 
 #define WIRE_GENOME_VERSION 1
-#define WIRE_RESULT_VERSION 2
+#define WIRE_RESULT_VERSION 3
 #define WIRE_MAX_NODES GENOME_MAX_NODES
 #define WIRE_MAX_CONNS GENOME_MAX_CONNS
 /* Room for any result image: each field takes its C size, the frame 16. */

@@ -174,6 +174,11 @@ static int sanitize(EvalResult *r)
         r->size_ratio = 0;
         bad = 1;
     }
+    for (int k = 0; k < RESULT_MAX_STAGES; k++)
+        if (!isfinite(r->stage_distance[k]) || r->stage_distance[k] < 0) {
+            r->stage_distance[k] = 0;
+            bad = 1;
+        }
     if (bad) {
         r->flags |= EVAL_FLAG_NONFINITE;
         r->fitness = 0;
@@ -397,7 +402,10 @@ int master_run(const MasterRun *r, MasterOutcome *outcome, Status *st)
     Timings timings = {-1, ""};
     double *fit = NULL;
     int fresh = 0;
-    int rc = start(&m, &fresh, st);
+    int rc = r->n_stages >= 1 && r->n_stages <= RESULT_MAX_STAGES && r->stages
+                 ? start(&m, &fresh, st)
+                 : st_fail(st, ST_INVALID, "master: a life of %d stages ('%s'), expected 1..%d",
+                           r->n_stages, r->stages ? r->stages : "", RESULT_MAX_STAGES);
     if (rc)
         goto out;
     if ((rc = timings_open(&timings, r->out_dir, st))) {

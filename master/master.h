@@ -58,6 +58,9 @@ typedef struct MasterRun {
     const FarmParams *farm;
     /* run identity, written as root attributes and checked on resume */
     const char *config_hash, *config_text, *config_resolved, *git_rev, *scenario;
+    const char *stages;      /* the life cycle, "water:600, land:600" (root attribute) */
+    int n_stages;            /* its stages, 1..RESULT_MAX_STAGES: the columns of every
+                                per-stage dataset */
     /* serial mode (comm_size() == 1): */
     MasterEvalFn eval;
     void *eval_ctx;

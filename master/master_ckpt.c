@@ -20,6 +20,7 @@
 int master_ckpt_write(Master *m, Status *st)
 {
     const MasterRun *r = m->r;
+    const int S = r->n_stages;
     Bundle neat, pop, champ, hist;
     bundle_init(&neat);
     bundle_init(&pop);
@@ -40,7 +41,7 @@ int master_ckpt_write(Master *m, Status *st)
     }
     size_t n = (size_t)m->n;
     if ((rc = record_genomes_put(&pop, GT, "", gs, m->n, st)) ||
-        (rc = record_cols_put(&pop, RESULT_COLS, REC_CKPT, m->res, sizeof *m->res, n, st)))
+        (rc = record_cols_put(&pop, RESULT_COLS, REC_CKPT, m->res, sizeof *m->res, n, S, st)))
         goto done;
     if (bundle_put(&pop, SCHEMA_POP_SPECIES, BUNDLE_I64, species, n)) {
         rc = st_fail(st, ST_NOMEM, "checkpoint: cannot add %s", SCHEMA_POP_SPECIES);
@@ -48,14 +49,14 @@ int master_ckpt_write(Master *m, Status *st)
     }
     gs[0] = &m->champ;
     if ((rc = record_genomes_put(&champ, GT, "", gs, 1, st)) ||
-        (rc = record_cols_put(&champ, RESULT_COLS, REC_CHAMPION, &m->champ_res, 0, 1, st)))
+        (rc = record_cols_put(&champ, RESULT_COLS, REC_CHAMPION, &m->champ_res, 0, 1, S, st)))
         goto done;
     if (bundle_put(&champ, SCHEMA_CHAMP_GENERATION, BUNDLE_I64, &m->champ_gen, 1)) {
         rc = st_fail(st, ST_NOMEM, "checkpoint: cannot build /%s", SCHEMA_GROUP_CHAMPION);
         goto done;
     }
     if ((rc = record_cols_put(&hist, HISTORY_COLS, REC_CKPT, m->h.row, sizeof *m->h.row,
-                              (size_t)m->h.n, st)))
+                              (size_t)m->h.n, S, st)))
         goto done;
     for (int g = 0; g < m->h.n; g++)
         gs[g] = &m->h.champ[g];
@@ -68,6 +69,7 @@ int master_ckpt_write(Master *m, Status *st)
     meta.config_resolved = (char *)r->config_resolved;
     meta.git_rev = (char *)r->git_rev;
     meta.scenario = (char *)r->scenario;
+    meta.stages = (char *)r->stages;
     meta.generation = m->gen_done;
     CkptGroup groups[4] = {{SCHEMA_GROUP_NEAT, &neat},
                            {SCHEMA_GROUP_POPULATION, &pop},
@@ -125,9 +127,10 @@ static int load_population(Master *m, const Bundle *nb, const Bundle *pb, int G,
                            (long long)neat_pop_genome(m->pop, i)->id);
         m->res[i].genome_id = t.gid[i];
         m->res[i].generation = G - 1;
+        m->res[i].n_stages = m->r->n_stages;
     }
-    return record_cols_get(pb, RESULT_COLS, REC_CKPT, m->res, sizeof *m->res, (size_t)m->n, origin,
-                           st);
+    return record_cols_get(pb, RESULT_COLS, REC_CKPT, m->res, sizeof *m->res, (size_t)m->n,
+                           m->r->n_stages, origin, st);
 }
 
 /* /champion: the best-ever genome and its scores. */
@@ -139,7 +142,7 @@ static int load_champion(Master *m, const Bundle *cb, const char *path, Status *
     memset(&cr, 0, sizeof cr);
     const BundleArray *cg = bundle_get(cb, SCHEMA_CHAMP_GENERATION, BUNDLE_I64);
     RecordGenomes t;
-    int rc = record_cols_get(cb, RESULT_COLS, REC_CHAMPION, &cr, 0, 1, origin, st);
+    int rc = record_cols_get(cb, RESULT_COLS, REC_CHAMPION, &cr, 0, 1, m->r->n_stages, origin, st);
     if (!rc && (!cg || cg->n != 1))
         rc = st_fail(st, ST_FORMAT, "%s/%s: expected 1 int64 value, found %s", origin,
                      SCHEMA_CHAMP_GENERATION, cg ? "another length" : "none");
@@ -153,6 +156,7 @@ static int load_champion(Master *m, const Bundle *cb, const char *path, Status *
         return rc;
     m->champ_res = cr;
     m->champ_res.genome_id = m->champ.id;
+    m->champ_res.n_stages = m->r->n_stages;
     m->champ_gen = *(const int64_t *)cg->data;
     m->have_champ = 1;
     return 0;
@@ -167,7 +171,7 @@ static int load_history(Master *m, const Bundle *hb, int G, const char *path, St
     char origin[4400];
     snprintf(origin, sizeof origin, "%s: /%s", path, SCHEMA_GROUP_HISTORY);
     if ((rc = record_cols_get(hb, HISTORY_COLS, REC_CKPT, m->h.row, sizeof *m->h.row, (size_t)G,
-                              origin, st)))
+                              m->r->n_stages, origin, st)))
         return rc;
     for (int g = 0; g < G; g++)
         if (m->h.row[g].generation != g)

@@ -47,7 +47,9 @@ int master_record(Master *m, Status *st)
     if (rc)
         return rc;
     int best = 0;
+    const int S = m->r->n_stages;
     double sum_f = 0, sum_add = 0, sum_rem = 0, sum_ratio = 0;
+    double stage_add[RESULT_MAX_STAGES] = {0}, stage_rem[RESULT_MAX_STAGES] = {0};
     for (int i = 0; i < m->n; i++) {
         const EvalResult *e = &m->res[i];
         if (e->fitness > m->res[best].fitness)
@@ -56,6 +58,10 @@ int master_record(Master *m, Status *st)
         sum_add += e->cells_added;
         sum_rem += e->cells_removed;
         sum_ratio += e->size_ratio;
+        for (int k = 0; k < S; k++) {
+            stage_add[k] += e->stage_added[k];
+            stage_rem[k] += e->stage_removed[k];
+        }
     }
     const EvalResult *b = &m->res[best];
     int g = m->h.n;
@@ -81,6 +87,17 @@ int master_record(Master *m, Status *st)
         .champion_step_error_d1 = NAN,
         .champion_step_error_d2 = NAN,
     };
+    RecordHistoryRow *row = &m->h.row[g];
+    for (int k = 0; k < S; k++) {
+        row->best_stage_distance[k] = b->stage_distance[k];
+        row->best_stage_cells[k] = b->stage_cells[k];
+        row->best_stage_added[k] = b->stage_added[k];
+        row->best_stage_removed[k] = b->stage_removed[k];
+        row->mean_stage_added[k] = stage_add[k] / n;
+        row->mean_stage_removed[k] = stage_rem[k] / n;
+        row->champion_quarter_stage_distance[k] = NAN;
+        row->champion_step_error_stage[k] = NAN;
+    }
     genome_init(&m->h.champ[g]);
     if (genome_copy(&m->h.champ[g], neat_pop_genome(m->pop, best)))
         return st_fail(st, ST_NOMEM, "history: out of memory for a champion");
@@ -147,6 +164,12 @@ int master_step_guard(Master *m, Status *st)
     row->champion_quarter_d2 = q.d2;
     row->champion_step_error_d1 = step_error(row->best_d1, q.d1);
     row->champion_step_error_d2 = step_error(row->best_d2, q.d2);
+    for (int k = 0; k < m->r->n_stages; k++) {
+        double d = q.stage_distance[k];
+        d = isfinite(d) && d > 0.0 ? d : 0.0;
+        row->champion_quarter_stage_distance[k] = d;
+        row->champion_step_error_stage[k] = step_error(row->best_stage_distance[k], d);
+    }
     double e1 = fabs(row->champion_step_error_d1), e2 = fabs(row->champion_step_error_d2);
     if (e1 > m->r->step_guard_warn || e2 > m->r->step_guard_warn)
         log_warn("generation %d: the champion's distances change by %.0f %% (d1 %.4g -> %.4g) and %.0f %% "

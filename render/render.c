@@ -31,6 +31,8 @@ void render_options_default(RenderOptions *o)
     o->label_px = 24;
     o->cell_radius = 0.5;
     o->larva_steps = 600;
+    o->n_stage_ends = 0;
+    memset(o->stage_end, 0, sizeof o->stage_end);
     o->strain_full = 0.3;
     o->land = 0;
     o->ground_y = 0.0;
@@ -42,13 +44,37 @@ void render_view_apply(const RenderView *v, double wx, double wy, double *px, do
     *py = v->py - (wy - v->cy) * v->scale; /* world y up, picture y down */
 }
 
+void render_stage_rgb(int k, double rgb[3])
+{
+    static const double pal[8][3] = {
+        {0.20, 0.40, 0.90}, /* made in the larval stage: blue */
+        {0.90, 0.20, 0.15}, /* made during metamorphosis: red */
+        {0.20, 0.65, 0.30}, {0.95, 0.60, 0.10}, {0.55, 0.30, 0.75},
+        {0.55, 0.35, 0.20}, {0.10, 0.65, 0.65}, {0.45, 0.45, 0.45}};
+    k = k < 0 ? 0 : k > 7 ? 7 : k;
+    rgb[0] = pal[k][0], rgb[1] = pal[k][1], rgb[2] = pal[k][2];
+}
+
 void render_cell_rgb(int32_t birth_step, int larva_steps, double rgb[3])
 {
-    if (birth_step < larva_steps) { /* made in the larval stage: blue */
-        rgb[0] = 0.20, rgb[1] = 0.40, rgb[2] = 0.90;
-    } else { /* made during metamorphosis: red */
-        rgb[0] = 0.90, rgb[1] = 0.20, rgb[2] = 0.15;
-    }
+    render_stage_rgb(birth_step < larva_steps ? 0 : 1, rgb);
+}
+
+/* The stage a cell born at birth_step belongs to under o. */
+static int birth_stage(const RenderOptions *o, int32_t birth_step)
+{
+    if (o->n_stage_ends <= 0)
+        return birth_step < o->larva_steps ? 0 : 1;
+    int n = o->n_stage_ends < 8 ? o->n_stage_ends : 8;
+    for (int k = 0; k < n; k++)
+        if (birth_step < o->stage_end[k])
+            return k;
+    return n - 1;
+}
+
+static void cell_rgb(const RenderOptions *o, int32_t birth_step, double rgb[3])
+{
+    render_stage_rgb(birth_stage(o, birth_step), rgb);
 }
 
 void render_strain_rgb(double strain, double full, double rgb[3])
@@ -182,7 +208,7 @@ static void draw_cells(cairo_t *cr, const RenderCells *c, const RenderView *v,
         if (!isfinite(c->x[i]) || !isfinite(c->y[i]))
             continue;
         render_view_apply(v, c->x[i], c->y[i], &px, &py);
-        render_cell_rgb(c->birth_step ? c->birth_step[i] : 0, o->larva_steps, rgb);
+        cell_rgb(o, c->birth_step ? c->birth_step[i] : 0, rgb);
         cairo_new_sub_path(cr);
         cairo_arc(cr, px, py, r, 0.0, RENDER_TAU);
         set_rgb(cr, rgb);
@@ -244,7 +270,7 @@ static void draw_body(cairo_t *cr, const RenderBody *b, const RenderView *v,
             if (!node_ok(b, i))
                 continue;
             render_view_apply(v, b->x[i], b->y[i], &px, &py);
-            render_cell_rgb(b->node_birth[i], o->larva_steps, rgb);
+            cell_rgb(o, b->node_birth[i], rgb);
             cairo_new_sub_path(cr);
             cairo_arc(cr, px, py, r, 0.0, RENDER_TAU);
             set_rgb(cr, rgb);
@@ -375,7 +401,13 @@ static int check_options(const RenderOptions *o, int n_panels, const char *what,
 }
 
 /* ---- development strip ------------------------------------------------- */
-static int dev_has_bodies(const RenderDevStrip *s) { return s->larva_body || s->adult_body; }
+static int dev_has_bodies(const RenderDevStrip *s)
+{
+    for (int j = 0; j < s->n_bodies && j < RENDER_MAX_BODIES; j++)
+        if (s->body[j])
+            return 1;
+    return 0;
+}
 
 void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h)
 {
@@ -383,12 +415,12 @@ void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, in
     *h = o->label_px + o->panel_px * (dev_has_bodies(s) ? 2 : 1);
 }
 
-/* The last frame of the larval stage (largest step <= larva_steps), or -1. */
-static int dev_larva_frame(const RenderDevStrip *s, const RenderOptions *o)
+/* The last frame with step <= step, or -1. */
+static int dev_frame_at(const RenderDevStrip *s, int step)
 {
     int k = -1;
     for (int i = 0; i < s->n_frames; i++)
-        if (s->frames[i].step <= o->larva_steps)
+        if (s->frames[i].step <= step)
             k = i;
     return k;
 }
@@ -402,9 +434,8 @@ static double dev_scale(const RenderDevStrip *s, const RenderOptions *o)
         if (ei > e)
             e = ei;
     }
-    const RenderBody *bodies[2] = {s->larva_body, s->adult_body};
-    for (int j = 0; j < 2; j++) {
-        Box b = body_box(bodies[j]);
+    for (int j = 0; j < s->n_bodies && j < RENDER_MAX_BODIES; j++) {
+        Box b = body_box(s->body[j]);
         double ej = box_extent(&b, o->cell_radius);
         if (ej > e)
             e = ej;
@@ -412,12 +443,11 @@ static double dev_scale(const RenderDevStrip *s, const RenderOptions *o)
     return scale_for(e, o->cell_radius, o->panel_px);
 }
 
-static const RenderBody *dev_body_under(const RenderDevStrip *s, const RenderOptions *o, int i)
+static const RenderBody *dev_body_under(const RenderDevStrip *s, int i)
 {
-    if (s->adult_body && i == s->n_frames - 1)
-        return s->adult_body;
-    if (s->larva_body && i == dev_larva_frame(s, o))
-        return s->larva_body;
+    for (int j = (s->n_bodies < RENDER_MAX_BODIES ? s->n_bodies : RENDER_MAX_BODIES) - 1; j >= 0; j--)
+        if (s->body[j] && dev_frame_at(s, s->body_step[j]) == i)
+            return s->body[j];
     return NULL;
 }
 
@@ -431,7 +461,7 @@ RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int 
     if (row == 0 && i >= 0 && i < s->n_frames)
         b = cells_box(&s->frames[i].cells);
     else if (row == 1)
-        b = body_box(dev_body_under(s, o, i));
+        b = body_box(dev_body_under(s, i));
     box_centre(&b, &v);
     return v;
 }
@@ -451,7 +481,7 @@ static void dev_draw(cairo_t *cr, const void *p)
         cairo_clip(cr);
         draw_cells(cr, &s->frames[i].cells, &v, o);
         cairo_restore(cr);
-        const RenderBody *b = dev_body_under(s, o, i);
+        const RenderBody *b = dev_body_under(s, i);
         if (b) {
             RenderView vb = render_dev_view(s, o, i, 1);
             cairo_save(cr);
@@ -462,9 +492,12 @@ static void dev_draw(cairo_t *cr, const void *p)
             cairo_restore(cr);
         }
     }
-    /* dashed line between the larval stage and metamorphosis */
-    int k = dev_larva_frame(s, o);
-    if (k >= 0 && k < s->n_frames - 1) {
+    /* dashed lines between the stages (the larval stage and metamorphosis) */
+    int n_ends = o->n_stage_ends > 0 ? (o->n_stage_ends < 8 ? o->n_stage_ends : 8) : 2;
+    for (int e = 0; e + 1 < n_ends; e++) {
+        int k = dev_frame_at(s, o->n_stage_ends > 0 ? o->stage_end[e] : o->larva_steps);
+        if (k < 0 || k >= s->n_frames - 1)
+            continue;
         double x = (k + 1) * o->panel_px;
         double dash[2] = {6.0, 4.0};
         cairo_set_dash(cr, dash, 2, 0.0);

@@ -4,9 +4,9 @@
  *
  *   development strip (paper Figs. 4/5): the embryo's cells at chosen
  *     development steps, cells born in the larval stage blue and cells born
- *     during metamorphosis red, a dashed line between the two stages, and
- *     beneath the panels of the larva and of the adult the soft-body
- *     preview built from them;
+ *     during metamorphosis red (a longer life: one colour per stage), a
+ *     dashed line between stages, and beneath the last panel of each
+ *     scored stage the soft-body preview built from it;
  *   gait snapshots (paper Figs. 2/3): the soft body at moments spread over
  *     one motion cycle, each triangle red when expanded, blue when
  *     contracted, white at rest, an arrow for the direction of motion;
@@ -57,7 +57,12 @@ typedef struct RenderOptions {
     double cell_radius;  /* cell disc radius, world units (0.5) */
     int larva_steps;     /* cells with birth_step < larva_steps are larval
                             (blue), others were made during metamorphosis
-                            (red) (600, paper) */
+                            (red) (600, paper); used when n_stage_ends is 0 */
+    int n_stage_ends;    /* a life of stages (0: larva_steps alone): a cell born before
+                            stage_end[0] has stage 0's colour, before stage_end[1]
+                            stage 1's, ... (render_stage_rgb); the strip's dashed lines
+                            stand after the last panel of each stage but the last */
+    int stage_end[8];    /* increasing development steps */
     double strain_full;  /* |area/S0 - 1| drawn fully red / blue (0.3:
                             A = 0.2 per cell, two cells per spring) */
     int land;            /* gait: draw the ground line (y = ground_y) */
@@ -79,6 +84,9 @@ void render_view_apply(const RenderView *v, double wx, double wy, double *px, do
 /* Colour of a cell born at birth_step: blue when larval (birth_step <
  * larva_steps), red otherwise. rgb in [0, 1]. Cannot fail. */
 void render_cell_rgb(int32_t birth_step, int larva_steps, double rgb[3]);
+/* Colour of a cell born in stage k (0: blue, 1: red as above, then green,
+ * orange, purple, brown, teal, grey). Cannot fail. */
+void render_stage_rgb(int k, double rgb[3]);
 /* Colour of a region with relative area change strain: white at 0, red
  * at +full and above, blue at -full and below, linear in between.
  * Non-finite strain is drawn grey (0.5). Cannot fail. */
@@ -90,16 +98,20 @@ typedef struct RenderDevFrame {
     RenderCells cells;
 } RenderDevFrame;
 
+#define RENDER_MAX_BODIES 8
+
 typedef struct RenderDevStrip {
     int n_frames;
     const RenderDevFrame *frames; /* in increasing step order */
-    const RenderBody *larva_body; /* preview under the frame with step ==
-                                     larva_steps (NULL: none) */
-    const RenderBody *adult_body; /* preview under the last frame (NULL: none) */
+    int n_bodies;
+    const RenderBody *body[RENDER_MAX_BODIES]; /* previews (NULL: none): body j under the
+                                                  last frame with step <= body_step[j]
+                                                  (a later body wins a shared frame) */
+    int body_step[RENDER_MAX_BODIES];          /* the end of the body's stage */
 } RenderDevStrip;
 
 /* Picture size: width = n_frames * panel_px, height = label_px + panel_px,
- * plus panel_px when either body is given. Cannot fail. */
+ * plus panel_px when any body is given. Cannot fail. */
 void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h);
 /* The view of frame i (row 0) or of the body row under it (row 1). Every
  * panel shares one scale, so growth is visible; each is centred on its own

@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -121,7 +122,8 @@ typedef struct Ctx {
     size_t cap;
     double *fx, *fy;
     int32_t *fb;
-    BodyCopy *copies; /* 2: one per result slot */
+    BodyCopy *copies; /* EVAL_MAX_STAGES: one per result slot */
+    int body_step[EVAL_MAX_STAGES]; /* per slot: the development step its body was built at */
     int32_t tri[3 * SIM_CAP_TRIS(SIM_MAX_NODES)];
     int32_t edge[2 * BODY_MAX_SPRINGS];
     double strain[32][SIM_CAP_TRIS(SIM_MAX_NODES)]; /* per snapshot */
@@ -148,10 +150,10 @@ static int path_join(char *out, const char *dir, const char *name, Status *st)
 static int draw_stage(Ctx *c, const SimWorld *w, const Rec *r, int stage, SimScene scene,
                       const SimRunResult *rr, RenderStageInfo *info, Status *st)
 {
-    const char *name = stage == 0 ? "larva" : "adult";
-    const char *env = scene == SIM_SCENE_LAND ? "land" : "water";
+    const char *name = c->sum->name[stage];
+    const char *env = eval_stage_scene_name(scene);
     RenderOptions o = c->opt;
-    o.land = scene == SIM_SCENE_LAND;
+    o.land = scene != SIM_SCENE_WATER; /* a ground to draw */
     o.ground_y = 0.0;
     for (int t = 0; t < w->n_tris; t++)
         c->tri[3 * t] = w->ta[t], c->tri[3 * t + 1] = w->tb[t], c->tri[3 * t + 2] = w->tc[t];
@@ -272,6 +274,7 @@ static int obs_stage_done(void *user, const EvalSetup *s, Net *net, int k, const
     int slot = stage->slot;
     RenderStageInfo *info = &c->sum->stage[slot];
     info->cells = er->cells;
+    c->body_step[slot] = er->step;
     if (er->body == EVAL_BODY_NONFINITE) {
         info->why = "non-finite embryo";
         return 0;
@@ -334,9 +337,24 @@ static void grab_cells(const DevEmbryo *e, double *x, double *y, int32_t *b, Ren
     *out = (RenderCells){n, x, y, b};
 }
 
+/* Development steps of the whole life of plan. */
+static int life_total(const EvalPlan *plan)
+{
+    int t = 0;
+    for (int k = 0; k < plan->n_stages; k++)
+        t += plan->stage[k].dev_steps;
+    return t;
+}
+
 int render_job_check(const RenderJob *j, const RenderLifeParams *lp, Status *st)
 {
-    int total_steps = lp->dev->larva_steps + lp->dev->adult_steps;
+    EvalPlan plan;
+    int rc = eval_plan_make(lp->eval, lp->dev, &plan, st);
+    if (rc)
+        return rc;
+    /* a scenario's strip spans larva + adult steps, whatever its plan */
+    int total_steps = lp->eval->scenario == EVAL_STAGES ? life_total(&plan)
+                                                        : lp->dev->larva_steps + lp->dev->adult_steps;
     if (j->n_snaps < 1 || j->n_snaps > 32)
         return st_fail(st, ST_USAGE, "--snaps %d: expected 1..32", j->n_snaps);
     if (j->max_frames < 0 || j->max_frames > 100000)
@@ -349,13 +367,16 @@ int render_job_check(const RenderJob *j, const RenderLifeParams *lp, Status *st)
         if (j->times[i] < 0 || j->times[i] > total_steps || (i && j->times[i] <= j->times[i - 1]))
             return st_fail(st, ST_USAGE,
                            "--times: step %d: expected increasing steps in 0..%d "
-                           "(dev.larva_steps + dev.adult_steps)",
-                           j->times[i], total_steps);
+                           "(%s)",
+                           j->times[i], total_steps,
+                           lp->eval->scenario == EVAL_STAGES ? "the stages' development steps"
+                                                             : "dev.larva_steps + dev.adult_steps");
     }
     return 0;
 }
 
-static int write_summary(const Ctx *c, const Genome *g, const char *scen, Status *st)
+static int write_summary(const Ctx *c, const Genome *g, const char *scen, const char *stages,
+                         Status *st)
 {
     char path[RENDER_PATH_MAX];
     int rc = path_join(path, c->job->out_dir, "render.txt", st);
@@ -364,13 +385,13 @@ static int write_summary(const Ctx *c, const Genome *g, const char *scen, Status
     FILE *f = fopen(path, "w");
     if (!f)
         return st_fail(st, ST_IO, "%s: cannot write: %s", path, strerror(errno));
-    fprintf(f, "genome %lld\nscenario %s\ncells_created %d\n", (long long)g->id, scen,
-            c->sum->cells_created);
-    for (int k = 0; k < 2; k++) {
+    fprintf(f, "genome %lld\nscenario %s\nstages %s\ncells_created %d\n", (long long)g->id, scen,
+            stages, c->sum->cells_created);
+    for (int k = 0; k < c->sum->n_names; k++) {
         const RenderStageInfo *i = &c->sum->stage[k];
         fprintf(f, "%s cells %d body %s distance %.17g dx %.17g dy %.17g flags 0x%x period %.17g "
                    "frames %d recorded_distance %.17g\n",
-                k ? "adult" : "larva", i->cells, i->valid ? "ok" : (i->why ? i->why : "none"),
+                c->sum->name[k], i->cells, i->valid ? "ok" : (i->why ? i->why : "none"),
                 i->distance, i->dx, i->dy, i->flags, i->period, i->frames, i->rec_distance);
     }
     for (int k = 0; k < c->sum->n_videos; k++) {
@@ -378,7 +399,8 @@ static int write_summary(const Ctx *c, const Genome *g, const char *scen, Status
         fprintf(f, "video %s frames %d interval_ms %d size %dx%d", v->name, v->frames,
                 v->interval_ms, v->width, v->height);
         if (strcmp(v->name, "gait.gif") == 0)
-            fprintf(f, " larva %d adult %d", v->from[0], v->from[1]);
+            for (int j = 0; j < c->sum->n_names && j < RENDER_MAX_CLIPS; j++)
+                fprintf(f, " %s %d", c->sum->name[j], v->from[j]);
         fputc('\n', f);
     }
     if (fclose(f) != 0)
@@ -387,19 +409,18 @@ static int write_summary(const Ctx *c, const Genome *g, const char *scen, Status
     return 0;
 }
 
-/* The development strip of the observed life. */
+/* The development strip of the observed life: each scored stage's body
+ * under the last panel of its stage (a specialist's one body under the
+ * last panel of all). */
 static int write_strip(Ctx *c, const EvalPlan *plan, Status *st)
 {
     const RenderJob *j = c->job;
-    RenderBody bodies[2];
-    for (int k = 0; k < 2; k++)
+    RenderBody bodies[EVAL_MAX_STAGES];
+    RenderDevStrip strip = {c->n_frames, c->frames, c->sum->n_names, {NULL}, {0}};
+    for (int k = 0; k < c->sum->n_names && k < RENDER_MAX_BODIES; k++) {
         bodies[k] = body_of_copy(&c->copies[k]);
-    int one = plan->specialist;
-    RenderDevStrip strip = {c->n_frames, c->frames, c->copies[0].n ? &bodies[0] : NULL,
-                            !one && c->copies[1].n ? &bodies[1] : NULL};
-    if (one) { /* a specialist's one body goes under the last panel */
-        strip.adult_body = strip.larva_body;
-        strip.larva_body = NULL;
+        strip.body[k] = c->copies[k].n ? &bodies[k] : NULL;
+        strip.body_step[k] = plan->specialist ? INT32_MAX : c->body_step[k];
     }
     char png[RENDER_PATH_MAX], svg[RENDER_PATH_MAX];
     int rc = path_join(png, j->out_dir, "development.png", st);
@@ -415,31 +436,37 @@ static int write_strip(Ctx *c, const EvalPlan *plan, Status *st)
     return rc;
 }
 
-/* The strip's default steps: four larval and four metamorphosis panels
- * (a specialist: four over its whole development). */
-static void default_times(RenderJob *j, int L, int A, int specialist)
+/* The strip's default steps: four panels per stage (the paper's larval
+ * and metamorphosis panels), a specialist four over its whole
+ * development (larva + adult steps for a scenario's). */
+static void default_times(RenderJob *j, const EvalPlan *plan, int L, int A, int scenario)
 {
-    j->n_times = 8;
-    for (int i = 0; i < 4; i++) {
-        j->times[i] = L * (i + 1) / 4;
-        j->times[4 + i] = L + A * (i + 1) / 4;
-    }
-    if (specialist) {
-        j->n_times = 4;
+    j->n_times = 0;
+    if (plan->specialist) {
+        int total = scenario ? L + A : life_total(plan);
         for (int i = 0; i < 4; i++)
-            j->times[i] = (L + A) * (i + 1) / 4;
+            j->times[j->n_times++] = total * (i + 1) / 4;
+        return;
+    }
+    int start = 0;
+    for (int k = 0; k < plan->n_stages && j->n_times + 4 <= RENDER_MAX_TIMES; k++) {
+        int n = scenario ? (k ? A : L) : plan->stage[k].dev_steps;
+        for (int i = 0; i < 4; i++)
+            j->times[j->n_times++] = start + n * (i + 1) / 4;
+        start += n;
     }
 }
 
 /* The stages' frames as videos (render_video.h), each listed. */
 static void write_videos(const RenderJob *j, RenderSummary *sum, Status *st)
 {
-    RenderClip clips[2];
-    for (int k = 0; k < 2; k++) {
+    RenderClip clips[RENDER_MAX_CLIPS];
+    int n = sum->n_names < RENDER_MAX_CLIPS ? sum->n_names : RENDER_MAX_CLIPS;
+    for (int k = 0; k < n; k++) {
         const RenderStageInfo *i = &sum->stage[k];
-        clips[k] = (RenderClip){k ? "adult" : "larva", i->frames, i->frame_dt, i->frame_w, i->frame_h};
+        clips[k] = (RenderClip){sum->name[k], i->frames, i->frame_dt, i->frame_w, i->frame_h};
     }
-    sum->n_videos = render_videos(j->out_dir, clips, 2, sum->video, sum->video_note,
+    sum->n_videos = render_videos(j->out_dir, clips, n, sum->video, sum->video_note,
                                   sizeof sum->video_note);
     for (int k = 0; k < sum->n_videos; k++) {
         char path[RENDER_PATH_MAX];
@@ -468,8 +495,17 @@ int render_life(const RenderLifeParams *lp, const Genome *g, const RenderJob *jo
     if ((rc = eval_plan_make(lp->eval, dp, &plan, st)))
         return rc;
     RenderJob j = *job;
+    int scenario = lp->eval->scenario != EVAL_STAGES;
     if (j.n_times == 0)
-        default_times(&j, L, A, plan.specialist);
+        default_times(&j, &plan, L, A, scenario);
+    /* the stages' names: larva and adult for up to two scored stages, else stage1.. */
+    int n_scored = 0;
+    for (int k = 0; k < plan.n_stages; k++)
+        n_scored += plan.stage[k].scene != EVAL_NO_SCENE;
+    sum->n_names = n_scored <= 2 ? 2 : n_scored;
+    for (int k = 0; k < sum->n_names; k++)
+        snprintf(sum->name[k], sizeof sum->name[k], n_scored <= 2 ? (k ? "adult" : "larva") : "stage%d",
+                 k + 1);
     Ctx *c = calloc(1, sizeof *c);
     EvalSetup *s = eval_setup_create(lp->dev, lp->sim, lp->body, lp->eval, lp->seed, st);
     size_t cap = (size_t)dp->max_cells;
@@ -482,7 +518,7 @@ int render_life(const RenderLifeParams *lp, const Genome *g, const RenderJob *jo
         c->fx = malloc((size_t)j.n_times * cap * sizeof *c->fx);
         c->fy = malloc((size_t)j.n_times * cap * sizeof *c->fy);
         c->fb = malloc((size_t)j.n_times * cap * sizeof *c->fb);
-        c->copies = calloc(2, sizeof *c->copies);
+        c->copies = calloc(EVAL_MAX_STAGES, sizeof *c->copies);
     }
     if (!c || !c->fx || !c->fy || !c->fb || !c->copies) {
         rc = st_fail(st, ST_NOMEM, "render: out of memory");
@@ -493,6 +529,17 @@ int render_life(const RenderLifeParams *lp, const Genome *g, const RenderJob *jo
     c->opt.panel_px = j.panel_px;
     c->opt.cell_radius = dp->radius;
     c->opt.larva_steps = L;
+    /* cells coloured by the stage they were born in: a scenario's larva
+       (blue) and metamorphosis (red); a stages list's own stages */
+    for (int k = 0, end = 0; k < plan.n_stages && k < 8; k++) {
+        end += scenario ? (k ? A : L) : plan.stage[k].dev_steps;
+        c->opt.stage_end[c->opt.n_stage_ends++] = end;
+    }
+    if (scenario) { /* larva then the rest, as the paper's figures */
+        c->opt.n_stage_ends = 2;
+        c->opt.stage_end[0] = L;
+        c->opt.stage_end[1] = L + A;
+    }
     c->opt.strain_full = lp->sim->amplitude > 0.0 ? lp->sim->amplitude : 0.2;
     EvalObserver obs = {c, obs_start, j.times, j.n_times, obs_dev_frame, obs_stage_done};
     EvalResult res;
@@ -503,8 +550,11 @@ int render_life(const RenderLifeParams *lp, const Genome *g, const RenderJob *jo
     }
     if (!rc && j.video)
         write_videos(&j, sum, st);
-    if (!rc)
-        rc = write_summary(c, g, eval_scenario_name(lp->eval->scenario), st);
+    if (!rc) {
+        char stages[256];
+        eval_plan_text(&plan, stages, sizeof stages);
+        rc = write_summary(c, g, eval_scenario_name(lp->eval->scenario), stages, st);
+    }
 done:
     eval_setup_destroy(s);
     if (c)

@@ -11,8 +11,14 @@
  *   frames/larva_NNNN.png, frames/adult_NNNN.png   numbered video frames
  *   larva.mp4, adult.mp4, gait.gif   the frames as videos (render_video.h;
  *                          ffmpeg; frames kept as well)
- *   render.txt             what was drawn: genome, scenario, cells, d1, d2,
- *                          the videos' frames, frame interval and size
+ *   render.txt             what was drawn: genome, scenario, stages, cells,
+ *                          d1, d2, the videos' frames, frame interval and size
+ *
+ * A life of three or more scored stages ([eval] stages) names its stages
+ * stage1, stage2, ... instead of larva and adult: stage1_gait.png,
+ * frames/stage1_NNNN.png, stage1.mp4, ..., one gait picture and video per
+ * stage, and the strip has four panels per stage, each stage's cells in
+ * its own colour and each scored stage's body under its last panel.
  *
  * The distances are the evaluator's (its stage records), so they equal
  * eval_genome's d1/d2 bit for bit (tests/test_render.c checks it). The
@@ -85,22 +91,25 @@ typedef struct RenderStageInfo {
 } RenderStageInfo;
 
 typedef struct RenderSummary {
-    RenderStageInfo stage[2]; /* larva, adult */
+    int n_names;                           /* stage[] entries drawn (2: larva, adult) */
+    char name[EVAL_MAX_STAGES][16];        /* "larva", "adult" or "stage1", "stage2", ... */
+    RenderStageInfo stage[EVAL_MAX_STAGES]; /* per scored stage (result slot) */
     int cells_created;
     int n_files;
-    char files[16][RENDER_PATH_MAX]; /* pictures written, for printing */
+    char files[48][RENDER_PATH_MAX]; /* pictures written, for printing */
     int n_videos;
     RenderVideo video[RENDER_MAX_VIDEOS]; /* the videos written (also in files) */
     char video_note[512]; /* "" or one line: why a video is missing (no
                              ffmpeg, ffmpeg failed); not an error */
 } RenderSummary;
 
-/* Checks the job against lp (steps within dev.larva_steps +
- * dev.adult_steps, increasing; counts in range). 0 or ST_USAGE. */
+/* Checks the job against lp (steps within the life's development steps,
+ * increasing; counts in range). 0 or ST_USAGE (ST_CONFIG for a stages
+ * list lp's eval refuses). */
 int render_job_check(const RenderJob *j, const RenderLifeParams *lp, Status *st);
 
-/* Develops g under lp's [dev] [body] [sim] [eval] sections (scenario:
- * lp->eval->scenario; specialists are drawn as one stage) and writes the
+/* Develops g under lp's [dev] [body] [sim] [eval] sections (the life of
+ * eval_plan_make; specialists are drawn as one stage) and writes the
  * pictures of job into job->out_dir. Returns 0, or ST_INVALID (genome
  * without 6 inputs / 7 outputs, bad job), ST_IO (a picture cannot be
  * written), ST_NOMEM, or an evaluation error, with one line in st. A

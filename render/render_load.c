@@ -9,23 +9,31 @@
 #include "common/genome_file.h"
 #include "common/record.h"
 
-/* d1, d2 and fitness of row k when the group holds them (/champion and
- * /population do, /history/champion does not). */
+/* d1, d2, fitness and the stage distances of row k when the group holds
+ * them (/champion and /population do, /history/champion does not). */
 static void take_scores(const Bundle *b, size_t k, RenderInput *in)
 {
     EvalResult r;
     memset(&r, 0, sizeof r);
+    size_t n_stages = 0;
     for (int c = 0; c < record_result_n_cols; c++) {
         const RecordCol *col = &record_result_cols[c];
         if (!(col->flags & REC_CHAMPION))
             continue;
         const BundleArray *a = bundle_get(b, col->name, BUNDLE_F64);
-        if (!a || k >= a->n)
+        int staged = (col->flags & REC_STAGES) != 0;
+        size_t m = a && staged ? a->cols : 1;
+        if (!a || (staged ? m < 1 || m > RESULT_MAX_STAGES : a->cols != 0) || (k + 1) * m > a->n)
             return;
-        record_set_f64(col, &r, ((const double *)a->data)[k]);
+        for (size_t j = 0; j < m; j++)
+            record_set_f64(col, &r, (int)j, ((const double *)a->data)[k * m + j]);
+        if (staged)
+            n_stages = m;
     }
     in->have_scores = 1;
     in->d1 = r.d1, in->d2 = r.d2, in->fitness = r.fitness;
+    in->n_stages = (int)n_stages;
+    memcpy(in->stage_distance, r.stage_distance, sizeof in->stage_distance);
 }
 
 int render_load_checkpoint(const char *path, const char *which, RenderInput *in, Status *st)
@@ -55,6 +63,7 @@ int render_load_checkpoint(const char *path, const char *which, RenderInput *in,
                                                                           : meta.config_text;
         in->config_text = strdup(cfg ? cfg : "");
         snprintf(in->scenario, sizeof in->scenario, "%s", meta.scenario ? meta.scenario : "");
+        snprintf(in->stages, sizeof in->stages, "%s", meta.stages ? meta.stages : "");
         in->generation = meta.generation;
         if (!in->config_text)
             rc = st_fail(st, ST_NOMEM, "%s: out of memory", path);

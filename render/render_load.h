@@ -17,6 +17,7 @@
 #include <stdint.h>
 
 #include "common/genome.h"
+#include "common/result.h"
 #include "common/status.h"
 
 typedef struct RenderInput {
@@ -24,9 +25,12 @@ typedef struct RenderInput {
     char *config_text;  /* owned; the checkpoint's resolved config (config_resolved: the
                            file plus the run's --set overrides), or its config_text when
                            that is empty; NULL for a genome file */
-    char scenario[32];  /* "water2land" / "land2water"; "" when unknown */
-    int have_scores;    /* 1 when d1, d2, fitness came from the file */
+    char scenario[32];  /* "water2land" / "land2water" / "stages"; "" when unknown */
+    char stages[256];   /* the life cycle, "water:600, land:600"; "" when unknown */
+    int have_scores;    /* 1 when d1, d2, fitness and the stage distances came from the file */
     double d1, d2, fitness;
+    int n_stages;       /* stage distances held (0: none) */
+    double stage_distance[RESULT_MAX_STAGES];
     int64_t generation; /* the checkpoint's completed generations, -1 for a file */
     char where[64];     /* "/champion", "/population", "/history/champion", "file" */
 } RenderInput;

@@ -187,7 +187,9 @@ static int gif_of_clips(const char *ffmpeg, const char *dir, const RenderClip *c
         }
         v->from[k] = count;
     }
-    int first = clips[0].frames > 0 || n_clips < 2 ? 0 : 1;
+    int first = 0; /* the size of the first clip that has frames */
+    while (first + 1 < n_clips && clips[first].frames <= 0)
+        first++;
     int w = clips[first].width / 2, h = clips[first].height / 2;
     if (!rc && total > 0) {
         char in[VPATH + 16], tmp[VPATH], out[VPATH], rate[16], nframes[16], filter[160];
@@ -226,8 +228,8 @@ int render_videos(const char *dir, const RenderClip *clips, int n_clips, RenderV
                   char *note, size_t note_size)
 {
     note[0] = '\0';
-    if (n_clips > 2)
-        n_clips = 2;
+    if (n_clips > RENDER_MAX_CLIPS)
+        n_clips = RENDER_MAX_CLIPS;
     int n_have = 0;
     for (int k = 0; k < n_clips; k++)
         n_have += clips[k].frames > 0;
@@ -235,10 +237,14 @@ int render_videos(const char *dir, const RenderClip *clips, int n_clips, RenderV
         return 0;
     char ffmpeg[VPATH];
     if (find_on_path("ffmpeg", ffmpeg, sizeof ffmpeg) != 0) {
+        char names[RENDER_MAX_CLIPS * 24] = "";
+        size_t len = 0;
+        for (int k = 0; k < n_clips && len < sizeof names; k++)
+            len += (size_t)snprintf(names + len, sizeof names - len, "%s.mp4, ", clips[k].name);
         note_set(note, note_size,
-                 "render: ffmpeg is not on PATH: no larva.mp4, adult.mp4, gait.gif (the frames are in "
+                 "render: ffmpeg is not on PATH: no %sgait.gif (the frames are in "
                  "%s/frames; `make deps` installs it)",
-                 dir);
+                 names, dir);
         return 0;
     }
     int n = 0;

@@ -6,7 +6,8 @@
  *       simulated seconds between two frames), so the video plays in real
  *       time to within half a millisecond per frame; H.264, yuv420p, the
  *       frame padded to even width and height (H.264 needs them);
- *   DIR/gait.gif   a small looping GIF, the larva then the adult: of each
+ *   DIR/gait.gif   a small looping GIF, the larva then the adult (every
+ *       stage in order): of each
  *       stage the last RENDER_GIF_FRAMES frames taken every step-th frame
  *       (counted back from the last one), step = max(1, round(1000 /
  *       (RENDER_GIF_FPS interval_ms))), shown at RENDER_GIF_FPS: about
@@ -29,11 +30,12 @@
 
 #define RENDER_GIF_FPS 10
 #define RENDER_GIF_FRAMES 30 /* per stage: 3 s at RENDER_GIF_FPS */
-#define RENDER_MAX_VIDEOS 3
+#define RENDER_MAX_CLIPS 8 /* one per scored stage */
+#define RENDER_MAX_VIDEOS (RENDER_MAX_CLIPS + 1)
 
 /* One stage's numbered frames: DIR/frames/NAME_0000.png .. */
 typedef struct RenderClip {
-    const char *name;  /* "larva" or "adult" */
+    const char *name;  /* "larva", "adult", "stage1", ... */
     int frames;        /* frames written; 0: the stage has none (no video) */
     double frame_dt;   /* s of simulated time between two frames (> 0) */
     int width, height; /* px of every frame */
@@ -41,11 +43,11 @@ typedef struct RenderClip {
 
 /* What one video holds (render.txt lists these). */
 typedef struct RenderVideo {
-    char name[16];      /* "larva.mp4", "adult.mp4", "gait.gif" */
+    char name[24];      /* "larva.mp4", "adult.mp4", "stage1.mp4", "gait.gif" */
     int frames;         /* frames in the file */
     int interval_ms;    /* ms of video per frame */
     int width, height;  /* px */
-    int from[2];        /* gait.gif: frames taken from clip 0 and clip 1 */
+    int from[RENDER_MAX_CLIPS]; /* gait.gif: frames taken from each clip */
 } RenderVideo;
 
 /* Frame interval of a clip's mp4: round(1000 frame_dt) ms, at least 1.
@@ -56,7 +58,7 @@ int render_video_interval_ms(double frame_dt);
  * back from the last one), *count of them. Cannot fail; 0 frames: 0. */
 void render_video_gif_pick(const RenderClip *c, int *step, int *count);
 
-/* Encodes the videos of n_clips (1 or 2) clips of folder dir (which holds
+/* Encodes the videos of n_clips (1..RENDER_MAX_CLIPS) clips of folder dir (which holds
  * frames/). Fills out[0..k-1] with the videos written and returns k
  * (0..RENDER_MAX_VIDEOS). note gets "" or one line (no newline) saying
  * why a video is missing: ffmpeg not on PATH, or which file ffmpeg failed

@@ -166,6 +166,25 @@ with open(p, 'r+b') as f:
 PYEOF
     refuse_case "$tmp/fl" "checkpoint.h5: corrupt: checksum.*previous checkpoint" --resume
 }
+# A checkpoint of the format before per-stage results (version 2): sealed
+# and intact, refused with one line naming both versions.
+refuses_older_format_version() {
+    cp -r "$tmp/ref" "$tmp/ov"
+    $py - "$tmp/ov/checkpoint.h5" <<'PYEOF' || return 1
+import sys, h5py
+p = sys.argv[1]
+with h5py.File(p, 'r+') as f:
+    f.attrs.modify('format_version', 2)
+img = bytearray(open(p, 'rb').read())
+h = 0xcbf29ce484222325
+for b in img[512:]:  # the seal: FNV-1a 64 of every byte after the 512-byte user block
+    h = ((h ^ b) * 0x100000001b3) & 0xffffffffffffffff
+seal = b'metamorph-seal 1\nsize %d\nfnv1a64 %016x\n' % (len(img), h)
+img[:512] = seal + bytes(512 - len(seal))
+open(p, 'wb').write(img)
+PYEOF
+    refuse_case "$tmp/ov" "checkpoint.h5: checkpoint format version 2, this build reads version 3" --resume
+}
 refuses_foreign_hdf5() {
     mkdir -p "$tmp/fo"
     $py -c "import h5py, numpy; f = h5py.File('$tmp/fo/checkpoint.h5', 'w'); f['x'] = numpy.arange(5); f.attrs['format'] = 'somebody-else'" ||
@@ -184,9 +203,12 @@ def visit(name, obj):
 f.visititems(visit)
 a = f.attrs
 assert a['format'] in (b'metamorph-checkpoint', 'metamorph-checkpoint')
-assert int(a['format_version']) == 2 and int(a['generation']) == G
-for k in ('config_hash', 'config_text', 'config_resolved', 'git_rev', 'scenario'):
+assert int(a['format_version']) == 3 and int(a['generation']) == G
+for k in ('config_hash', 'config_text', 'config_resolved', 'git_rev', 'scenario', 'stages'):
     assert k in a, k
+st = a['stages'].decode() if isinstance(a['stages'], bytes) else str(a['stages'])
+S = len(st.split(','))
+assert S == 2, a['stages']
 tables = ['node_offset', 'conn_offset', 'node_id', 'node_kind', 'node_act', 'conn_innov', 'conn_in',
           'conn_out', 'conn_weight', 'conn_enabled', 'genome_id']
 p = f['population']; N = len(p['genome_id'])
@@ -195,10 +217,18 @@ for k in tables + ['fitness', 'd1', 'd2', 'flags', 'cells_larva', 'cells_adult',
     assert k in p, 'population/' + k
 for k in ['fitness', 'd1', 'd2', 'flags', 'species', 'size_ratio']:
     assert len(p[k]) == N, k
+# per stage: genomes x stages; stage 1 is the larva, stage 2 the adult
+for k in ['stage_distance', 'stage_cells', 'stage_added', 'stage_removed', 'stage_flags']:
+    assert p[k].shape == (N, S), 'population/' + k
+assert np.array_equal(p['stage_distance'][:, 0], p['d1'][()]) and np.array_equal(p['stage_distance'][:, 1], p['d2'][()])
+assert np.array_equal(p['stage_cells'][:, 0], p['cells_larva'][()]) and np.array_equal(p['stage_added'][:, 1], p['cells_added'][()])
+assert np.array_equal(p['stage_removed'][:, 1], p['cells_removed'][()])
+assert np.array_equal(p['stage_added'][()].sum(axis=1) + 1, p['cells_created'][()])
 assert len(p['node_offset']) == N + 1 and p['node_offset'][-1] == len(p['node_id'])
 c = f['champion']
 for k in tables + ['fitness', 'd1', 'd2']:
     assert k in c, 'champion/' + k
+assert c['stage_distance'].shape == (1, S)
 h = f['history']
 for k in ['generation', 'best_fitness', 'mean_fitness', 'best_d1', 'best_d2', 'n_species',
           'best_cells_larva', 'best_cells_adult', 'best_cells_added', 'best_cells_removed',
@@ -207,6 +237,13 @@ for k in ['generation', 'best_fitness', 'mean_fitness', 'best_d1', 'best_d2', 'n
           'champion_step_error_d2']:
     assert len(h[k]) == G, 'history/' + k
 assert list(h['generation'][()]) == list(range(G))
+for k in ['best_stage_distance', 'best_stage_cells', 'best_stage_added', 'best_stage_removed',
+          'mean_stage_added', 'mean_stage_removed', 'champion_quarter_stage_distance',
+          'champion_step_error_stage']:
+    assert h[k].shape == (G, S), 'history/' + k
+assert np.array_equal(h['best_stage_added'][:, 1], h['best_cells_added'][()])
+assert np.array_equal(h['mean_stage_added'][:, 1], h['mean_cells_added'][()])
+assert np.array_equal(h['champion_quarter_stage_distance'][:, 0], h['champion_quarter_d1'][()])
 for k in tables:
     assert k in h['champion'], 'history/champion/' + k
 assert len(h['champion/genome_id']) == G and len(h['champion/node_offset']) == G + 1
@@ -220,8 +257,10 @@ PYEOF
 inspect_prints_the_summary() {
     local out
     out=$("$bin" inspect "$tmp/ref/checkpoint.h5") || return 1
-    for k in "format +metamorph-checkpoint 2" "generation +$G" "config hash +[0-9a-f]{16}" \
-        "best fitness +[0-9.e+-]+" "population size +[0-9]+" "history length +$G"; do
+    for k in "format +metamorph-checkpoint 3" "generation +$G" "config hash +[0-9a-f]{16}" \
+        "best fitness +[0-9.e+-]+" "population size +[0-9]+" "history length +$G" \
+        "stages +water:600, land:600" "stage 1 water +champion distance [0-9.e+-]+; last generation's best: [0-9]+ cells \(\+[0-9]+, -[0-9]+\), step error [0-9.e+-]+" \
+        "stage 2 land +champion distance .*"; do
         grep -qE "^$k\$" <<<"$out" || { echo "    no line '$k' in: $out"; return 1; }
     done
     it_expect_fail 1 "none.h5: cannot open" "$bin" inspect "$tmp/none.h5" || return 1
@@ -248,23 +287,27 @@ step_guard_is_a_quarter_step_eval() {
     $py - "$tmp/ref/checkpoint.h5" $g > "$tmp/guard.txt" <<'PYEOF' || return 1
 import sys, h5py, numpy as np
 h = h5py.File(sys.argv[1], 'r')['history']
-for k in ('champion_quarter_d1', 'champion_quarter_d2', 'champion_step_error_d1', 'champion_step_error_d2'):
+for k in ('champion_quarter_d1', 'champion_quarter_d2', 'champion_step_error_d1', 'champion_step_error_d2',
+          'champion_quarter_stage_distance', 'champion_step_error_stage'):
     assert len(h[k]) == len(h['generation']) and np.all(~np.isnan(h[k][()])), k + ' missing or NaN'
 g = int(sys.argv[2])
-print('%r %r %d' % (float(h['champion_quarter_d1'][g]), float(h['champion_quarter_d2'][g]),
-                    int(h['champion/genome_id'][g])))
+q = h['champion_quarter_stage_distance'][g]
+print('%r %r %d %r %r' % (float(h['champion_quarter_d1'][g]), float(h['champion_quarter_d2'][g]),
+                          int(h['champion/genome_id'][g]), float(q[0]), float(q[1])))
 PYEOF
-    local q1 q2 id
-    read -r q1 q2 id < "$tmp/guard.txt"
+    local q1 q2 id s1 s2
+    read -r q1 q2 id s1 s2 < "$tmp/guard.txt"
     "$bin" export "$tmp/ref/checkpoint.h5" --genome "$id" --out "$tmp/guard.genome" >/dev/null || return 1
     local out
     out=$("$bin" eval "$cfg" "${extra[@]}" --genome "$tmp/guard.genome" --set sim.dt_scale=0.25 2>/dev/null) || return 1
-    $py - "$q1" "$q2" "$out" <<'PYEOF' || return 1
+    $py - "$q1" "$q2" "$out" "$s1" "$s2" <<'PYEOF' || return 1
 import sys
-q1, q2 = float(sys.argv[1]), float(sys.argv[2])
-kv = dict(l.split('=', 1) for l in sys.argv[3].split() if '=' in l)
+q1, q2, s1, s2 = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[4]), float(sys.argv[5])
+kv = dict(l.split('=', 1) for l in sys.argv[3].split('\n') if '=' in l)
 d1, d2 = float(kv['d1']), float(kv['d2'])
 assert (d1, d2) == (q1, q2), 'history %r %r, eval at dt_scale 0.25 %r %r' % (q1, q2, d1, d2)
+e1, e2 = float(kv['stage1_distance']), float(kv['stage2_distance'])
+assert (e1, e2) == (s1, s2), 'history stages %r %r, eval at dt_scale 0.25 %r %r' % (s1, s2, e1, e2)
 PYEOF
 }
 
@@ -297,6 +340,7 @@ it_check test_evolve_refuses_existing_run_without_resume refuses_existing_run_wi
 it_check test_evolve_refuses_other_config refuses_other_config
 it_check test_evolve_refuses_truncated_and_offers_previous refuses_truncated_and_offers_previous
 it_check test_evolve_refuses_flipped_bytes refuses_flipped_bytes
+it_check test_evolve_refuses_older_format_version refuses_older_format_version
 it_check test_evolve_refuses_foreign_hdf5 refuses_foreign_hdf5
 it_check test_evolve_h5py_reads_every_dataset_of_the_schema h5py_reads_every_dataset_of_the_schema
 it_check test_evolve_inspect_prints_the_summary inspect_prints_the_summary

@@ -37,14 +37,16 @@ import csv, math, sys
 import make_synthetic_history as syn
 out, what = sys.argv[1], sys.argv[2]
 rows = list(csv.DictReader(open(f"{out}/series.csv")))
-metrics = syn.METRICS_F + syn.METRICS_I
 bad = []
 seen = 0
 # sd of the offsets -9.5..9.5 (population), and the bootstrap sd of a mean of 20
 sd = math.sqrt((syn.N_W2L ** 2 - 1) / 12.0)
 for r in rows:
     s, m, g = r["scenario"], r["metric"], int(r["generation"])
-    if m not in metrics:
+    if s not in syn.LINES:
+        bad.append(f"unexpected scenario {s}")
+        continue
+    if m not in syn.metrics_of(s):
         continue
     mean, lo, hi, n = float(r["mean"]), float(r["ci_lo"]), float(r["ci_hi"]), int(r["n_runs"])
     seen += 1
@@ -54,7 +56,11 @@ for r in rows:
         if what == "means" and (n != syn.N_W2L or mean != want):
             # exact: every value and partial sum is a multiple of 1/2 below 2^52
             bad.append(f"{s} {m} g={g}: mean {mean} n {n}, want {want} n {syn.N_W2L}")
-        if what == "ci_normal":
+        # the normal-bound check on the 1-D metrics only: its tolerance is one
+        # metric's Monte Carlo error, and each metric is one draw (the same
+        # resample indices serve all its generations); the per-stage columns
+        # are checked exactly (means here, the two-run lines' intervals)
+        if what == "ci_normal" and m in syn.METRICS_F + syn.METRICS_I:
             # The bootstrap distribution of a mean of 20 near-uniform values is
             # close to normal: the 95 % bounds are mean -/+ 1.96 se. Tolerance
             # 0.15 se: Monte Carlo error of a 2.5 % quantile from 2000
@@ -65,7 +71,7 @@ for r in rows:
                     bad.append(f"{s} {m} g={g}: bound {b}, want {w} +- {0.15 * se}")
             if not lo < mean < hi:
                 bad.append(f"{s} {m} g={g}: mean {mean} outside [{lo}, {hi}]")
-    elif s == "land2water":
+    elif s in ("land2water", syn.CYCLE):
         a, b = syn.lo_hi(m, g)
         if what == "means" and (n != 2 or mean != (a + b) / 2):
             bad.append(f"{s} {m} g={g}: mean {mean}, want {(a + b) / 2}")
@@ -73,22 +79,22 @@ for r in rows:
             # resamples are all-a / mixed / all-b with probability 1/4, 1/2,
             # 1/4, so the 2.5 % and 97.5 % points are exactly a and b
             bad.append(f"{s} {m} g={g}: CI [{lo}, {hi}], want exactly [{a}, {b}]")
-    else:
-        bad.append(f"unexpected scenario {s}")
-want_rows = len(metrics) * syn.G * 2
+want_rows = sum(len(syn.metrics_of(s)) * syn.G for s in syn.LINES)
 if seen != want_rows:
     bad.append(f"{seen} series rows for the synthetic metrics, want {want_rows}")
 if what == "final":
     fin = list(csv.DictReader(open(f"{out}/final_stats.csv")))
     got = {(r["scenario"], r["metric"]): r for r in fin}
-    for m in metrics:
+    for m in syn.metrics_of("water2land"):
         r = got.get(("water2land", m))
         if r is None or int(r["generation"]) != syn.G - 1 or float(r["mean"]) != syn.base(m, syn.G - 1):
             bad.append(f"final water2land {m}: {r}")
-        r = got.get(("land2water", m))
-        a, b = syn.lo_hi(m, syn.G - 1)
-        if r is None or (float(r["ci_lo"]), float(r["ci_hi"])) != (a, b) or int(r["n_runs"]) != 2:
-            bad.append(f"final land2water {m}: {r}")
+    for line in ("land2water", syn.CYCLE):
+        for m in syn.metrics_of(line):
+            r = got.get((line, m))
+            a, b = syn.lo_hi(m, syn.G - 1)
+            if r is None or (float(r["ci_lo"]), float(r["ci_hi"])) != (a, b) or int(r["n_runs"]) != 2:
+                bad.append(f"final {line} {m}: {r}")
     md = open(f"{out}/final_stats.md").read()
     if "| water2land | best_fitness |" not in md:
         bad.append("final_stats.md lacks the water2land best_fitness row")
@@ -125,6 +131,16 @@ refuses_foreign_file() {
     [ ! -e "$tmp/o2" ] || { echo "    output written for a refused input"; return 1; }
 }
 
+refuses_old_version() {
+    local c=$tmp/old
+    mkdir -p "$c/land2water/seed-1"
+    cp "$camp/land2water/seed-1/checkpoint.h5" "$c/land2water/seed-1/"
+    $PY -c "import h5py,sys; f=h5py.File(sys.argv[1],'a'); f.attrs['format_version']=2" \
+        "$c/land2water/seed-1/checkpoint.h5" || return 1
+    it_expect_fail 2 "seed-1/checkpoint.h5: format_version is 2, expected 3" \
+        $PY "$top/tools/figures.py" "$c" --out "$tmp/o5" || return 1
+}
+
 refuses_truncated_file() {
     local c=$tmp/trunc
     mkdir -p "$c/land2water/seed-1"
@@ -138,8 +154,8 @@ refuses_missing_history() {
     mkdir -p "$c/land2water/seed-1"
     $PY -c "
 import h5py,sys
-f=h5py.File(sys.argv[1],'w'); f.attrs['format']='metamorph-checkpoint'; f.attrs['format_version']=2
-f.attrs['scenario']='land2water'; f.create_group('history')" "$c/land2water/seed-1/checkpoint.h5" || return 1
+f=h5py.File(sys.argv[1],'w'); f.attrs['format']='metamorph-checkpoint'; f.attrs['format_version']=3
+f.attrs['scenario']='land2water'; f.attrs['stages']='land:600, water:600'; f.create_group('history')" "$c/land2water/seed-1/checkpoint.h5" || return 1
     it_expect_fail 2 "dataset /history/generation is missing" \
         $PY "$top/tools/figures.py" "$c" --out "$tmp/o4" || return 1
 }
@@ -152,6 +168,7 @@ it_check figures_final_table_has_known_values check_py final
 it_check figures_fixed_seed_reproduces_and_seed_matters same_seed_same_numbers
 it_check figures_refuses_missing_dir refuses_missing_dir
 it_check figures_refuses_foreign_file refuses_foreign_file
+it_check figures_refuses_old_version refuses_old_version
 it_check figures_refuses_truncated_file refuses_truncated_file
 it_check figures_refuses_missing_history refuses_missing_history
 it_summary

@@ -18,6 +18,7 @@
 #include <hdf5.h>
 
 #include "common/ckpt.h"
+#include "common/config.h"
 #include "common/rng.h"
 
 static char g_dir[256];
@@ -49,6 +50,7 @@ static CkptMeta sample_meta(int64_t generation)
     m.git_rev = "abc123";
     m.generation = generation;
     m.scenario = "water2land";
+    m.stages = "water:600, land:600";
     return m;
 }
 
@@ -78,6 +80,9 @@ static void sample_bundles(Bundle *a, Bundle *b, uint64_t seed)
     assert_int_equal(bundle_put(a, "sub/u8", BUNDLE_U8, u8, 7), 0);
     assert_int_equal(bundle_put(a, "sub/deeper/f64", BUNDLE_F64, f64, 3), 0);
     assert_int_equal(bundle_put(b, "long", BUNDLE_F64, f64, 1000), 0);
+    /* 2-D: a small one and one long enough to be chunked (by whole rows) */
+    assert_int_equal(bundle_put_rows(b, "grid", BUNDLE_I64, i64, 2, 2), 0);
+    assert_int_equal(bundle_put_rows(b, "rows", BUNDLE_F64, f64, 333, 3), 0);
 }
 
 static void assert_bundles_equal(const Bundle *want, const Bundle *got)
@@ -88,6 +93,7 @@ static void assert_bundles_equal(const Bundle *want, const Bundle *got)
         const BundleArray *g = bundle_get(got, w->name, w->type);
         assert_non_null(g);
         assert_int_equal(g->n, w->n);
+        assert_int_equal(g->cols, w->cols);
         if (w->n) /* bit-exact: HDF5 stores the same IEEE bits */
             assert_memory_equal(g->data, w->data, w->n * bundle_elem_size(w->type));
     }
@@ -150,6 +156,7 @@ static void test_ckpt_round_trip_every_type(void **state)
     assert_string_equal(m.config_text, "[run]\nseed = 3\n");
     assert_string_equal(m.git_rev, "abc123");
     assert_string_equal(m.scenario, "water2land");
+    assert_string_equal(m.stages, "water:600, land:600");
     assert_int_equal(m.generation, 42);
     Bundle a, b, ra, rb;
     sample_bundles(&a, &b, 1);
@@ -279,6 +286,57 @@ static void test_ckpt_foreign_hdf5_refused(void **state)
     assert_int_equal(st.code, ST_IO);
 }
 
+/* Seals path again after an edit made through HDF5 (as ckpt_write_file
+ * seals: the FNV-1a 64 of every byte after the user block). */
+static void reseal(const char *path)
+{
+    FILE *f = fopen(path, "r+b");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    long size = ftell(f);
+    unsigned char *img = malloc((size_t)size);
+    fseek(f, 0, SEEK_SET);
+    assert_int_equal(fread(img, 1, (size_t)size, f), (size_t)size);
+    uint64_t h = cfg_fnv1a(img + 512, (size_t)size - 512, CFG_FNV_OFFSET);
+    char seal[512];
+    memset(seal, 0, sizeof seal);
+    snprintf(seal, sizeof seal, "metamorph-seal 1\nsize %llu\nfnv1a64 %016llx\n",
+             (unsigned long long)size, (unsigned long long)h);
+    fseek(f, 0, SEEK_SET);
+    assert_int_equal(fwrite(seal, 1, sizeof seal, f), sizeof seal);
+    fclose(f);
+    free(img);
+}
+
+/* A sealed, intact checkpoint of another format version (an older
+ * build's) is refused with one line naming both versions. */
+static void test_ckpt_other_version_refused_naming_both(void **state)
+{
+    (void)state;
+    char p[512];
+    path_in(p, sizeof p, "old.h5");
+    write_sample(p, 7, 3);
+    hid_t f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+    assert_true(f >= 0);
+    hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
+    int64_t old = CKPT_FORMAT_VERSION - 1;
+    assert_true(H5Awrite(a, H5T_NATIVE_INT64, &old) >= 0);
+    H5Aclose(a);
+    H5Fclose(f);
+    reseal(p);
+    Status st;
+    st_clear(&st);
+    CkptMeta m;
+    assert_null(ckpt_open(p, &m, &st));
+    assert_int_equal(st.code, ST_REFUSED);
+    char want[128];
+    snprintf(want, sizeof want, "checkpoint format version %d, this build reads version %d",
+             CKPT_FORMAT_VERSION - 1, CKPT_FORMAT_VERSION);
+    assert_non_null(strstr(st.msg, want));
+    assert_non_null(strstr(st.msg, p));
+    assert_null(strchr(st.msg, '\n'));
+}
+
 static void test_ckpt_rotation_keeps_previous(void **state)
 {
     (void)state;
@@ -392,6 +450,7 @@ int main(void)
         cmocka_unit_test(test_ckpt_truncated_file_refused),
         cmocka_unit_test(test_ckpt_any_flipped_byte_refused),
         cmocka_unit_test(test_ckpt_foreign_hdf5_refused),
+        cmocka_unit_test(test_ckpt_other_version_refused_naming_both),
         cmocka_unit_test(test_ckpt_rotation_keeps_previous),
         cmocka_unit_test(test_ckpt_write_error_keeps_both_checkpoints),
     };

@@ -653,6 +653,23 @@ static void test_evaluate_three_stages_resume_exactly(void **state)
     assert_true(r.fitness == cbrt(all.dist[0] * all.dist[1] * all.dist[2]));
     assert_int_equal(r.cells_larva, all.cells[0]);
     assert_int_equal(r.cells_adult, all.cells[2]);
+    /* the result's per-stage numbers are the records' */
+    assert_int_equal(r.n_stages, 3);
+    int added = 0;
+    for (int k = 0; k < 3; k++) {
+        assert_true(r.stage_distance[k] == all.dist[k]);
+        assert_int_equal(r.stage_cells[k], all.cells[k]);
+        assert_int_equal(r.stage_flags[k], 0);
+        assert_true(r.stage_masses[k] >= 3 && r.stage_masses[k] <= r.stage_cells[k]);
+        added += r.stage_added[k];
+    }
+    assert_int_equal(added + 1, r.cells_created);
+    assert_int_equal(r.stage_added[1] + r.stage_added[2], r.cells_added);
+    assert_int_equal(r.stage_removed[1] + r.stage_removed[2], r.cells_removed);
+    /* grow stages are counted, not scored */
+    assert_true(rl.stage_distance[0] == 0.0 && rl.stage_distance[1] == 0.0);
+    assert_int_equal(rl.stage_masses[0], 0);
+    assert_int_equal(rl.stage_cells[1], all.cells[1]);
     /* the GRN's clock spans the whole life: a genome that stops dividing a third
        of the way through (inhibitor = sigmoid(3 t - 1) > 0 from t = 1/3) stops
        at step 400 of a 1200-step life and at step 600 of an 1800-step one */

@@ -94,6 +94,8 @@ static MasterRun make_run(const char *dir, int stop, int resume, int *calls)
     r.config_resolved = "";
     r.git_rev = "test";
     r.scenario = "synthetic";
+    r.stages = "water:600, land:600";
+    r.n_stages = 2;
     r.eval = synth_eval;
     r.eval_ctx = calls;
     return r;

@@ -200,7 +200,7 @@ static void test_record_result_columns_cover_every_field(void **state)
     unsigned char seen[sizeof(EvalResult)] = {0};
     for (int c = 0; c < record_result_n_cols; c++) {
         const RecordCol *col = &record_result_cols[c];
-        size_t w = record_type_bytes(col->type);
+        size_t w = record_type_bytes(col->type) * (size_t)record_col_count(col);
         assert_true(col->offset + w <= sizeof(EvalResult));
         for (size_t k = 0; k < w; k++) {
             assert_int_equal(seen[col->offset + k], 0);
@@ -209,9 +209,11 @@ static void test_record_result_columns_cover_every_field(void **state)
         bytes += w;
     }
     assert_int_equal(wire_result_size(), 16 + bytes);
+    assert_true(wire_result_size() <= WIRE_RESULT_MAX);
     size_t hbytes = 0;
     for (int c = 0; c < record_history_n_cols; c++)
-        hbytes += record_type_bytes(record_history_cols[c].type);
+        hbytes += record_type_bytes(record_history_cols[c].type) *
+                  (size_t)record_col_count(&record_history_cols[c]);
     assert_int_equal(hbytes, sizeof(RecordHistoryRow));
 }
 
@@ -223,44 +225,72 @@ static void test_record_columns_round_trip(void **state)
     r[0] = (EvalResult){.flags = 5, .cells_larva = 12, .cells_adult = 30, .cells_added = 20,
                         .cells_removed = 2, .cells_created = 33, .fitness = 1.5, .d1 = 0.25,
                         .d2 = 9.0, .size_ratio = 2.5};
+    for (int k = 0; k < 3; k++) { /* a life of 3 stages: the rest of each array stays 0 */
+        r[0].stage_distance[k] = 0.5 + k;
+        r[0].stage_cells[k] = 10 + k;
+        r[0].stage_added[k] = 7 - k;
+        r[0].stage_removed[k] = k;
+        r[0].stage_flags[k] = 4u * (unsigned)k;
+    }
     r[1] = r[0];
     r[1].d2 = 0.125;
+    r[1].stage_distance[2] = 0.25;
     Bundle b;
     bundle_init(&b);
     Status st;
     st_clear(&st);
     assert_int_equal(record_cols_put(&b, record_result_cols, record_result_n_cols, REC_CKPT, r,
-                                     sizeof r[0], 2, &st), 0);
+                                     sizeof r[0], 2, 3, &st), 0);
+    const BundleArray *sd = bundle_get(&b, "stage_distance", BUNDLE_F64);
+    assert_non_null(sd); /* genomes x stages, row-major */
+    assert_int_equal(sd->cols, 3);
+    assert_int_equal(sd->n, 6);
+    assert_true(((const double *)sd->data)[5] == 0.25);
     EvalResult back[2];
     memset(back, 0, sizeof back);
     assert_int_equal(record_cols_get(&b, record_result_cols, record_result_n_cols, REC_CKPT, back,
-                                     sizeof back[0], 2, "P", &st), 0);
+                                     sizeof back[0], 2, 3, "P", &st), 0);
     assert_memory_equal(r, back, sizeof r);
+    /* the file's stage count must be the run's */
+    assert_int_equal(record_cols_get(&b, record_result_cols, record_result_n_cols, REC_CKPT, back,
+                                     sizeof back[0], 2, 2, "P", &st), ST_FORMAT);
+    assert_non_null(strstr(st.msg, "P/stage_distance: expected 2 x 2 float64 values (genomes or "
+                                   "generations x stages), found another shape"));
     /* a negative distance is refused, naming the dataset and row */
     for (int k = 0; k < b.count; k++)
         if (!strcmp(b.arr[k].name, "d2"))
             ((double *)b.arr[k].data)[1] = -1.0;
+        else if (!strcmp(b.arr[k].name, "stage_distance"))
+            ((double *)b.arr[k].data)[4] = -2.0;
     assert_int_equal(record_cols_get(&b, record_result_cols, record_result_n_cols, REC_CKPT, back,
-                                     sizeof back[0], 2, "P", &st), ST_FORMAT);
+                                     sizeof back[0], 2, 3, "P", &st), ST_FORMAT);
     assert_non_null(strstr(st.msg, "P/d2[1] = -1: expected finite >= 0"));
+    for (int k = 0; k < b.count; k++)
+        if (!strcmp(b.arr[k].name, "d2"))
+            ((double *)b.arr[k].data)[1] = 1.0;
+    assert_int_equal(record_cols_get(&b, record_result_cols, record_result_n_cols, REC_CKPT, back,
+                                     sizeof back[0], 2, 3, "P", &st), ST_FORMAT);
+    assert_non_null(strstr(st.msg, "P/stage_distance[1][1] = -2: expected finite >= 0"));
     bundle_free(&b);
     /* history rows */
     RecordHistoryRow h[3];
     for (int i = 0; i < 3; i++)
         h[i] = (RecordHistoryRow){.generation = i, .n_species = 3 + i, .best_cells_added = 7,
-                                  .best_fitness = 0.5 * i, .mean_size_ratio = 1.0 / 3.0};
+                                  .best_fitness = 0.5 * i, .mean_size_ratio = 1.0 / 3.0,
+                                  .best_stage_added = {1, 2, 3, 4, 5, 6, 7, 8 + i},
+                                  .champion_step_error_stage = {0.5, -0.25}};
     bundle_init(&b);
     assert_int_equal(record_cols_put(&b, record_history_cols, record_history_n_cols, REC_CKPT, h,
-                                     sizeof h[0], 3, &st), 0);
+                                     sizeof h[0], 3, RESULT_MAX_STAGES, &st), 0);
     assert_int_equal(b.count, record_history_n_cols);
     RecordHistoryRow hb[3];
     memset(hb, 0, sizeof hb);
     assert_int_equal(record_cols_get(&b, record_history_cols, record_history_n_cols, REC_CKPT, hb,
-                                     sizeof hb[0], 3, "H", &st), 0);
+                                     sizeof hb[0], 3, RESULT_MAX_STAGES, "H", &st), 0);
     assert_memory_equal(h, hb, sizeof h);
     /* a short column */
     assert_int_equal(record_cols_get(&b, record_history_cols, record_history_n_cols, REC_CKPT, hb,
-                                     sizeof hb[0], 4, "H", &st), ST_FORMAT);
+                                     sizeof hb[0], 4, RESULT_MAX_STAGES, "H", &st), ST_FORMAT);
     assert_non_null(strstr(st.msg, "H/generation: expected 4 int64 values, found another length"));
     bundle_free(&b);
 }
@@ -286,11 +316,13 @@ static void test_record_parse_which(void **state)
 
 static void py_str(FILE *f, const char *name, const char *v) { fprintf(f, "%s = \"%s\"\n", name, v); }
 
-static void py_cols(FILE *f, const char *name, const RecordCol *cols, int n)
+/* The checkpoint's columns of a table: 1-D ones (staged = 0) or the
+ * per-stage 2-D ones (staged = 1). */
+static void py_cols(FILE *f, const char *name, const RecordCol *cols, int n, int staged)
 {
     fprintf(f, "%s = (\n", name);
     for (int c = 0; c < n; c++)
-        if (cols[c].flags & REC_CKPT)
+        if ((cols[c].flags & REC_CKPT) && !(cols[c].flags & REC_STAGES) == !staged)
             fprintf(f, "    \"%s\",\n", cols[c].name);
     fprintf(f, ")\n");
 }
@@ -313,6 +345,7 @@ static void write_mirror(FILE *f)
     py_str(f, "ATTR_GIT_REV", SCHEMA_ATTR_GIT_REV);
     py_str(f, "ATTR_GENERATION", SCHEMA_ATTR_GENERATION);
     py_str(f, "ATTR_SCENARIO", SCHEMA_ATTR_SCENARIO);
+    py_str(f, "ATTR_STAGES", SCHEMA_ATTR_STAGES);
     py_str(f, "GROUP_NEAT", SCHEMA_GROUP_NEAT);
     py_str(f, "GROUP_POPULATION", SCHEMA_GROUP_POPULATION);
     py_str(f, "GROUP_CHAMPION", SCHEMA_GROUP_CHAMPION);
@@ -323,8 +356,12 @@ static void write_mirror(FILE *f)
     for (int k = 0; k < RG_N; k++)
         fprintf(f, "    \"%s\",\n", record_genome_names_ckpt.name[record_genome_names_ckpt.order[k]]);
     fprintf(f, ")\n");
-    py_cols(f, "RESULT_COLUMNS", record_result_cols, record_result_n_cols);
-    py_cols(f, "HISTORY_COLUMNS", record_history_cols, record_history_n_cols);
+    fprintf(f, "# 1-D datasets: one value per genome (/population) or generation (/history)\n");
+    py_cols(f, "RESULT_COLUMNS", record_result_cols, record_result_n_cols, 0);
+    py_cols(f, "HISTORY_COLUMNS", record_history_cols, record_history_n_cols, 0);
+    fprintf(f, "# 2-D datasets: rows x stages (the root attribute stages names them)\n");
+    py_cols(f, "RESULT_STAGE_COLUMNS", record_result_cols, record_result_n_cols, 1);
+    py_cols(f, "HISTORY_STAGE_COLUMNS", record_history_cols, record_history_n_cols, 1);
 }
 
 static char *slurp(const char *path, size_t *n)

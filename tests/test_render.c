@@ -111,7 +111,7 @@ static void test_render_dev_strip_has_expected_size(void **state)
         {900, {2, cx2, cy2, birth2}},
     };
     RenderBody body = {4, bx, by, 2, btri, NULL, 4, bedge, NULL};
-    RenderDevStrip s = {3, f, &body, &body};
+    RenderDevStrip s = {3, f, 2, {&body, &body}, {600, 900}};
     char png[512], svg[512];
     path_in(png, sizeof png, "dev.png");
     path_in(svg, sizeof svg, "dev.svg");
@@ -133,7 +133,7 @@ static void test_render_dev_strip_has_expected_size(void **state)
     assert_non_null(strstr(head, "<?xml"));
 
     /* without bodies there is no body row */
-    RenderDevStrip s2 = {3, f, NULL, NULL};
+    RenderDevStrip s2 = {3, f, 0, {NULL}, {0}};
     render_dev_size(&s2, &o, &w, &h);
     assert_int_equal(h, 24 + 200);
 }
@@ -144,7 +144,7 @@ static void test_render_cell_born_after_600_is_red(void **state)
     RenderOptions o;
     render_options_default(&o);
     RenderDevFrame f[1] = {{900, {2, cx2, cy2, birth2}}};
-    RenderDevStrip s = {1, f, NULL, NULL};
+    RenderDevStrip s = {1, f, 0, {NULL}, {0}};
     char png[512];
     path_in(png, sizeof png, "cells.png");
     Status st;
@@ -252,7 +252,7 @@ static void test_render_unwritable_path_fails_with_one_line(void **state)
     RenderOptions o;
     render_options_default(&o);
     RenderDevFrame f[1] = {{600, {2, cx2, cy2, birth2}}};
-    RenderDevStrip s = {1, f, NULL, NULL};
+    RenderDevStrip s = {1, f, 0, {NULL}, {0}};
     Status st;
     st_clear(&st);
     int rc = render_dev_strip(&s, &o, "/nonexistent-dir/x.png", NULL, &st);
@@ -329,6 +329,12 @@ static void put_tables(Bundle *b, const char *pre, const Genome *gs, int n, int 
     assert_int_equal(put(b, pre, "d1", BUNDLE_F64, d1, (size_t)n), 0);
     assert_int_equal(put(b, pre, "d2", BUNDLE_F64, d2, (size_t)n), 0);
     assert_int_equal(put(b, pre, "fitness", BUNDLE_F64, fit, (size_t)n), 0);
+    double sd[16]; /* genomes x 2 stages */
+    for (int i = 0; i < n; i++)
+        sd[2 * i] = d1[i], sd[2 * i + 1] = d2[i];
+    char name[BUNDLE_NAME_MAX];
+    snprintf(name, sizeof name, "%sstage_distance", pre);
+    assert_int_equal(bundle_put_rows(b, name, BUNDLE_F64, sd, (size_t)n, 2), 0);
 }
 
 /* Equal genomes print the same genome file (weights as %.17g: exact). */
@@ -360,7 +366,8 @@ static void write_ckpt(const char *path, const Genome *g, int corrupt)
     put_tables(&pop, "", g, 2, 0);
     put_tables(&hist, "champion/", &g[2], 1, 0);
     /* config_text lacks the run's --set overrides; config_resolved has them */
-    CkptMeta m = {NULL, 0, "00", "[run]\nseed = 3\n", "[run]\nseed = 4\n", "test", 7, "land2water"};
+    CkptMeta m = {NULL, 0, "00", "[run]\nseed = 3\n", "[run]\nseed = 4\n", "test", 7, "land2water",
+                  "land:600, water:600"};
     CkptGroup groups[3] = {{"champion", &champ}, {"population", &pop}, {"history", &hist}};
     Status st;
     st_clear(&st);
@@ -390,6 +397,9 @@ static void test_render_load_checkpoint_finds_best_and_ids(void **state)
     assert_string_equal(in.config_text, "[run]\nseed = 4\n"); /* the resolved config */
     assert_int_equal(in.generation, 7);
     assert_true(in.have_scores && in.d1 == 1.0 && in.d2 == 2.0);
+    assert_string_equal(in.stages, "land:600, water:600");
+    assert_int_equal(in.n_stages, 2);
+    assert_true(in.stage_distance[0] == 1.0 && in.stage_distance[1] == 2.0);
     render_input_free(&in);
 
     assert_int_equal(render_load_checkpoint(path, "100", &in, &st), 0);

@@ -243,8 +243,17 @@ static void test_wire_result_round_trip_and_refusals(void **state)
                     .masses_adult = 250,
                     .size_ratio = 256.0 / 31.0,
                     .sim_seconds = 20.0,
-                    .cpu_seconds = 0.031},
+                    .cpu_seconds = 0.031,
+                    .n_stages = RESULT_MAX_STAGES},
                 s;
+    for (int k = 0; k < RESULT_MAX_STAGES; k++) { /* every stage travels, the last one too */
+        r.stage_distance[k] = 0.5 * k + 1.0 / 3.0;
+        r.stage_cells[k] = 10 * k + 1;
+        r.stage_added[k] = -k;
+        r.stage_removed[k] = 1000 + k;
+        r.stage_masses[k] = 7 * k;
+        r.stage_flags[k] = 1u << k;
+    }
     uint8_t buf[WIRE_RESULT_MAX];
     const size_t len = wire_result_size();
     wire_result_encode(&r, buf);
@@ -267,6 +276,13 @@ static void test_wire_result_round_trip_and_refusals(void **state)
     assert_memory_equal(&s.size_ratio, &r.size_ratio, 8);
     assert_memory_equal(&s.sim_seconds, &r.sim_seconds, 8);
     assert_memory_equal(&s.cpu_seconds, &r.cpu_seconds, 8);
+    assert_int_equal(s.n_stages, r.n_stages);
+    assert_memory_equal(s.stage_distance, r.stage_distance, sizeof r.stage_distance);
+    assert_memory_equal(s.stage_cells, r.stage_cells, sizeof r.stage_cells);
+    assert_memory_equal(s.stage_added, r.stage_added, sizeof r.stage_added);
+    assert_memory_equal(s.stage_removed, r.stage_removed, sizeof r.stage_removed);
+    assert_memory_equal(s.stage_masses, r.stage_masses, sizeof r.stage_masses);
+    assert_memory_equal(s.stage_flags, r.stage_flags, sizeof r.stage_flags);
     for (size_t n = 0; n < len; n++)
         assert_int_equal(wire_result_decode(&s, buf, n, NULL), ST_FORMAT);
     for (size_t i = 0; i < len; i++) {

@@ -6,22 +6,27 @@ checkpoints alone.
     /usr/bin/python3 tools/figures.py CAMPAIGN_DIR --out DIR [--boot N] [--seed S]
 
 CAMPAIGN_DIR holds CAMPAIGN/<scenario>/seed-<n>/checkpoint.h5 (any
-checkpoint.h5 below it is found); each file's root attribute `scenario`
-says which line it belongs to. Per scenario and generation, the line is
-the mean over the runs that reached that generation, and the band is the
-95 % percentile bootstrap interval of that mean (N resamples of the runs
-with replacement, numpy Generator PCG64 seeded with S: the same files give
-the same numbers).
+checkpoint.h5 below it is found); each file's root attributes `scenario`
+and `stages` say which line it belongs to: its scenario (water2land,
+land2water, ...), or for a life cycle given as a stages list the list
+(water:600, land:600, water:600 is the line water600-land600-water600).
+Per line and generation, the value is the mean over the runs that reached
+that generation, and the band is the 95 % percentile bootstrap interval of
+that mean (N resamples of the runs with replacement, numpy Generator PCG64
+seeded with S: the same files give the same numbers).
 
 Writes into DIR:
   fig6_fitness.png           best fitness (paper Fig. 6)
-  fig7_distances.png         best individual's larva (dashed) / adult (solid)
-                             distances (Fig. 7)
-  fig8_cells_removed.png     cells removed during metamorphosis (Fig. 8)
-  fig9_cells_added.png       cells added during metamorphosis (Fig. 9)
+  fig7_distances.png         best individual's distance in each stage: larva
+                             dashed, adult solid, stages between dash-dotted
+                             (Fig. 7)
+  fig8_cells_removed.png     cells removed at each stage transition: the
+                             metamorphosis of a two-stage life (Fig. 8)
+  fig9_cells_added.png       cells added at each stage transition (Fig. 9)
   size_ratio.png             adult / larva cell count of the best individual
   series.csv                 every plotted line: scenario, metric,
-                             generation, n_runs, mean, ci_lo, ci_hi
+                             generation, n_runs, mean, ci_lo, ci_hi (a
+                             per-stage metric as NAME_K, stage K = 1..)
   final_stats.csv / .md      per scenario and metric at the last
                              generation all runs reached: mean and CI
 
@@ -64,9 +69,15 @@ METRICS = [
 STEP_GUARD = ["champion_step_error_d1", "champion_step_error_d2"]
 REQUIRED = [GEN, "best_fitness", "best_d1", "best_d2", "best_cells_added",
             "best_cells_removed", "best_size_ratio"]
+# per-stage datasets (generations x stages), read as NAME_1, NAME_2, ...
+STAGE_METRICS = ["best_stage_distance", "best_stage_cells", "best_stage_added",
+                 "best_stage_removed", "mean_stage_added", "mean_stage_removed",
+                 "champion_step_error_stage"]
+STAGE_REQUIRED = ["best_stage_distance", "best_stage_added", "best_stage_removed"]
 # a name figures.py plots that the checkpoint does not write is a bug here
 assert {m for m, _ in METRICS} <= set(S.HISTORY_COLUMNS), "figures.py: a metric not in mm_schema"
 assert set(REQUIRED) <= set(S.HISTORY_COLUMNS), "figures.py: a required column not in mm_schema"
+assert set(STAGE_METRICS) <= set(S.HISTORY_STAGE_COLUMNS), "figures.py: a stage metric not in mm_schema"
 SCENARIO_LABEL = {"water2land": "water -> land", "land2water": "land -> water"}
 SCENARIO_COLOUR = {"water2land": "tab:blue", "land2water": "tab:red"}
 
@@ -98,8 +109,27 @@ def find_checkpoints(campaign):
     return sorted(found)
 
 
+def parse_stages(path, text):
+    """[(scene, steps), ...] of a stages attribute ("water:600, land:600")."""
+    out = []
+    for item in text.split(","):
+        scene, _, steps = item.strip().partition(":")
+        if not scene or not steps.strip().isdigit():
+            raise FigError(f"{path}: root attribute {S.ATTR_STAGES} = {text!r}: expected SCENE:STEPS, ...")
+        out.append((scene.strip(), int(steps)))
+    return out
+
+
+def line_key(scenario, stages):
+    """The line a run belongs to: its scenario, or its stages list."""
+    if scenario != "stages":
+        return scenario
+    return "-".join(f"{scene}{steps}" for scene, steps in stages)
+
+
 def read_history(path):
-    """(scenario, {dataset: 1-D numpy array}) of one checkpoint."""
+    """(line key, stages, {dataset: 1-D numpy array}) of one checkpoint; a
+    per-stage dataset NAME is split into NAME_1, NAME_2, ..."""
     import h5py
     import numpy as np
     try:
@@ -116,6 +146,9 @@ def read_history(path):
         if S.ATTR_SCENARIO not in f.attrs:
             raise FigError(f"{path}: root attribute {S.ATTR_SCENARIO} is missing")
         scenario = attr_str(f.attrs[S.ATTR_SCENARIO])
+        if S.ATTR_STAGES not in f.attrs:
+            raise FigError(f"{path}: root attribute {S.ATTR_STAGES} is missing")
+        stages = parse_stages(path, attr_str(f.attrs[S.ATTR_STAGES]))
         if S.GROUP_HISTORY not in f:
             raise FigError(f"{path}: group /{S.GROUP_HISTORY} is missing")
         h = f[S.GROUP_HISTORY]
@@ -128,6 +161,18 @@ def read_history(path):
                 if not isinstance(h[name], h5py.Dataset) or h[name].ndim != 1:
                     raise FigError(f"{path}: /history/{name} is not a 1-D dataset")
                 data[name] = np.asarray(h[name][()], dtype=np.float64)
+        for name in STAGE_REQUIRED:
+            if name not in h:
+                raise FigError(f"{path}: dataset /history/{name} is missing")
+        for name in STAGE_METRICS:
+            if name in h:
+                if (not isinstance(h[name], h5py.Dataset) or h[name].ndim != 2 or
+                        h[name].shape[1] != len(stages)):
+                    raise FigError(f"{path}: /history/{name} is not a 2-D dataset of "
+                                   f"{len(stages)} stages (the stages attribute's)")
+                a = np.asarray(h[name][()], dtype=np.float64)
+                for k in range(len(stages)):
+                    data[f"{name}_{k + 1}"] = a[:, k]
         n = len(data[GEN])
         for name, a in data.items():
             if len(a) != n:
@@ -137,7 +182,7 @@ def read_history(path):
         g = data[GEN]
         if np.any(np.diff(g) <= 0):
             raise FigError(f"{path}: /history/generation is not strictly increasing")
-    return scenario, data
+    return line_key(scenario, stages), stages, data
 
 
 def bootstrap_ci(values, n_boot, rng, level=0.95):
@@ -174,14 +219,20 @@ def bootstrap_ci(values, n_boot, rng, level=0.95):
 def collect(campaign):
     import numpy as np
     runs = {}
+    stages_of = {}
     for path in find_checkpoints(campaign):
-        scenario, data = read_history(path)
-        runs.setdefault(scenario, []).append((path, data))
+        key, stages, data = read_history(path)
+        if key in stages_of and stages_of[key] != stages:
+            raise FigError(f"{path}: stages {stages} differ from another {key} run's {stages_of[key]}")
+        stages_of[key] = stages
+        runs.setdefault(key, []).append((path, data))
     table = {}
     for scenario, lst in sorted(runs.items()):
         gens = np.unique(np.concatenate([d[GEN] for _, d in lst]))
         per = {}
-        for m, _label in METRICS:
+        names = [m for m, _label in METRICS]
+        names += [f"{m}_{k + 1}" for m in STAGE_METRICS for k in range(len(stages_of[scenario]))]
+        for m in names:
             if not all(m in d for _, d in lst):
                 continue
             v = np.full((len(gens), len(lst)), np.nan)
@@ -191,14 +242,25 @@ def collect(campaign):
             per[m] = v
         # last generation every run reached
         common = min(d[GEN][-1] for _, d in lst)
-        table[scenario] = {"gens": gens, "values": per, "n_runs": len(lst), "final_gen": common}
+        table[scenario] = {"gens": gens, "values": per, "n_runs": len(lst), "final_gen": common,
+                           "stages": stages_of[scenario]}
     return table
 
 
-def plot_metric(ax, gens, stats, colour, label, dashed=False):
+def stage_style(k, n):
+    """Line style of stage k of n: the first (larva) dashed, the last (adult)
+    solid, the ones between dash-dotted and dotted in turn."""
+    if k == 0 and n > 1:
+        return "--"
+    if k == n - 1:
+        return "-"
+    return "-." if k % 2 else ":"
+
+
+def plot_metric(ax, gens, stats, colour, label, dashed=False, style=None):
     n, mean, lo, hi = stats
     ax.fill_between(gens, lo, hi, color=colour, alpha=0.25, linewidth=0)
-    ax.plot(gens, mean, color=colour, linestyle="--" if dashed else "-", label=label)
+    ax.plot(gens, mean, color=colour, linestyle=style or ("--" if dashed else "-"), label=label)
 
 
 def main(argv):
@@ -235,16 +297,13 @@ def main(argv):
         written.append(p)
 
     def label_of(s):
-        return f"{SCENARIO_LABEL.get(s, s)} (n={table[s]['n_runs']})"
+        name = SCENARIO_LABEL.get(s) or " -> ".join(scene for scene, _ in table[s]["stages"])
+        return f"{name} (n={table[s]['n_runs']})"
 
     def colour_of(i, s):
         return SCENARIO_COLOUR.get(s, f"C{i}")
 
     single = [("best_fitness", "fig6_fitness.png", "fitness of the best individual", "fitness"),
-              ("best_cells_removed", "fig8_cells_removed.png",
-               "cells removed during metamorphosis (best individual)", "cells"),
-              ("best_cells_added", "fig9_cells_added.png",
-               "cells added during metamorphosis (best individual)", "cells"),
               ("best_size_ratio", "size_ratio.png", "adult / larva size (best individual)",
                "adult cells / larva cells")]
     for m, name, title, ylabel in single:
@@ -258,14 +317,50 @@ def main(argv):
         ax.legend(fontsize=8)
         save(fig, name)
 
+    # Figs. 8 and 9: cells removed / added at each stage transition k -> k + 1
+    # (the development before stage k + 1): a two-stage life's metamorphosis
+    transition = [("best_stage_removed", "fig8_cells_removed.png", "cells removed during metamorphosis"),
+                  ("best_stage_added", "fig9_cells_added.png", "cells added during metamorphosis")]
+    for m, name, title in transition:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        many = False
+        for i, s in enumerate(sorted(table)):
+            n_st = len(table[s]["stages"])
+            many |= n_st > 2
+            for k in range(1, n_st):
+                key = (s, f"{m}_{k + 1}")
+                if key not in stats:
+                    continue
+                lab = label_of(s) if n_st == 2 else f"{label_of(s)} stage {k} -> {k + 1}"
+                plot_metric(ax, table[s]["gens"], stats[key], colour_of(i, s), lab,
+                            style=stage_style(k - 1, n_st - 1) if n_st > 2 else "-")
+        ax.set_xlabel("generation")
+        ax.set_ylabel("cells")
+        ax.set_title((title.replace("during metamorphosis", "at each stage transition") if many else title)
+                     + " (best individual); mean, 95 % CI", fontsize=9)
+        ax.legend(fontsize=8)
+        save(fig, name)
+
+    # Fig. 7: the best individual's distance in each scored stage
     fig, ax = plt.subplots(figsize=(6, 4))
     for i, s in enumerate(sorted(table)):
         c = colour_of(i, s)
-        plot_metric(ax, table[s]["gens"], stats[(s, "best_d1")], c, label_of(s) + " larva", dashed=True)
-        plot_metric(ax, table[s]["gens"], stats[(s, "best_d2")], c, label_of(s) + " adult")
+        st = table[s]["stages"]
+        scored = [k for k, (scene, _steps) in enumerate(st) if scene != "grow"]
+        for j, k in enumerate(scored):
+            key = (s, f"best_stage_distance_{k + 1}")
+            if key not in stats:
+                continue
+            n_sc = len(scored)
+            if n_sc == 2:
+                lab = f"{label_of(s)} {'larva' if j == 0 else 'adult'}"
+            else:
+                lab = f"{label_of(s)} stage {k + 1} ({st[k][0]})"
+            plot_metric(ax, table[s]["gens"], stats[key], c, lab, style=stage_style(j, n_sc))
     ax.set_xlabel("generation")
     ax.set_ylabel("distance")
-    ax.set_title("distances of the best individual: larva dashed, adult solid; 95 % CI", fontsize=9)
+    ax.set_title("best individual's distances: larva dashed, adult solid, between dash-dotted; "
+                 "95 % CI", fontsize=9)
     ax.legend(fontsize=8)
     save(fig, "fig7_distances.png")
 

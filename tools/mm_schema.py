@@ -6,7 +6,7 @@ this file and the C names disagree and writes the file they imply to
 build/tests/mm_schema.py; copy that here rather than editing by hand.
 """
 FORMAT = "metamorph-checkpoint"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 ATTR_FORMAT = "format"
 ATTR_FORMAT_VERSION = "format_version"
 ATTR_CONFIG_HASH = "config_hash"
@@ -15,6 +15,7 @@ ATTR_CONFIG_RESOLVED = "config_resolved"
 ATTR_GIT_REV = "git_rev"
 ATTR_GENERATION = "generation"
 ATTR_SCENARIO = "scenario"
+ATTR_STAGES = "stages"
 GROUP_NEAT = "neat"
 GROUP_POPULATION = "population"
 GROUP_CHAMPION = "champion"
@@ -34,6 +35,7 @@ GENOME_TABLES = (
     "conn_weight",
     "conn_enabled",
 )
+# 1-D datasets: one value per genome (/population) or generation (/history)
 RESULT_COLUMNS = (
     "flags",
     "cells_larva",
@@ -66,4 +68,22 @@ HISTORY_COLUMNS = (
     "champion_quarter_d2",
     "champion_step_error_d1",
     "champion_step_error_d2",
+)
+# 2-D datasets: rows x stages (the root attribute stages names them)
+RESULT_STAGE_COLUMNS = (
+    "stage_distance",
+    "stage_cells",
+    "stage_added",
+    "stage_removed",
+    "stage_flags",
+)
+HISTORY_STAGE_COLUMNS = (
+    "best_stage_distance",
+    "best_stage_cells",
+    "best_stage_added",
+    "best_stage_removed",
+    "mean_stage_added",
+    "mean_stage_removed",
+    "champion_quarter_stage_distance",
+    "champion_step_error_stage",
 )

@@ -587,6 +587,16 @@ static void summarize(const EvalSetup *s, const EvalPlan *plan, const EvalStageR
         masses[1] = masses[0];
         n_slots = 2;
     }
+    out->n_stages = plan->n_stages;
+    for (int k = 0; k < plan->n_stages; k++) {
+        const EvalStageRecord *r = &rec[k];
+        out->stage_distance[k] = r->distance;
+        out->stage_cells[k] = r->cells;
+        out->stage_added[k] = r->created - (k ? rec[k - 1].created : 1);
+        out->stage_removed[k] = r->died - (k ? rec[k - 1].died : 0);
+        out->stage_masses[k] = r->masses;
+        out->stage_flags[k] = r->flags;
+    }
     out->cells_larva = first->cells;
     out->cells_adult = last->cells;
     out->cells_added = last->created - first->created;
@@ -667,6 +677,7 @@ int eval_genome_plan(const EvalSetup *s, const EvalPlan *plan, const EvalObserve
     int rc = plan_check(plan, st);
     if (rc)
         return rc;
+    out->n_stages = plan->n_stages;
     Net net;
     memset(&net, 0, sizeof net);
     Status nst;
@@ -683,6 +694,8 @@ int eval_genome_plan(const EvalSetup *s, const EvalPlan *plan, const EvalObserve
     if (net_rc) { /* genome-driven: a cycle, a dangling link */
         net_free(&net);
         out->flags = EVAL_FLAG_INVALID_LARVA | EVAL_FLAG_INVALID_ADULT;
+        for (int k = 0; k < plan->n_stages; k++)
+            out->stage_flags[k] = plan->stage[k].invalid_flag;
         out->cpu_seconds = clock_thread_cpu_s() - t_start;
         s->times->total += out->cpu_seconds;
         s->times->n_eval++;

@@ -70,7 +70,7 @@ typedef enum EvalScenario {
     EVAL_STAGES = 4 /* the plan is [eval] stages */
 } EvalScenario;
 
-#define EVAL_MAX_STAGES 8
+#define EVAL_MAX_STAGES RESULT_MAX_STAGES
 #define EVAL_MAX_STAGE_STEPS 10000000 /* development steps of one stage */
 
 typedef enum EvalSpecialistStage { EVAL_STAGE_ADULT = 0, EVAL_STAGE_LARVA = 1 } EvalSpecialistStage;
@@ -187,7 +187,9 @@ int eval_build_body(const EvalSetup *s, Net *net, Status *st);
  * stage follows, development resumes from the exact state before the
  * body was built (the paper's dev_save / dev_restore). The result's
  * larva numbers are stage 0's census and slot 0's distance and masses,
- * its adult numbers the last stage's census and the last slot's; fitness
+ * its adult numbers the last stage's census and the last slot's, its
+ * stage_* arrays every stage's own (EvalResult: distance, cells, cells
+ * added and removed during the stage's development, masses, flags); fitness
  * = the geometric mean of the slots' distances (a specialist's one slot
  * counts as both larva and adult: sqrt(d1 d1)), x penalty.
  *
