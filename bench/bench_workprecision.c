@@ -1,4 +1,4 @@
-/* bench_workprecision.c - `metamorph bench workprecision [--scene water|land]
+/* bench_workprecision.c - `metamorph bench workprecision [--scene water|land|uphill|shore]
  * [--csv FILE] [--png FILE] [--bodies N] [--side S] [--integrator NAME]`: error
  * against run time. --integrator runs only that integrator's rows (same
  * bodies, same reference; no reference-check or default rows), so its rows
@@ -7,8 +7,10 @@
  * For each scene, integrator and step (powers of two, some above the
  * stability limit so blow-ups show), N random bodies (S x S jittered
  * lattices, random oscillators) run warm-up + evaluation exactly as an
- * evaluation does. Against a converged reference per body (water: RK4 at
- * 2^-12 s; land: semi-implicit Euler at 2^-16 s), each row reports the
+ * evaluation does (uphill: its signed displacement up the slope, dx, in
+ * place of the distance max(0, dx)). Against a converged reference per body (water: RK4 at
+ * 2^-12 s; the scenes with a ground, land, uphill and shore: semi-implicit
+ * Euler at 2^-16 s), each row reports the
  * distance error (median absolute, and median / 95th percentile divided by
  * the population's spread of reference distances), the RMS error of the
  * centre-of-mass trajectory (sampled every 1/16 s), Spearman's rank
@@ -16,7 +18,7 @@
  * simulated second, and how many bodies blew up (flagged invalid here but
  * not in the reference; a body invalid in the reference, e.g. torn past
  * sim.strain_max, is left out of its row). The reference is checked
- * by halving its step, and on land the chaos floor is measured by nudging
+ * by halving its step, and the chaos floor is measured by nudging
  * the start by 1e-9 L; both are rows of the CSV ("reference_halving",
  * "chaos_1e-9"). --png runs tools/plot_workprecision.py (python3 +
  * matplotlib) on the CSV.
@@ -115,15 +117,28 @@ typedef struct RunOut {
     Traj tr;
 } RunOut;
 
-/* --genomes: the evolved bodies of each scene (water, land), copied from
- * the evaluator's meshes; wp_n[scene] of them. */
-static BodyMesh *wp_mesh[2][WP_MAX_BODIES];
-static int wp_n[2];
+/* The scenes measured, in the table's order; a scene's index into wp_mesh. */
+static const SimScene wp_scenes[] = {SIM_SCENE_WATER, SIM_SCENE_LAND, SIM_SCENE_UPHILL, SIM_SCENE_SHORE};
+#define WP_N_SCENES ((int)(sizeof wp_scenes / sizeof wp_scenes[0]))
+
+static int wp_index(int scene)
+{
+    for (int i = 0; i < WP_N_SCENES; i++)
+        if ((int)wp_scenes[i] == scene)
+            return i;
+    return -1;
+}
+
+/* --genomes: the evolved bodies of each scene, copied from the
+ * evaluator's meshes; wp_n[scene index] of them. */
+static BodyMesh *wp_mesh[WP_N_SCENES][WP_MAX_BODIES];
+static int wp_n[WP_N_SCENES];
+static int wp_genomes; /* bodies come from --genomes */
 
 static void body(SimWorld *w, const SimParams *p, int side, int b, double nudge, SimScene scene)
 {
-    if (wp_n[0] + wp_n[1] > 0) {
-        body_fill_world(wp_mesh[scene == SIM_SCENE_LAND][b], p, w, NULL);
+    if (wp_genomes) {
+        body_fill_world(wp_mesh[wp_index(scene)][b], p, w, NULL);
     } else {
         Rng r;
         rng_stream(&r, 7, 0, (uint64_t)b, RNG_PURPOSE_BENCH);
@@ -169,8 +184,8 @@ static int load_genome_bodies(const char *path, int want, SimParams *sim_out)
                 continue;
             if ((rc = eval_build_body(es, &net, &st)))
                 break;
-            int sc = sg->scene == SIM_SCENE_LAND;
-            if (!es->mesh->valid || wp_n[sc] >= WP_MAX_BODIES)
+            int sc = wp_index(sg->scene);
+            if (sc < 0 || !es->mesh->valid || wp_n[sc] >= WP_MAX_BODIES)
                 continue;
             if (!(wp_mesh[sc][wp_n[sc]] = malloc(sizeof(BodyMesh)))) {
                 rc = st_fail(&st, ST_NOMEM, "bench workprecision: out of memory");
@@ -179,8 +194,10 @@ static int load_genome_bodies(const char *path, int want, SimParams *sim_out)
             *wp_mesh[sc][wp_n[sc]++] = *es->mesh;
         }
     }
-    if (!rc)
+    if (!rc) {
         *sim_out = best.app.sim;
+        wp_genomes = 1;
+    }
     if (rc)
         fprintf(stderr, "metamorph: %s\n", st.msg);
     net_free(&net);
@@ -189,6 +206,14 @@ static int load_genome_bodies(const char *path, int want, SimParams *sim_out)
     int code = rc ? bench_best_exit(rc) : 0;
     bench_best_release(&best);
     return code;
+}
+
+/* What a row compares: the run's distance; uphill its signed displacement
+ * up the slope (the distance before the clamp at 0: a body sliding down
+ * has an error too). */
+static double scored(SimScene scene, const SimRunResult *res)
+{
+    return scene == SIM_SCENE_UPHILL ? res->dx : res->distance;
 }
 
 static void run_one(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double h, int side, int b,
@@ -202,7 +227,7 @@ static void run_one(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrat
     sim_run_locomotion_with(w, scene, p, integ, h, &rec, &res, NULL);
     double cpu = clock_thread_cpu_s() - t0;
     o->blew = res.flags != 0;
-    o->d = res.distance;
+    o->d = scored(scene, &res);
     o->cpu_per_sim = res.sim_seconds > 0 ? cpu / res.sim_seconds : NAN;
 }
 
@@ -270,7 +295,8 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
 {
     static RunOut ref[WP_MAX_BODIES], o[WP_MAX_BODIES];
     const char *sn = sim_scene_name(scene);
-    /* reference: smooth water -> RK4 at 2^-12 s (~h_crit/100); contact -> semi-implicit Euler at 2^-16 s */
+    /* reference: smooth water -> RK4 at 2^-12 s (~h_crit/100); contact (land, uphill, shore) ->
+       semi-implicit Euler at 2^-16 s */
     SimIntegrator ref_int = scene == SIM_SCENE_WATER ? SIM_INT_RK4 : SIM_INT_SYMPLECTIC_EULER;
     double ref_h = scene == SIM_SCENE_WATER ? ldexp(1.0, -12) : ldexp(1.0, -16);
     double dref[WP_MAX_BODIES];
@@ -287,7 +313,7 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
     for (int b = 0; b < nb; b++)
         var += ref[b].blew ? 0.0 : (dref[b] - mean) * (dref[b] - mean) / (nv - 1);
     double spread = sqrt(var);
-    if (wp_n[0] + wp_n[1] > 0)
+    if (wp_genomes)
         printf("%s: %d evolved bodies (%d invalid in the reference), reference %s at %.3g s: distance mean "
                "%.4g L, spread (sd) %.4g L\n",
                sn, nb, nb - nv, sim_integrator_name(ref_int), ref_h, mean, spread);
@@ -332,7 +358,7 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
     /* what an evaluation uses: the per-body chosen step of the default integrator */
     if (!wp_only) {
         double hs[WP_MAX_BODIES];
-        SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
+        SimIntegrator integ = (SimIntegrator)(sim_scene_has_ground(scene) ? p->integrator_land : p->integrator_water);
         for (int b = 0; b < nb; b++) {
             body(w, p, side, b, 0.0, scene);
             SimRunResult res;
@@ -341,7 +367,7 @@ static void scene_report(SimWorld *w, const SimParams *p, SimScene scene, int nb
             double t0 = clock_thread_cpu_s();
             sim_run_locomotion(w, scene, p, &rec, &res, NULL);
             o[b].cpu_per_sim = (clock_thread_cpu_s() - t0) / res.sim_seconds;
-            o[b].d = res.distance;
+            o[b].d = scored(scene, &res);
             o[b].blew = res.flags != 0;
             o[b].tr.n = 0; /* chosen steps are not powers of two: samples do not align */
             hs[b] = res.dt;
@@ -359,14 +385,14 @@ int bench_workprecision(int argc, char **argv)
     const ArgOpt opts[] = {
         {"--csv", ARG_STR, &csv, 0, 0, 0, "a file name", NULL},
         {"--png", ARG_STR, &png, 0, 0, 0, "a file name", NULL},
-        {"--scene", ARG_CHOICE, &scene_arg, 0, 0, 0, "water|land", NULL},
+        {"--scene", ARG_CHOICE, &scene_arg, 0, 0, 0, "water|land|uphill|shore", NULL},
         {"--bodies", ARG_INT, &nb, 3, WP_MAX_BODIES, 0, NULL, NULL},
         {"--side", ARG_INT, &side, 3, 16, 0, NULL, NULL},
         {"--integrator", ARG_CHOICE, &wp_only, 0, 0, 0, "symplectic_euler|rk4|backward_euler", NULL},
         {"--genomes", ARG_STR, &genomes, 0, 0, 0, "a checkpoint", NULL},
     };
     const ArgSpec spec = {"bench workprecision",
-                          "bench workprecision [--scene water|land] [--csv FILE] [--png FILE] [--bodies N] "
+                          "bench workprecision [--scene water|land|uphill|shore] [--csv FILE] [--png FILE] [--bodies N] "
                           "[--side S] [--integrator symplectic_euler|rk4|backward_euler] [--genomes CHECKPOINT]",
                           opts, (int)(sizeof opts / sizeof opts[0]), NULL, 0, NULL};
     if (app_args(&spec, argc, argv))
@@ -400,11 +426,11 @@ int bench_workprecision(int argc, char **argv)
            p.eval_time);
     printf("%-6s %-17s %10s %10s %10s %10s %10s %7s %10s %s\n", "scene", "integrator", "dt_s", "err_med_L",
            "err/sprd", "p95/sprd", "traj_rms_L", "rho", "cpu_s/s", "blown");
-    for (int sc = 0; sc < 2; sc++) {
-        SimScene scene = sc ? SIM_SCENE_LAND : SIM_SCENE_WATER;
+    for (int sc = 0; sc < WP_N_SCENES; sc++) {
+        SimScene scene = wp_scenes[sc];
         if (scene_arg && strcmp(scene_arg, sim_scene_name(scene)) != 0)
             continue;
-        int n_scene = genomes ? wp_n[scene == SIM_SCENE_LAND] : nb;
+        int n_scene = genomes ? wp_n[sc] : nb;
         if (n_scene < 3) {
             if (genomes)
                 printf("%s: %d evolved bodies in this scene: too few for a row (3 or more)\n",
@@ -413,7 +439,7 @@ int bench_workprecision(int argc, char **argv)
         }
         scene_report(w, &p, scene, n_scene, side, out);
     }
-    for (int sc = 0; sc < 2; sc++)
+    for (int sc = 0; sc < WP_N_SCENES; sc++)
         for (int b = 0; b < wp_n[sc]; b++)
             free(wp_mesh[sc][b]);
     sim_world_destroy(w);

@@ -35,6 +35,7 @@ void render_options_default(RenderOptions *o)
     memset(o->stage_end, 0, sizeof o->stage_end);
     o->strain_full = 0.3;
     o->land = 0;
+    o->shore = 0;
     o->ground_y = 0.0;
 }
 
@@ -302,8 +303,8 @@ static void draw_arrow(cairo_t *cr, double x, double y, double dx, double dy, do
     cairo_fill(cr);
 }
 
-/* Background of a locomotion panel: water blue-grey; land pale with the
- * ground below y = ground_y filled brown. */
+/* Background of a locomotion panel: water blue-grey; land pale (the
+ * shore: water) with the ground below y = ground_y filled brown. */
 static void draw_scene_bg(cairo_t *cr, const RenderOptions *o, const RenderView *v, double x,
                           double y, double w, double h)
 {
@@ -311,7 +312,10 @@ static void draw_scene_bg(cairo_t *cr, const RenderOptions *o, const RenderView 
         fill_rect(cr, x, y, w, h, 0.86, 0.92, 0.98);
         return;
     }
-    fill_rect(cr, x, y, w, h, 0.96, 0.95, 0.92);
+    if (o->shore)
+        fill_rect(cr, x, y, w, h, 0.86, 0.92, 0.98);
+    else
+        fill_rect(cr, x, y, w, h, 0.96, 0.95, 0.92);
     double gx, gy;
     render_view_apply(v, v->cx, o->ground_y, &gx, &gy);
     if (gy < y + h) {

@@ -66,6 +66,7 @@ typedef struct RenderOptions {
     double strain_full;  /* |area/S0 - 1| drawn fully red / blue (0.3:
                             A = 0.2 per cell, two cells per spring) */
     int land;            /* gait: draw the ground line (y = ground_y) */
+    int shore;           /* with land: water above the ground (the shore scene) */
     double ground_y;     /* world units */
 } RenderOptions;
 

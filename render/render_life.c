@@ -153,7 +153,8 @@ static int draw_stage(Ctx *c, const SimWorld *w, const Rec *r, int stage, SimSce
     const char *name = c->sum->name[stage];
     const char *env = eval_stage_scene_name(scene);
     RenderOptions o = c->opt;
-    o.land = scene != SIM_SCENE_WATER; /* a ground to draw */
+    o.land = scene != SIM_SCENE_WATER; /* a ground to draw (uphill: the slope's frame, level) */
+    o.shore = scene == SIM_SCENE_SHORE;
     o.ground_y = 0.0;
     for (int t = 0; t < w->n_tris; t++)
         c->tri[3 * t] = w->ta[t], c->tri[3 * t + 1] = w->tb[t], c->tri[3 * t + 2] = w->tc[t];

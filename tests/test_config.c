@@ -336,7 +336,7 @@ static void test_config_stages_and_scenario(void **state)
     memcpy(app_sets, sets, sizeof sets);
     assert_int_equal(app_config_load(&app, path, &st), ST_CONFIG);
     assert_string_equal(st.msg, "--set: [eval] stages = 'water:600, sea:600': stage 2 'sea:600': "
-                                "unknown environment 'sea' (expected water, land or grow)");
+                                "unknown environment 'sea' (expected water, land, uphill, shore or grow)");
     app_config_release(&app);
     app_n_sets = 0;
 

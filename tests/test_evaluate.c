@@ -500,7 +500,7 @@ static void test_evaluate_stages_parse_and_refuse(void **state)
         {"", "stage 1 '': expected SCENE:STEPS"},
         {"water", "stage 1 'water': expected SCENE:STEPS"},
         {"water:600,", "stage 2 '': expected SCENE:STEPS"},
-        {"water:600, air:600", "stage 2 'air:600': unknown environment 'air' (expected water, land or grow)"},
+        {"water:600, air:600", "stage 2 'air:600': unknown environment 'air' (expected water, land, uphill, shore or grow)"},
         {"land:-1", "stage 1 'land:-1': expected STEPS an integer 0..10000000"},
         {"land:1e3", "stage 1 'land:1e3': expected STEPS an integer"},
         {"land:10000001", "expected STEPS an integer 0..10000000"},

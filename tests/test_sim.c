@@ -2,7 +2,10 @@
  * invariants: damped oscillator and observed order, stability limit,
  * momentum, energy, terminal velocity, Coulomb stopping distance, an
  * inverted triangle, invalid bodies, stiff and extreme configs, scene steps
- * bit-identical to the general step, swimming and walking. */
+ * bit-identical to the general step, swimming and walking; the uphill
+ * scene (a block holds or slides by friction against tan(slope), distance
+ * counted up the slope) and the shore scene (lightened weight, drag and
+ * friction together). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -383,23 +386,30 @@ static void test_sim_ground_friction_bounded_by_impact_impulse(void **state)
  * static friction holds every node, so the contact itself makes no creep.
  * The body is damped hard (c_body = 20 /s) so that its elastic ringing,
  * which rocks an undamped body on its contact nodes forever, is gone after
- * the 30 s it is given to settle. */
-static void test_sim_body_at_rest_on_ground_does_not_creep(void **state)
+ * the 30 s it is given to settle. resting_dx: the displacement over the
+ * evaluation of that damped, unactuated 6x6 body set down in scene under p
+ * (flags must be 0). */
+static double resting_dx(SimScene scene, SimParams p)
 {
-    (void)state;
-    SimParams p = P;
     p.amplitude = 0.0;
     p.c_body = 20.0;
     p.warmup = 30.0;
     SimRunResult out;
     Status st;
     random_body(W, 6, 6, 11);
-    assert_int_equal(sim_run_locomotion(W, SIM_SCENE_LAND, &p, NULL, &out, &st), 0);
-    print_message("unactuated 6x6 body on land: |dx| over the evaluation %.3g L, flags %u\n", out.dx,
-                  out.flags);
+    assert_int_equal(sim_run_locomotion(W, scene, &p, NULL, &out, &st), 0);
+    print_message("unactuated 6x6 body, %s: dx over the evaluation %.3g L, flags %u\n",
+                  sim_scene_name(scene), out.dx, out.flags);
     assert_int_equal(out.flags, 0);
+    assert_true(out.distance == 0.0 || out.distance == fabs(out.dx) || out.distance == out.dx);
+    return out.dx;
+}
+
+static void test_sim_body_at_rest_on_ground_does_not_creep(void **state)
+{
+    (void)state;
     /* 1e-9 L is far below any gait (the least random walker goes ~1 L) */
-    assert_true(fabs(out.dx) < 1e-9);
+    assert_true(fabs(resting_dx(SIM_SCENE_LAND, P)) < 1e-9);
 }
 
 static void test_sim_inverted_triangle_recovers(void **state)
@@ -581,6 +591,184 @@ static void test_sim_scene_steps_bit_identical_to_general(void **state)
     sim_water_step(W, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
     sim_step_general(g, &P, SIM_TERMS_WATER | SIM_TERM_GRAVITY, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
     assert_false(same_state(W, g));
+    sim_world_destroy(g);
+}
+
+/* ---- uphill and shore ---------------------------------------------------- */
+
+/* One node on the slope: held by friction when mu >= tan(slope), else
+ * sliding down with a = g (sin - mu cos), x = -a t^2 / 2. In the slope's
+ * frame the kick gives the node u = -h g sin, v = -h g cos; the ground's
+ * impulse is J = h g cos and friction takes mu J, so the hold is exact. */
+static void test_sim_uphill_block_holds_or_slides_by_friction(void **state)
+{
+    (void)state;
+    const unsigned terms = SIM_TERM_GRAVITY | SIM_TERM_GROUND | SIM_TERM_FRICTION | SIM_TERM_SLOPE;
+    const double h = 1e-3, T = 2.0;
+    const int n = (int)llround(T / h);
+    SimParams p = P;
+    p.slope = 20.0;
+    const double th = p.slope * 3.14159265358979323846 / 180.0;
+    const double mus[3] = {0.8, tan(th) + 1e-9, 0.2};
+    for (int c = 0; c < 3; c++) {
+        p.friction = mus[c];
+        double x[1] = {0.0}, y[1] = {0.0};
+        sim_world_clear(W);
+        sim_world_set_nodes(W, x, y, 1.0, 1, NULL);
+        sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, h, n);
+        double a = p.gravity * (sin(th) - mus[c] * cos(th));
+        print_message("slope %.0f deg, mu %.4f (tan %.4f): x after %.0f s %.6g, y %.3g\n", p.slope,
+                      mus[c], tan(th), T, W->px[0], W->py[0]);
+        if (a <= 0.0) { /* static friction: not one ulp of creep */
+            assert_true(W->px[0] == 0.0 && W->vx[0] == 0.0);
+        } else {
+            /* semi-implicit Euler under constant a: x_n = -a h^2 n (n + 1) / 2,
+               i.e. the closed form times (1 + h / T): 5e-4 relative */
+            double want = -0.5 * a * T * T;
+            print_message("  sliding: closed form %.6f, relative error %.2e\n", want,
+                          (W->px[0] - want) / want);
+            assert_true(fabs(W->px[0] - want) < 1e-3 * fabs(want));
+        }
+        assert_true(fabs(W->py[0]) < 1e-15); /* on the slope, never into it */
+    }
+}
+
+/* A whole body set down on the slope without actuation, friction above
+ * tan(slope), stays: static friction holds every contact node (the body
+ * damped hard, as on flat ground above). */
+static void test_sim_uphill_body_at_rest_stays(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.slope = 20.0;
+    p.friction = 0.8; /* tan 20 deg = 0.364 */
+    assert_true(fabs(resting_dx(SIM_SCENE_UPHILL, p)) < 1e-9); /* far below any gait, as on flat ground */
+}
+
+/* Distance is counted up the slope: a passive body on a frictionless slope
+ * slides down and scores 0; on the mirrored slope (ground falling towards
+ * +x) it slides towards +x and scores its displacement, which is the
+ * closed form: the ground pushes only normal to it and friction is off,
+ * so the centre of mass accelerates at g sin(slope) along x exactly
+ * (internal forces and body damping cancel). Over the evaluation window
+ * [w, w + e] from rest: dx = g sin(slope) ((w + e)^2 - w^2) / 2, to the
+ * step's first-order error (h / (2w + e) and the window's ends rounded to
+ * whole steps: ~0.5 % at the chosen ~7 ms step; tolerance 1 %). */
+static void test_sim_uphill_distance_counts_up_the_slope(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.amplitude = 0.0;
+    p.friction = 0.0;
+    p.eval_time = 2.0;
+    double dx[2];
+    for (int k = 0; k < 2; k++) {
+        p.slope = k ? -10.0 : 10.0;
+        SimRunResult out;
+        Status st;
+        random_body(W, 5, 5, 3);
+        assert_int_equal(sim_run_locomotion(W, SIM_SCENE_UPHILL, &p, NULL, &out, &st), 0);
+        assert_int_equal(out.flags, 0);
+        double a = -p.gravity * sin(p.slope * 3.14159265358979323846 / 180.0);
+        double w0 = p.warmup, w1 = p.warmup + p.eval_time;
+        double want = 0.5 * a * (w1 * w1 - w0 * w0);
+        print_message("slope %+.0f deg, frictionless: dx %.6f (closed form %.6f), distance %.6f\n",
+                      p.slope, out.dx, want, out.distance);
+        assert_true(fabs(out.dx - want) < 0.01 * fabs(want));
+        assert_true(out.distance == (k ? out.dx : 0.0));
+        dx[k] = out.dx;
+    }
+    assert_true(dx[0] < 0.0 && dx[1] > 0.0);
+}
+
+/* The shore: the water carries part of the weight and drags. (1) An edge
+ * sinking broadside well above the ground reaches v_t = sqrt(2 g_s / C_n)
+ * with the lightened gravity g_s = shore_gravity; (2) an edge lying along
+ * the ground, pushed along itself at v0, stops under friction bounded by
+ * the lightened weight and tangential drag together: M dv/dt = -mu M g_s
+ * - C_t len v^2, so it slides D = ln(1 + b v0^2 / a) / (2 b) with a = mu
+ * g_s, b = C_t len / M, shorter than friction alone, v0^2 / (2 a). */
+static void test_sim_shore_drag_and_friction_together(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.amplitude = 0.0;
+    int32_t a[1] = {0}, b[1] = {1};
+    double r[1] = {1.0};
+    double x[2] = {0.0, 1.0}, y[2] = {100.0, 100.0};
+    sim_world_clear(W);
+    sim_world_set_nodes(W, x, y, 1.0, 2, NULL);
+    sim_world_set_springs(W, a, b, r, 1, NULL);
+    sim_world_set_edges(W, a, b, 1, NULL);
+    sim_shore_step(W, &p, SIM_INT_SYMPLECTIC_EULER, 1e-3, 20000);
+    double vt = sqrt(2.0 * p.shore_gravity / p.drag_normal);
+    print_message("shore: sinking at %.6f, closed form %.6f (land's gravity would give %.6f)\n", -W->vy[0],
+                  vt, sqrt(2.0 * p.gravity / p.drag_normal));
+    /* as the water test: converged after > 30 relaxation times, O(h) bias */
+    assert_true(W->py[0] > 1.0); /* still above the ground */
+    assert_true(fabs(-W->vy[0] - vt) < 1e-3 * vt);
+
+    const double mu = 0.5, v0 = 2.0, h = 1e-3;
+    p.friction = mu;
+    for (int drag = 0; drag < 2; drag++) {
+        p.drag_tangential = drag ? 0.5 : 0.0;
+        p.drag_normal = drag ? P.drag_normal : 0.0;
+        double y0[2] = {0.0, 0.0};
+        sim_world_clear(W);
+        sim_world_set_nodes(W, x, y0, 1.0, 2, NULL);
+        sim_world_set_springs(W, a, b, r, 1, NULL);
+        sim_world_set_edges(W, a, b, 1, NULL);
+        W->vx[0] = W->vx[1] = v0;
+        int steps = 0;
+        while (W->vx[0] > 0.0 && steps < 100000) {
+            sim_shore_step(W, &p, SIM_INT_SYMPLECTIC_EULER, h, 1);
+            steps++;
+        }
+        double A = mu * p.shore_gravity, B = p.drag_tangential * 1.0 / 2.0;
+        double want = drag ? log(1.0 + B * v0 * v0 / A) / (2.0 * B) : v0 * v0 / (2.0 * A);
+        print_message("shore slide (drag %s): %.6f, closed form %.6f (%.3f %%)\n", drag ? "on" : "off",
+                      W->px[0], want, 100.0 * (W->px[0] - want) / want);
+        /* as the Coulomb block: discretisation ~ h v0 / (2 D) ~ 0.05 %; tolerance 1 % */
+        assert_true(fabs(W->px[0] - want) < 0.01 * want);
+        assert_true(W->vx[1] == W->vx[0] && fabs(W->px[1] - W->px[0] - 1.0) < 1e-12); /* slid as one */
+    }
+}
+
+/* The uphill and shore steps compute exactly their term sets: bit-identical
+ * to the general step with those sets, for every integrator, without and
+ * with body damping; and their extra terms do something (the test can fail). */
+static void test_sim_uphill_and_shore_steps_bit_identical_to_general(void **state)
+{
+    (void)state;
+    SimWorld *g = sim_world_create(SIM_MAX_NODES, NULL);
+    assert_non_null(g);
+    SimIntegrator ints[] = {SIM_INT_SYMPLECTIC_EULER, SIM_INT_RK4, SIM_INT_BACKWARD_EULER};
+    unsigned (*step[2])(SimWorld *, const SimParams *, SimIntegrator, double, int) = {sim_uphill_step,
+                                                                                     sim_shore_step};
+    const unsigned terms[2] = {SIM_TERMS_UPHILL, SIM_TERMS_SHORE};
+    for (int sc = 0; sc < 2; sc++)
+        for (int cb = 0; cb < 2; cb++)
+            for (int ii = 0; ii < 3; ii++) {
+                SimParams p = P;
+                p.c_body = cb ? 2.0 : P.c_body;
+                int steps = ints[ii] == SIM_INT_BACKWARD_EULER ? 100 : 600;
+                random_body(W, 8, 8, 6);
+                random_body(g, 8, 8, 6);
+                for (int i = 0; i < W->n_nodes; i++) {
+                    W->py[i] += 0.02; /* start just above the ground */
+                    g->py[i] += 0.02;
+                }
+                step[sc](W, &p, ints[ii], 0.005, steps);
+                sim_step_general(g, &p, terms[sc], ints[ii], 0.005, steps);
+                assert_true(same_state(W, g));
+            }
+    for (int sc = 0; sc < 2; sc++) {
+        random_body(W, 8, 8, 6);
+        random_body(g, 8, 8, 6);
+        step[sc](W, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
+        sim_land_step(g, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 100);
+        assert_false(same_state(W, g));
+    }
     sim_world_destroy(g);
 }
 
@@ -917,6 +1105,11 @@ int main(void)
         cmocka_unit_test(test_sim_collision_list_misses_no_contact),
         cmocka_unit_test(test_sim_backward_euler_forced_huge_steps_stay_finite),
         cmocka_unit_test(test_sim_backward_euler_energy_does_not_grow),
+        cmocka_unit_test(test_sim_uphill_block_holds_or_slides_by_friction),
+        cmocka_unit_test(test_sim_uphill_body_at_rest_stays),
+        cmocka_unit_test(test_sim_uphill_distance_counts_up_the_slope),
+        cmocka_unit_test(test_sim_shore_drag_and_friction_together),
+        cmocka_unit_test(test_sim_uphill_and_shore_steps_bit_identical_to_general),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -3,7 +3,7 @@
 
 usage: plot_workprecision.py CSV PNG
 
-One panel per scene: x = median distance error / population spread (log),
+One panel per scene (water, land, uphill, shore; two per row): x = median distance error / population spread (log),
 y = CPU seconds per simulated second (log), one line per integrator, one
 marker per step (labelled in ms), blow-ups as red crosses on the right
 edge, the reference-halving and 1e-9-nudge (chaos) levels as bands, and
@@ -38,12 +38,16 @@ def main():
         print(__doc__, file=sys.stderr)
         return 2
     rows = list(csv.DictReader(open(sys.argv[1])))
-    scenes = [s for s in ("water", "land") if any(r["scene"] == s for r in rows)]
+    scenes = [s for s in ("water", "land", "uphill", "shore") if any(r["scene"] == s for r in rows)]
     if not scenes:
         print("plot_workprecision: no rows in " + sys.argv[1], file=sys.stderr)
         return 1
-    fig, axes = plt.subplots(1, len(scenes), figsize=(6.2 * len(scenes), 4.8), squeeze=False)
-    for ax, scene in zip(axes[0], scenes):
+    cols = min(2, len(scenes))
+    nrows = (len(scenes) + cols - 1) // cols
+    fig, axes = plt.subplots(nrows, cols, figsize=(6.2 * cols, 4.8 * nrows), squeeze=False)
+    for ax in axes.flat[len(scenes):]:
+        ax.set_visible(False)
+    for ax, scene in zip(axes.flat, scenes):
         sr = [r for r in rows if r["scene"] == scene]
         finite = [num(r["fitness_err_med_over_spread"]) for r in sr]
         finite = [v for v in finite if v > 0 and math.isfinite(v)]

@@ -19,9 +19,10 @@ const CfgKey eval_cfg_keys[] = {
      "as the resolved config writes it). paper: both orders evolved; specialists were the "
      "comparison"},
     {"stages", CFG_STRING, "", "", 0, 0, NULL, F(stages), 0,
-     "the life cycle, 1 to 8 stages SCENE:STEPS in order, each an environment (water, land) and "
-     "the development steps before it, e.g. water:600, land:600 (water2land), water:600, "
-     "land:600, water:600 (a return), land:1200 (a specialist); grow:N develops N steps "
+     "the life cycle, 1 to 8 stages SCENE:STEPS in order, each an environment (water, land, "
+     "uphill: land tilted by [sim] slope, shore: shallow water over ground) and the development "
+     "steps before it, e.g. water:600, land:600 (water2land), water:600, land:600, water:600 (a "
+     "return), land:1200 (a specialist), land:600, uphill:600; grow:N develops N steps "
      "unscored. Development resumes from the exact saved state before each stage; fitness = the "
      "geometric mean of the stage distances (x the cell-limit penalty); the GRN time input runs "
      "0 -> 1 over the total. Empty: `scenario` gives the plan; setting both is an error. paper: "
@@ -32,7 +33,8 @@ const CfgKey eval_cfg_keys[] = {
      "dev.larva_steps. paper: not stated; adult gives a specialist the growth time of the "
      "metamorph's adult"},
     {"land_runs", CFG_INT, "", "1", 1, 15, NULL, F(land_runs), 0,
-     "a land stage's distance is the median of this many runs of the same body: the first as "
+     "a land stage's (any stage with a ground: land, uphill, shore) distance is the median of "
+     "this many runs of the same body: the first as "
      "developed, the others with every node moved by up to land_nudge (fixed streams of the run "
      "seed). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
      "gait; the median scores the gait, not the luck (README physics, bench convergence). paper: "
@@ -62,7 +64,8 @@ const char *eval_scenario_name(int scenario)
 /* ---- stages lists ------------------------------------------------------ */
 
 /* The environments a stage may name, in the order messages list them. */
-static const int stage_scenes[] = {SIM_SCENE_WATER, SIM_SCENE_LAND, EVAL_NO_SCENE};
+static const int stage_scenes[] = {SIM_SCENE_WATER, SIM_SCENE_LAND, SIM_SCENE_UPHILL, SIM_SCENE_SHORE,
+                                   EVAL_NO_SCENE};
 #define N_STAGE_SCENES ((int)(sizeof stage_scenes / sizeof stage_scenes[0]))
 
 const char *eval_stage_scene_name(int scene)
@@ -266,7 +269,8 @@ int eval_build_body(const EvalSetup *s, Net *net, Status *st)
 
 void eval_stage_runs(const EvalParams *p, EvalStage *g)
 {
-    int land = g->scene == SIM_SCENE_LAND; /* land: the median of [eval] land_runs nudged runs */
+    /* a scene with a ground (land, uphill, shore): the median of [eval] land_runs nudged runs */
+    int land = g->scene != EVAL_NO_SCENE && sim_scene_has_ground((SimScene)g->scene);
     g->runs = land ? p->land_runs : 1;
     g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
 }
@@ -413,7 +417,8 @@ static int plan_check(const EvalPlan *plan, Status *st)
         const EvalStage *g = &plan->stage[k];
         ok = g->dev_steps >= 0 && g->slot >= 0 && g->slot < EVAL_MAX_STAGES && g->runs >= 1 &&
              g->runs <= EVAL_MAX_RUNS && g->nudge >= 0.0 &&
-             (g->scene == EVAL_NO_SCENE || g->scene == SIM_SCENE_WATER || g->scene == SIM_SCENE_LAND);
+             (g->scene == EVAL_NO_SCENE || g->scene == SIM_SCENE_WATER ||
+              sim_scene_has_ground((SimScene)g->scene));
     }
     return ok ? 0 : st_fail(st, ST_INVALID, "eval: a plan of %d stages out of range", plan->n_stages);
 }

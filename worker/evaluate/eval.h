@@ -103,7 +103,7 @@ typedef struct EvalStageSpec {
  * "?" otherwise. */
 const char *eval_stage_scene_name(int scene);
 /* Parses a stages list, "SCENE:STEPS, ..." (1..EVAL_MAX_STAGES items,
- * SCENE water, land or grow, STEPS 0..EVAL_MAX_STAGE_STEPS, at least one
+ * SCENE water, land, uphill, shore or grow, STEPS 0..EVAL_MAX_STAGE_STEPS, at least one
  * stage scored), into spec[0..*n). 0, or -1 with the reason in why
  * ("stage 2 'lnd:600': unknown environment 'lnd' (expected ...)"). */
 int eval_stages_parse(const char *text, EvalStageSpec *spec, int *n, char *why, size_t nwhy);
@@ -290,8 +290,8 @@ int eval_genome(const EvalSetup *setup, const Genome *g, int32_t generation, Eva
 int eval_genome_plan(const EvalSetup *setup, const EvalPlan *plan, const EvalObserver *obs,
                      const Genome *g, int32_t generation, EvalResult *out, Status *st);
 
-/* The runs and nudge [eval] gives a stage of g->scene (land:
- * land_runs, nudged by land_nudge past the first; water: one run). */
+/* The runs and nudge [eval] gives a stage of g->scene (a scene with a
+ * ground: land_runs, nudged by land_nudge past the first; water: one run). */
 void eval_stage_runs(const EvalParams *p, EvalStage *g);
 
 /* Scores the body in s->mesh (a caller's, e.g. a benchmark's; the

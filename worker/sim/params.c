@@ -61,6 +61,18 @@ const CfgKey sim_cfg_keys[] = {
     {"drag_tangential", CFG_DOUBLE, "M/L^2", "0.5", 0, 1e9, NULL, F(drag_tangential), 0,
      "tangential drag per outline edge. paper: not stated (normal >> tangential); 0.5 = C_n/20, "
      "the anisotropy that makes undulation swim"},
+    {"slope", CFG_DOUBLE, "deg", "10", -60, 60, NULL, F(slope), 0,
+     "the uphill scene's ground rises by this angle towards +x; the scene is land in the slope's "
+     "frame (gravity g sin(slope) down it, g cos(slope) into it) and its distance the centre of "
+     "mass's displacement up the slope (0 for a body that slides or walks down). paper: 'running "
+     "on a horizontal surface and uphill', angle not stated; 10 pulls a body down the slope with "
+     "17 % of its weight, far below what friction holds (tan(slope) < friction: a resting body "
+     "stays), so climbing is work, not luck"},
+    {"shore_gravity", CFG_DOUBLE, "L/s^2", "1", 0, 1e4, NULL, F(shore_gravity), 0,
+     "gravity in the shore scene (shallow water over ground: land's ground and friction, water's "
+     "drag): the weight less the water's lift. paper: not stated (the shore a rescue robot "
+     "crosses); 1 = land's 5 for a body 1.25 times as dense as the water, so feet still grip "
+     "(friction is bounded by the lightened weight) while the water drags"},
     {"k_collide", CFG_DOUBLE, "M/s^2", "2000", 0, 1e9, NULL, F(k_collide), 0,
      "penalty stiffness node against outline edge (elastic collision). paper: masses collide "
      "with springs, value not stated; 2x k_spring stops penetration within the radius"},

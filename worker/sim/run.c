@@ -8,8 +8,16 @@
 static unsigned scene_step(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double h,
                            int n)
 {
-    return scene == SIM_SCENE_LAND ? sim_land_step(w, p, integ, h, n) : sim_water_step(w, p, integ, h, n);
+    switch (scene) {
+    case SIM_SCENE_LAND: return sim_land_step(w, p, integ, h, n);
+    case SIM_SCENE_UPHILL: return sim_uphill_step(w, p, integ, h, n);
+    case SIM_SCENE_SHORE: return sim_shore_step(w, p, integ, h, n);
+    default: return sim_water_step(w, p, integ, h, n);
+    }
 }
+
+/* The scenes a locomotion run may take. */
+static int locomotion_scene(SimScene s) { return s == SIM_SCENE_WATER || sim_scene_has_ground(s); }
 
 /* Runs n steps in chunks that end on recorder frames. */
 static unsigned run_phase(SimWorld *w, const SimParams *p, SimScene scene, SimIntegrator integ, double h,
@@ -55,7 +63,7 @@ static unsigned run_reset(SimWorld *w, SimScene scene, const SimParams *p)
     }
     w->t = 0.0;
     w->pairs_valid = 0;
-    if (scene == SIM_SCENE_LAND) {
+    if (sim_scene_has_ground(scene)) {
         double ymin = INFINITY;
         for (int i = 0; i < w->n_nodes; i++)
             ymin = w->py[i] < ymin ? w->py[i] : ymin;
@@ -94,7 +102,10 @@ static void run_body(SimWorld *w, SimScene scene, const SimParams *p, SimIntegra
     }
     out->dx = x1 - x0;
     out->dy = y1 - y0;
-    out->distance = scene == SIM_SCENE_LAND ? fabs(out->dx) : hypot(out->dx, out->dy);
+    /* along the ground; up the slope (a body that slides or walks down it scores 0) */
+    out->distance = scene == SIM_SCENE_WATER    ? hypot(out->dx, out->dy)
+                    : scene == SIM_SCENE_UPHILL ? fmax(0.0, out->dx)
+                                                : fabs(out->dx);
 }
 
 int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const SimRecorder *rec,
@@ -102,12 +113,13 @@ int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const Si
 {
     if (!w || !p || !out)
         return st_fail(st, ST_INVALID, "sim_run_locomotion: NULL argument");
-    if (scene != SIM_SCENE_WATER && scene != SIM_SCENE_LAND)
-        return st_fail(st, ST_INVALID, "sim_run_locomotion: scene %d is not water or land", (int)scene);
+    if (!locomotion_scene(scene))
+        return st_fail(st, ST_INVALID, "sim_run_locomotion: scene %d is not water, land, uphill or shore",
+                       (int)scene);
     *out = (SimRunResult){0};
     if ((out->flags = run_reset(w, scene, p)))
         return 0;
-    SimIntegrator integ = (SimIntegrator)(scene == SIM_SCENE_WATER ? p->integrator_water : p->integrator_land);
+    SimIntegrator integ = (SimIntegrator)(sim_scene_has_ground(scene) ? p->integrator_land : p->integrator_water);
     double h;
     int rc = sim_choose_dt(w, p, scene, integ, &h, &out->w_max, st);
     if (rc)
@@ -121,9 +133,9 @@ int sim_run_locomotion_with(SimWorld *w, SimScene scene, const SimParams *p, Sim
 {
     if (!w || !p || !out)
         return st_fail(st, ST_INVALID, "sim_run_locomotion_with: NULL argument");
-    if ((scene != SIM_SCENE_WATER && scene != SIM_SCENE_LAND) || !(h > 0.0) || !isfinite(h))
-        return st_fail(st, ST_INVALID, "sim_run_locomotion_with: scene %d, step %g: expected water or land "
-                       "and a finite step > 0", (int)scene, h);
+    if (!locomotion_scene(scene) || !(h > 0.0) || !isfinite(h))
+        return st_fail(st, ST_INVALID, "sim_run_locomotion_with: scene %d, step %g: expected water, land, "
+                       "uphill or shore and a finite step > 0", (int)scene, h);
     *out = (SimRunResult){0};
     if ((out->flags = run_reset(w, scene, p)))
         return 0;
@@ -134,11 +146,12 @@ int sim_run_locomotion_with(SimWorld *w, SimScene scene, const SimParams *p, Sim
 
 double sim_energy(const SimWorld *w, const SimParams *p, unsigned terms)
 {
-    double e = 0.0;
+    double e = 0.0, gx, gy;
+    sim_gravity_vector(p, terms, &gx, &gy);
     for (int i = 0; i < w->n_nodes; i++) {
         e += 0.5 * w->mass[i] * (w->vx[i] * w->vx[i] + w->vy[i] * w->vy[i]);
         if (terms & SIM_TERM_GRAVITY)
-            e += w->mass[i] * p->gravity * w->py[i];
+            e += w->mass[i] * gx * w->px[i] + w->mass[i] * gy * w->py[i];
     }
     if (terms & SIM_TERM_SPRING)
         for (int s = 0; s < w->n_springs; s++) {

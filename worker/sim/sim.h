@@ -51,7 +51,11 @@
 typedef enum SimScene {
     SIM_SCENE_WATER = 0, /* springs, actuation, pressure, drag, collisions; no gravity/ground/friction */
     SIM_SCENE_LAND = 1,  /* springs, actuation, pressure, gravity, ground, friction, collisions; no drag */
-    SIM_SCENE_DISC = 2   /* development: damped springs + viscous medium only */
+    SIM_SCENE_DISC = 2,  /* development: damped springs + viscous medium only */
+    SIM_SCENE_UPHILL = 3, /* land tilted by [sim] slope: gravity has a part down the slope; distance
+                             counted up it (+x of the slope's frame) */
+    SIM_SCENE_SHORE = 4   /* shallow water over ground: land's terms and water's drag together, the
+                             weight carried partly by the water ([sim] shore_gravity) */
 } SimScene;
 
 typedef enum SimIntegrator {
@@ -70,8 +74,11 @@ typedef enum SimIntegrator {
 /* Names used in CSV files and the config: "symplectic_euler", "rk4",
  * "backward_euler". Cannot fail (unknown -> "?"). */
 const char *sim_integrator_name(SimIntegrator i);
-/* "water", "land", "disc". */
+/* "water", "land", "disc", "uphill", "shore". */
 const char *sim_scene_name(SimScene s);
+/* 1 for the scenes with a ground (land, uphill, shore): the body is set
+ * down on it, the land integrator and step safety are used. */
+int sim_scene_has_ground(SimScene s);
 
 /* Force terms, as bits; a scene is a fixed set of them. The general step
  * (sim_step_general) takes any set; the specialised scene steps compute
@@ -86,12 +93,18 @@ const char *sim_scene_name(SimScene s);
 #define SIM_TERM_DRAG 64u      /* normal + tangential quadratic drag per outline edge */
 #define SIM_TERM_COLLIDE 128u  /* outline nodes against outline edges (candidate list with skin) */
 #define SIM_TERM_VISCOUS 256u  /* per-node linear drag of the medium, implicit (disc scene) */
+#define SIM_TERM_SLOPE 512u    /* gravity tilted by [sim] slope: the frame is the slope's (x up it,
+                                  y its normal), so the ground stays y = 0 (needs GRAVITY) */
+#define SIM_TERM_BUOYANCY 1024u /* the water carries part of the weight: gravity is [sim]
+                                   shore_gravity (needs GRAVITY) */
 
 #define SIM_TERMS_WATER (SIM_TERM_SPRING | SIM_TERM_ACTUATION | SIM_TERM_AREA | SIM_TERM_DRAG | SIM_TERM_COLLIDE)
 #define SIM_TERMS_LAND                                                                            \
     (SIM_TERM_SPRING | SIM_TERM_ACTUATION | SIM_TERM_AREA | SIM_TERM_GRAVITY | SIM_TERM_GROUND |   \
      SIM_TERM_FRICTION | SIM_TERM_COLLIDE)
 #define SIM_TERMS_DISC (SIM_TERM_SPRING | SIM_TERM_VISCOUS)
+#define SIM_TERMS_UPHILL (SIM_TERMS_LAND | SIM_TERM_SLOPE)
+#define SIM_TERMS_SHORE (SIM_TERMS_LAND | SIM_TERM_DRAG | SIM_TERM_BUOYANCY)
 
 /* The [sim] config section. Every field is a key of sim_cfg_keys[] with
  * unit, default and reason (sim_params.c). */
@@ -112,6 +125,9 @@ typedef struct SimParams {
     /* water */
     double drag_normal;     /* M/L^2: f_n = -drag_normal * len * |v_n| v_n per outline edge */
     double drag_tangential; /* M/L^2: same for the tangential component */
+    /* uphill, shore */
+    double slope;           /* degrees: the uphill scene's ground rises towards +x */
+    double shore_gravity;   /* L/s^2: gravity less the water's lift in the shore scene */
     /* collisions */
     double k_collide;       /* M/s^2 penalty stiffness node vs outline edge */
     double collide_radius;  /* L: contact distance node-edge */
@@ -258,6 +274,8 @@ unsigned sim_step_general(SimWorld *w, const SimParams *p, unsigned terms, SimIn
                           int nsteps);
 unsigned sim_water_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
 unsigned sim_land_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
+unsigned sim_uphill_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
+unsigned sim_shore_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps);
 /* Forces of a term set at the current state into w->fx, w->fy, without
  * stepping (the ground is a constraint of the step, not a force): for
  * benches (per-term cost) and tests. Actuation uses the oscillator state of the last step.
@@ -283,8 +301,9 @@ typedef struct SimRecorder {
 } SimRecorder;
 
 typedef struct SimRunResult {
-    double distance;    /* L: land |dx| of the centre of mass after warm-up; water sqrt(dx^2+dy^2);
-                           0 when flags are set */
+    double distance;    /* L: land and shore |dx| of the centre of mass after warm-up; water
+                           sqrt(dx^2+dy^2); uphill max(0, dx), up the slope; 0 when flags
+                           are set */
     double dx, dy;      /* L: centre-of-mass displacement after the warm-up */
     unsigned flags;     /* SIM_FLAG_* */
     double sim_seconds; /* s simulated (warm-up + evaluation, or until invalid) */
@@ -294,12 +313,15 @@ typedef struct SimRunResult {
 } SimRunResult;
 
 /* One locomotion run in place on w: t = 0, velocities zeroed, periods
- * clamped; land lifts the body so its lowest node touches y = 0. Picks
+ * clamped; a scene with a ground lifts the body so its lowest node
+ * touches y = 0 (uphill: in the slope's frame, the body set down on the
+ * slope as it lies). Picks
  * the step (sim_choose_dt) and the integrator of the scene from p, runs
  * warm-up + evaluation with the specialised step, calls rec (may be NULL).
  * Returns 0 (out filled; an invalid body or run is a flag, not an error),
  * or ST_CONFIG when a forced step is above the limit, ST_INVALID for the
- * disc scene or a NULL argument. */
+ * disc scene or a NULL argument. The land integrator and dt_safety_land
+ * serve every scene with a ground. */
 int sim_run_locomotion(SimWorld *w, SimScene scene, const SimParams *p, const SimRecorder *rec,
                        SimRunResult *out, Status *st);
 
@@ -322,8 +344,8 @@ int sim_build_lattice(SimWorld *w, const SimParams *p, int rows, int cols, doubl
                       Status *st);
 
 /* Kinetic + spring + area + gravity potential energy at rest lengths L0
- * (no actuation), M L^2/s^2; for tests. (The ground stores none: it is
- * rigid.) */
+ * (no actuation), M L^2/s^2, gravity as the terms make it (SLOPE,
+ * BUOYANCY); for tests. (The ground stores none: it is rigid.) */
 double sim_energy(const SimWorld *w, const SimParams *p, unsigned terms);
 
 #endif

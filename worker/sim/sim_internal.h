@@ -3,6 +3,8 @@
 #ifndef MM_SIM_INTERNAL_H
 #define MM_SIM_INTERNAL_H
 
+#include <math.h>
+
 #include "sim.h"
 
 #define SIM_PI 3.14159265358979323846
@@ -22,6 +24,19 @@ typedef struct SimStepCtx {
     double k, c; /* spring stiffness M/s^2, damping M/s */
     double h;    /* step, s */
 } SimStepCtx;
+
+/* Gravity of a term set (L/s^2, as a vector in the scene's frame): 0
+ * without GRAVITY; (0, gravity) on land; shore_gravity with BUOYANCY;
+ * tilted by slope degrees with SLOPE (the slope's frame: x up it). */
+static inline void sim_gravity_vector(const SimParams *p, unsigned terms, double *gx, double *gy)
+{
+    double g = (terms & SIM_TERM_GRAVITY) ? ((terms & SIM_TERM_BUOYANCY) ? p->shore_gravity : p->gravity) : 0.0;
+    *gx = 0.0, *gy = g;
+    if (terms & SIM_TERM_SLOPE) {
+        double a = p->slope * (SIM_PI / 180.0);
+        *gx = g * sin(a), *gy = g * cos(a);
+    }
+}
 
 /* Strain bound and finiteness of the current state: 0 or SIM_FLAG_*. */
 unsigned sim_check_state(const SimWorld *w, const SimParams *p);

@@ -117,7 +117,8 @@ SIM_ALWAYS_INLINE void drag_forces(const SimWorld *w, const double cn, const dou
 }
 
 /* Forces of ctx's terms at state (px, py, vx, vy) into (fx, fy), in a
- * fixed order (gravity or zero, springs, pressure, drag, collisions); the
+ * fixed order (gravity (tilted on a slope, lightened in the shore) or
+ * zero, springs, pressure, drag, collisions); the
  * ground is not a force but a constraint the integrators apply after the
  * kick (ground_contact). ctx->k, ctx->c are the
  * spring constants (locomotion or disc). Uses w->act (already set for the
@@ -129,7 +130,14 @@ SIM_ALWAYS_INLINE void forces(const SimStepCtx *ctx, const double *px, const dou
     const SimParams *p = ctx->p;
     const unsigned terms = ctx->terms;
     const int n = w->n_nodes;
-    if (terms & SIM_TERM_GRAVITY) {
+    if ((terms & (SIM_TERM_SLOPE | SIM_TERM_BUOYANCY)) && (terms & SIM_TERM_GRAVITY)) {
+        double gx, gy; /* uphill: tilted; shore: lightened */
+        sim_gravity_vector(p, terms, &gx, &gy);
+        for (int i = 0; i < n; i++) {
+            fx[i] = -w->mass[i] * gx;
+            fy[i] = -w->mass[i] * gy;
+        }
+    } else if (terms & SIM_TERM_GRAVITY) {
         const double g = p->gravity;
         for (int i = 0; i < n; i++) {
             fx[i] = 0.0;

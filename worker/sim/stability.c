@@ -243,7 +243,7 @@ int sim_choose_dt(const SimWorld *w, const SimParams *p, SimScene scene, SimInte
         *dt = p->dt_fixed * p->dt_scale;
         return 0;
     }
-    double h = (scene == SIM_SCENE_LAND ? p->dt_safety_land : p->dt_safety) * hc;
+    double h = (sim_scene_has_ground(scene) ? p->dt_safety_land : p->dt_safety) * hc;
     if (h > p->dt_max)
         h = p->dt_max;
     if (h > hp)

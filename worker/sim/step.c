@@ -335,27 +335,38 @@ unsigned sim_step_general(SimWorld *w, const SimParams *p, unsigned terms, SimIn
     return step_any(&ctx, integ, nsteps);
 }
 
-/* The scene steps: the term set is a constant, so run_euler's branches
- * fold away; RK4 and backward Euler (costlier anyway) share the general
- * code with the scene's set. */
-unsigned sim_water_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
+/* The scene steps: the term set is a constant (scene_step is forced
+ * inline into each), so run_euler's branches fold away; RK4 and backward
+ * Euler (costlier anyway) share the general code with the scene's set. */
+SIM_ALWAYS_INLINE unsigned scene_step(SimWorld *w, const SimParams *p, const unsigned terms,
+                                      SimIntegrator integ, double h, int nsteps)
 {
     if (nsteps <= 0 || w->n_nodes == 0)
         return 0;
-    const SimStepCtx ctx = {w, p, SIM_TERMS_WATER, p->k_spring, p->c_spring, h};
+    const SimStepCtx ctx = {w, p, terms, p->k_spring, p->c_spring, h};
     if (integ == SIM_INT_SYMPLECTIC_EULER)
         return run_euler(&ctx, nsteps);
     return step_any(&ctx, integ, nsteps);
 }
 
+unsigned sim_water_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
+{
+    return scene_step(w, p, SIM_TERMS_WATER, integ, h, nsteps);
+}
+
 unsigned sim_land_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
 {
-    if (nsteps <= 0 || w->n_nodes == 0)
-        return 0;
-    const SimStepCtx ctx = {w, p, SIM_TERMS_LAND, p->k_spring, p->c_spring, h};
-    if (integ == SIM_INT_SYMPLECTIC_EULER)
-        return run_euler(&ctx, nsteps);
-    return step_any(&ctx, integ, nsteps);
+    return scene_step(w, p, SIM_TERMS_LAND, integ, h, nsteps);
+}
+
+unsigned sim_uphill_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
+{
+    return scene_step(w, p, SIM_TERMS_UPHILL, integ, h, nsteps);
+}
+
+unsigned sim_shore_step(SimWorld *w, const SimParams *p, SimIntegrator integ, double h, int nsteps)
+{
+    return scene_step(w, p, SIM_TERMS_SHORE, integ, h, nsteps);
 }
 
 unsigned sim_disc_step(SimWorld *w, const SimParams *p, int nsteps)

@@ -298,6 +298,13 @@ const char *sim_scene_name(SimScene s)
     case SIM_SCENE_WATER: return "water";
     case SIM_SCENE_LAND: return "land";
     case SIM_SCENE_DISC: return "disc";
+    case SIM_SCENE_UPHILL: return "uphill";
+    case SIM_SCENE_SHORE: return "shore";
     }
     return "?";
+}
+
+int sim_scene_has_ground(SimScene s)
+{
+    return s == SIM_SCENE_LAND || s == SIM_SCENE_UPHILL || s == SIM_SCENE_SHORE;
 }
