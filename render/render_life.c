@@ -265,8 +265,9 @@ static int obs_dev_frame(void *user, const DevEmbryo *e, int step, Status *st)
  * second, recorded run of the same body (the evaluator's run has no
  * recorder: recording splits the stepping into chunks, which sim does not
  * promise to be bit-identical (measured: ~1e-12 relative), so the
- * distance shown is the evaluator's and the recorded one is reported
- * beside it). */
+ * distance shown is the evaluator's score of the stage (on land the
+ * median of [eval] land_runs runs) and the recorded run's, the drawn
+ * trajectory of run 0, is reported beside it). */
 static int obs_stage_done(void *user, const EvalSetup *s, Net *net, int k, const EvalStage *stage,
                           const EvalStageRecord *er, Status *st)
 {
@@ -311,7 +312,8 @@ static int obs_stage_done(void *user, const EvalSetup *s, Net *net, int k, const
     rc = sim_run_locomotion(s->world, (SimScene)stage->scene, s->sim, &rec, &rr_rec, st);
     if (!rc) {
         info->valid = !(rr->flags & SIM_FLAG_INVALID_BODY);
-        info->distance = rr->distance;
+        info->distance = er->distance;
+        info->run_distance = rr->distance;
         info->rec_distance = rr_rec.distance;
         info->dx = rr->dx, info->dy = rr->dy;
         info->flags = rr->flags;
@@ -391,9 +393,9 @@ static int write_summary(const Ctx *c, const Genome *g, const char *scen, const 
     for (int k = 0; k < c->sum->n_names; k++) {
         const RenderStageInfo *i = &c->sum->stage[k];
         fprintf(f, "%s cells %d body %s distance %.17g dx %.17g dy %.17g flags 0x%x period %.17g "
-                   "frames %d recorded_distance %.17g\n",
+                   "frames %d run0_distance %.17g recorded_distance %.17g\n",
                 c->sum->name[k], i->cells, i->valid ? "ok" : (i->why ? i->why : "none"),
-                i->distance, i->dx, i->dy, i->flags, i->period, i->frames, i->rec_distance);
+                i->distance, i->dx, i->dy, i->flags, i->period, i->frames, i->run_distance, i->rec_distance);
     }
     for (int k = 0; k < c->sum->n_videos; k++) {
         const RenderVideo *v = &c->sum->video[k];

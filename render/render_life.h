@@ -78,10 +78,11 @@ typedef struct RenderStageInfo {
     int cells;       /* live cells at the end of the stage */
     int valid;       /* a soft body was built and run */
     const char *why; /* body_reason_name when not valid */
-    double distance; /* sim distance (0 when invalid or flagged), of the run
-                        without recorder: the evaluator's d1 / d2 */
-    double rec_distance; /* the same run with the recorder (the pictures' run);
-                            equal up to round-off (chunked stepping) */
+    double distance; /* the evaluator's score of the stage, its d1 / d2 (0 when
+                        invalid or flagged; on land the median of land_runs runs) */
+    double run_distance; /* run 0's distance (the unnudged run, without recorder) */
+    double rec_distance; /* run 0 again with the recorder (the pictures' run);
+                            equal to run_distance up to round-off (chunked stepping) */
     double dx, dy;   /* centre-of-mass displacement after warm-up */
     unsigned flags;  /* SIM_FLAG_* of the run */
     double period;   /* s, the motion cycle used for the snapshots */

@@ -122,11 +122,14 @@ static void test_evaluate_same_genome_same_bits(void **state)
     assert_true(a.cells_adult <= a.cells_larva + a.cells_added);
     assert_true(a.masses_larva <= a.cells_larva && a.masses_adult <= a.cells_adult);
     assert_true(a.size_ratio == (double)a.cells_adult / (double)a.cells_larva);
-    /* two scenes of warm-up + evaluation, each phase rounded up to whole
-     * steps of at most dt_max: within 4 dt_max above the nominal time */
-    double nominal = 2.0 * (f.sim.warmup + f.sim.eval_time);
+    /* the water scene once and the land scene land_runs times, each of
+     * warm-up + evaluation, each phase rounded up to whole steps of at most
+     * dt_max: within 2 dt_max per run above the nominal time */
+    assert_int_equal(f.eval.scenario, EVAL_WATER2LAND);
+    int runs = 1 + f.eval.land_runs;
+    double nominal = runs * (f.sim.warmup + f.sim.eval_time);
     assert_true(a.flags != 0 ||
-                (a.sim_seconds >= nominal - 1e-9 && a.sim_seconds <= nominal + 4.0 * f.sim.dt_max));
+                (a.sim_seconds >= nominal - 1e-9 && a.sim_seconds <= nominal + 2.0 * runs * f.sim.dt_max));
     genome_free(&g);
     genome_free(&h);
     eval_setup_destroy(s1);
@@ -169,12 +172,16 @@ static void test_evaluate_cell_cap_penalty(void **state)
 /* water2land = (water specialist at the larva stage, land specialist at
  * the adult stage), bit for bit; land2water the reverse. The adult
  * specialists never stop at step 600, so equal d2 also proves that the
- * metamorph's saved-and-restored development gives the same adult. */
+ * metamorph's saved-and-restored development gives the same adult. One
+ * land run: the nudges of land_runs' extra runs are streams of the
+ * stage's slot, which differs between a specialist's one stage and the
+ * metamorph's second (test_evaluate_stage_runs_and_median covers runs). */
 static void test_evaluate_both_orders_match_specialists(void **state)
 {
     (void)state;
     Fix f;
     fix_default(&f);
+    f.eval.land_runs = 1;
     Genome g;
     make_patterned(&g, 9);
     EvalResult r[2], spec_larva[2], spec_adult[2];
@@ -703,6 +710,8 @@ static void test_evaluate_stage_runs_and_median(void **state)
     st_clear(&st);
     assert_int_equal(eval_plan_make(&f.eval, &f.dev, &plan, &st), 0);
     EvalResult one, three, nudged, again;
+    plan.stage[1].runs = 1;
+    plan.stage[1].nudge = 0.0;
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &one, &st), 0);
     plan.stage[1].runs = 3;
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &three, &st), 0);

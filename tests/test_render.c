@@ -507,7 +507,7 @@ static void test_render_life_draws_the_evaluated_individual(void **state)
        round-off of chunked stepping: 1e-9 relative is 1000x the measured
        difference (~1e-12) and far below anything visible */
     for (int k = 0; k < 2; k++) {
-        double d = sum->stage[k].distance, dr = sum->stage[k].rec_distance;
+        double d = sum->stage[k].run_distance, dr = sum->stage[k].rec_distance;
         if (!(fabs(d - dr) <= 1e-9 * (1.0 + fabs(d))))
             fail_msg("stage %d: recorded run distance %.17g, unrecorded %.17g", k, dr, d);
     }

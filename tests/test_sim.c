@@ -67,6 +67,7 @@ static double oscillator_error(SimIntegrator integ, double h, double T)
     SimParams p = P;
     p.k_spring = 50.0;
     p.c_spring = 1.0;
+    p.c_body = 0.0; /* the closed form has the spring's damping only */
     two_masses(W, 1.0, 0.1);
     int n = (int)llround(T / h);
     sim_step_general(W, &p, SIM_TERM_SPRING, integ, h, n);
@@ -107,6 +108,7 @@ static int blows_up(SimIntegrator integ, double c, double h)
     SimParams p = P;
     p.k_spring = 1000.0;
     p.c_spring = c;
+    p.c_body = 0.0; /* the limit is the springs' (implicit body damping moves it) */
     two_masses(W, 1.0, 0.01);
     int n = (int)(200.0 * (2.0 * 3.14159265358979323846 / sqrt(2.0 * p.k_spring)) / h);
     unsigned f = sim_step_general(W, &p, SIM_TERM_SPRING, integ, h, n);
@@ -126,6 +128,7 @@ static void test_sim_stable_below_and_divergent_above_critical_step(void **state
             SimParams p = P;
             p.k_spring = 1000.0;
             p.c_spring = cs[ic];
+            p.c_body = 0.0; /* the estimate is the springs' (implicit body damping moves the limit) */
             p.k_collide = 0.0;
             two_masses(W, 1.0, 0.01);
             double hc = sim_critical_dt(W, &p, SIM_SCENE_WATER, ints[ii]);
@@ -239,6 +242,7 @@ static void test_sim_undamped_energy_bounded_without_drift(void **state)
     (void)state;
     SimParams p = P;
     p.c_spring = 0.0;
+    p.c_body = 0.0; /* undamped */
     random_body(W, 6, 6, 2);
     for (int i = 0; i < W->n_nodes; i++) /* squeeze: potential energy to start */
         W->px[i] *= 0.97;
@@ -517,8 +521,9 @@ static void test_sim_stiff_and_extreme_configs(void **state)
     s.c_spring = 200.0;
     s.eval_time = 0.5;
     s.warmup = 0.2;
-    run_distance(SIM_SCENE_WATER, &s, 4, 5, &out);
+    random_body(W, 4, 4, 5); /* the body the run starts from, whose limit chose its step */
     double hc = sim_critical_dt(W, &s, SIM_SCENE_WATER, SIM_INT_SYMPLECTIC_EULER);
+    run_distance(SIM_SCENE_WATER, &s, 4, 5, &out);
     print_message("huge c: step %.3g ms, limit %.3g ms\n", 1e3 * out.dt, 1e3 * hc);
     assert_int_equal(out.flags, 0);
     assert_true(out.dt <= s.dt_safety * hc * (1 + 1e-12));
@@ -826,27 +831,54 @@ static double median_distance(SimScene scene, const SimParams *p, int nb, int ro
     return nb % 2 ? d[nb / 2] : 0.5 * (d[nb / 2 - 1] + d[nb / 2]);
 }
 
-static void test_sim_random_body_swims_by_anisotropic_drag(void **state)
+/* A strip 3 x 16 bent by one travelling wave (phase -2 pi x / length,
+ * the bottom row half a period behind the top, the shortest period): an
+ * undulating swimmer. Resistive force theory (Sfakiotakis & Tsakiris, the
+ * paper's drag model) gives it a thrust proportional to C_n - C_t, so it
+ * swims with C_t << C_n and hardly at all with C_t = C_n. */
+static double undulation_distance(const SimParams *p)
+{
+    assert_int_equal(sim_build_lattice(W, p, 3, 16, 0.0, NULL, NULL), 0);
+    const double pi = 3.14159265358979323846;
+    double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+    for (int i = 0; i < W->n_nodes; i++) {
+        xmin = W->px[i] < xmin ? W->px[i] : xmin;
+        xmax = W->px[i] > xmax ? W->px[i] : xmax;
+        ymin = W->py[i] < ymin ? W->py[i] : ymin;
+        ymax = W->py[i] > ymax ? W->py[i] : ymax;
+    }
+    for (int i = 0; i < W->n_nodes; i++) {
+        W->period[i] = p->period_min;
+        W->phase[i] = -2.0 * pi * (W->px[i] - xmin) / (xmax - xmin) + pi * (W->py[i] - ymin) / (ymax - ymin);
+    }
+    SimRunResult out;
+    Status st;
+    int rc = sim_run_locomotion(W, SIM_SCENE_WATER, p, NULL, &out, &st);
+    if (rc)
+        print_message("run: %s\n", st.msg);
+    assert_int_equal(rc, 0);
+    assert_int_equal(out.flags, 0);
+    return out.distance;
+}
+
+static void test_sim_undulation_swims_by_anisotropic_drag(void **state)
 {
     (void)state;
     SimParams p = P;
-    int nb = sanitized() ? 3 : 8;
     p.eval_time = sanitized() ? 3.0 : 10.0;
-    double aniso = median_distance(SIM_SCENE_WATER, &p, nb, 6);
+    double aniso = undulation_distance(&p);
     p.drag_tangential = p.drag_normal;
-    double iso = median_distance(SIM_SCENE_WATER, &p, nb, 6);
+    double iso = undulation_distance(&p);
     p.drag_normal = p.drag_tangential = 0.0;
-    double none = median_distance(SIM_SCENE_WATER, &p, nb, 6);
-    print_message("water median distance: anisotropic %.4f, isotropic %.4f, no drag %.2e\n", aniso, iso,
+    double none = undulation_distance(&p);
+    print_message("undulating strip: anisotropic %.4f L, isotropic %.4f L, no drag %.2e L\n", aniso, iso,
                   none);
     /* without drag there is no external force: the centre of mass cannot move
        (rounding only) */
     assert_true(none < 1e-9);
-    /* with drag the body moves, and anisotropy (C_t << C_n) is what makes it swim:
-       random 6x6 bodies go ~2.4x farther with C_t = C_n/20 than with C_t = C_n
-       (16 bodies: 0.42 vs 0.17 L); the median over 8 must show at least 1.5x */
-    assert_true(aniso > 0.05);
-    assert_true(aniso > 1.5 * iso);
+    /* measured 22.3 L against 1.48 L over 10 s at the default constants */
+    assert_true(aniso > 2.0);
+    assert_true(aniso > 5.0 * iso);
 }
 
 static void test_sim_random_body_walks_by_friction(void **state)
@@ -911,12 +943,16 @@ static void test_sim_collision_list_misses_no_contact(void **state)
     SimWorld *b = sim_world_create(SIM_MAX_NODES, NULL);
     assert_non_null(b);
     unsigned terms = SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_COLLIDE;
-    SimParams every = P;
+    /* two bodies in one world: body damping (c_body) would take their
+       approach for deformation of one body and damp it */
+    SimParams base = P;
+    base.c_body = 0.0;
+    SimParams every = base;
     every.collide_skin = 1e-9; /* rebuilt at (almost) every step: the brute-force answer */
     two_bodies(W);
     two_bodies(b);
     int64_t r0 = W->n_rebuilds, r1 = b->n_rebuilds;
-    sim_step_general(W, &P, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
+    sim_step_general(W, &base, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
     sim_step_general(b, &every, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
     double worst = 0.0;
     for (int i = 0; i < W->n_nodes; i++)
@@ -928,7 +964,7 @@ static void test_sim_collision_list_misses_no_contact(void **state)
     assert_true(worst < 1e-9);
     assert_true(W->n_rebuilds - r0 < (b->n_rebuilds - r1) / 4);
     /* and the collision mattered: without it B passes through A */
-    SimParams off = P;
+    SimParams off = base;
     off.k_collide = 0.0;
     two_bodies(b);
     sim_step_general(b, &off, terms, SIM_INT_SYMPLECTIC_EULER, 0.002, 1000);
@@ -1022,6 +1058,8 @@ static void test_sim_backward_euler_energy_does_not_grow(void **state)
                     worst = fmax(worst, (e - e0) / fabs(e0));
                 }
                 last = fmax(last, (e - e0) / fabs(e0));
+                if (!(e <= e0 * (1.0 + 1e-3)))
+                    print_message("body %d: H0 %.6g H %.6g\n", b, e0, e);
                 assert_true(e <= e0 * (1.0 + 1e-3));
                 assert_true(e < e0);
             }
@@ -1074,7 +1112,7 @@ static void test_sim_config_defaults_parse(void **state)
     SimParams p;
     memset(&p, 0xff, sizeof p);
     sim_params_default(&p);
-    assert_true(p.k_spring == 1000.0 && p.amplitude == 0.2 && p.integrator_water == 0);
+    assert_true(p.k_spring == 4000.0 && p.amplitude == 0.2 && p.integrator_water == 0);
     assert_true(p.eval_time == 10.0 && p.disc_dt == 0.05);
 }
 
@@ -1099,7 +1137,7 @@ int main(void)
         cmocka_unit_test(test_sim_scene_steps_bit_identical_to_general),
         cmocka_unit_test(test_sim_disc_scene_relaxes_at_default_step),
         cmocka_unit_test(test_sim_w_max_within_gershgorin),
-        cmocka_unit_test(test_sim_random_body_swims_by_anisotropic_drag),
+        cmocka_unit_test(test_sim_undulation_swims_by_anisotropic_drag),
         cmocka_unit_test(test_sim_random_body_walks_by_friction),
         cmocka_unit_test(test_sim_recorder_sees_frames_and_actuation),
         cmocka_unit_test(test_sim_collision_list_misses_no_contact),

@@ -222,8 +222,6 @@ static void be_accept(const SimStepCtx *ctx, const double *vs, int refresh, doub
             vy[i] *= d;
         }
     }
-    if (!(terms & SIM_TERM_VISCOUS) && p->c_body > 0.0)
-        body_damp(w, h * p->c_body, x0, y0, vx, vy);
     if (terms & SIM_TERM_FRICTION) { /* Coulomb: |dv_x| <= mu h N / m, stopping, not reversing */
         const double mu_h = p->friction * h;
         for (int i = 0; i < n; i++) {
@@ -263,6 +261,12 @@ static int be_try(const SimStepCtx *ctx, int accept)
     memcpy(y0, w->py, (size_t)n * sizeof *y0);
     memcpy(u0, w->vx, (size_t)n * sizeof *u0);
     memcpy(w0, w->vy, (size_t)n * sizeof *w0);
+    /* body damping first, on the start velocities (it only takes out
+       deformation energy), then the implicit step from them: each part
+       dissipates, so the step does; applied after the solve it moved the
+       positions off the solve's minimiser (energy grew at h = 2 s) */
+    if (!(ctx->terms & SIM_TERM_VISCOUS) && p->c_body > 0.0)
+        body_damp(w, h * p->c_body, x0, y0, u0, w0);
     memcpy(v, u0, (size_t)n * sizeof *v);
     memcpy(v + n, w0, (size_t)n * sizeof *v);
     double scale = 1.0 + maxabs(x0, n) + maxabs(y0, n) + maxabs(u0, n) + maxabs(w0, n);
@@ -324,6 +328,9 @@ unsigned sim_run_backward_euler(const SimStepCtx *ctx, int nsteps)
     for (int step = 0; step < nsteps; step++) {
         be_advance(ctx, 0);
         w->t = t_start + (double)(step + 1) * h; /* no drift of t from the halvings */
+        w->n_steps++;
+        if (ctx->terms & SIM_TERM_ACTUATION)
+            w->osc_step = w->n_steps; /* be_advance synchronised them at t */
         if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
             flags = sim_check_state(w, ctx->p);
             if (flags)

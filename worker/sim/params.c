@@ -2,10 +2,11 @@
  * locomotion and development physics, with unit, default and reason.
  *
  * Unit system: length L = one cell diameter, mass M = one cell, time s.
- * The defaults were chosen so that a 256-mass body steps at 7-8 ms
- * (w_max ~ 3.5 sqrt(k/m) = 110-120 rad/s at k = 1000 with the area term:
- * h_crit ~ 15 ms for semi-implicit Euler, x dt_safety 0.5), which keeps a
- * 11 s scene near 1400-1500 steps, ~10-15 ms of CPU (README "physics"). */
+ * Each constant the paper leaves open is chosen on a physical benchmark
+ * against the mechanism the paper states (its doc string says which); the
+ * step follows from them: w_max ~ 3.5 sqrt(k/m) ~ 220 rad/s for a 256-mass
+ * body at k = 4000, h_crit ~ 9 ms for semi-implicit Euler, times
+ * dt_safety (0.5 in water, 0.25 on land). */
 #include "sim_internal.h"
 
 #include <stddef.h>
@@ -14,53 +15,72 @@
 const CfgKey sim_cfg_keys[] = {
     {"node_mass", CFG_DOUBLE, "M", "1", 1e-6, 1e6, NULL, F(node_mass), 0,
      "mass of every point mass. paper: uniform, value not stated; 1 defines the mass unit"},
-    {"k_spring", CFG_DOUBLE, "M/s^2", "1000", 1e-3, 1e9, NULL, F(k_spring), 0,
-     "Hooke constant shared by all springs. paper: one shared k, value not stated; 1000 puts "
-     "w_max near 110-120 rad/s (256 masses), so the stable step (~15 ms) gives 7-8 ms steps at "
-     "safety 0.5"},
+    {"k_spring", CFG_DOUBLE, "M/s^2", "4000", 1e-3, 1e9, NULL, F(k_spring), 0,
+     "Hooke constant shared by all springs. paper: one shared k, value not stated; chosen on "
+     "the ring-down benchmark (a 256-cell 2:1 ellipse, actuation off, tapped): its lowest "
+     "bending mode has a period of 0.97 s at 4000 (1.36 s at 2000, 1.91 s at 1000), below "
+     "period_min, so every body up to the 256-cell limit is driven below its resonance and its "
+     "actuators' work grows with its cell count, the mechanism the paper states (\"the "
+     "available power of actuators will be proportional to the number of cells\"); at 1000 "
+     "large bodies were driven above resonance and went slower the bigger they were (README "
+     "physics, bench scaling)"},
     {"c_spring", CFG_DOUBLE, "M/s", "5", 0, 1e9, NULL, F(c_spring), 0,
      "damping along each spring. paper: Hooke's law with damping, value not stated; 5 keeps "
      "random bodies driven near resonance below strain 1 (at 2, 2 of 16 random 6x6 walkers "
      "tore); it lowers the step limit ~10 % (c_eff = (c/k) lambda_max)"},
-    {"c_body", CFG_DOUBLE, "1/s", "0", 0, 1e6, NULL, F(c_body), 0,
+    {"c_body", CFG_DOUBLE, "1/s", "1.3", 0, 1e6, NULL, F(c_body), 0,
      "damping of every node's velocity relative to the body's rigid motion (translation and "
      "rotation), applied implicitly after the kick: v <- v_r + (v - v_r) / (1 + h c_body). It "
      "damps the deformation modes, a mode of frequency w by the ratio c_body / (2 w) (the slow "
      "modes most, where spring damping, c w / (2 k), hardly acts), and never the body's motion "
      "as a whole (momentum and angular momentum are kept). paper: not stated (\"Hooke's law "
-     "with damping\")"},
-    {"k_area", CFG_DOUBLE, "M/(L^2 s^2)", "2000", 0, 1e9, NULL, F(k_area), 0,
+     "with damping\"); 1.3 gives the lowest mode of the largest body (0.97 s, ring-down "
+     "benchmark) a damping ratio of 0.1, so a tapped body rings a few cycles, as soft tissue "
+     "does, instead of tens"},
+    {"k_area", CFG_DOUBLE, "M/(L^2 s^2)", "6000", 0, 1e9, NULL, F(k_area), 0,
      "triangle pressure: f = -k_area (S - S0) dS/dx. paper: equilibrium area S0 per triangle, "
-     "stiffness not stated; 2000 makes the area mode as stiff as the springs (body keeps its area "
-     "within ~5 % under gravity)"},
+     "stiffness not stated; chosen on the fold benchmark (a triangle turned inside out, its "
+     "springs at rest length, must unfold, as test_sim_inverted_triangle_recovers checks): "
+     "at k_spring 4000 it stays inside out for k_area 2000-5000 (the springs' barrier through "
+     "the flat shape holds it) and unfolds at 6000 and 8000; 6000 = 1.5 k_spring costs 12 % "
+     "more steps than 2000 (bench physics)"},
     {"amplitude", CFG_DOUBLE, "", "0.2", 0, 0.45, NULL, F(amplitude), 0,
      "actuation amplitude A of equation (1). paper: 0.2"},
-    {"period_min", CFG_DOUBLE, "s", "0.25", 1e-4, 1e4, NULL, F(period_min), 0,
-     "shortest oscillation period (GRN output 0). paper: periods 'scaled to span desired range', "
-     "range not stated; 0.25 s keeps >= 40 steps per period at the default step"},
-    {"period_max", CFG_DOUBLE, "s", "2", 1e-4, 1e4, NULL, F(period_max), 0,
-     "longest oscillation period (GRN output 1). paper: not stated; 2 s gives >= 5 cycles in a "
-     "10 s evaluation"},
+    {"period_min", CFG_DOUBLE, "s", "2", 1e-4, 1e4, NULL, F(period_min), 0,
+     "shortest oscillation period (GRN output 0). paper: periods 'scaled to span desired "
+     "range', range not stated; 2 s is twice the lowest bending period of the largest body "
+     "(0.97 s at k_spring 4000), so no body is driven through its resonance and bigger bodies "
+     "are not penalised by it; >= 100 steps per period"},
+    {"period_max", CFG_DOUBLE, "s", "8", 1e-4, 1e4, NULL, F(period_max), 0,
+     "longest oscillation period (GRN output 1). paper: not stated; 8 s spans two octaves "
+     "above period_min, the range over which large bodies' quasi-static gaits and small "
+     "bodies' fast ones both exist (1.25 cycles in the 10 s evaluation at the slowest)"},
     {"strain_max", CFG_DOUBLE, "", "10", 0.05, 100, NULL, F(strain_max), 0,
      "a spring with |len/L0 - 1| above this ends the run as diverged (flag STRAIN, fitness 0). "
      "paper: not stated (no such rule); 10 (eleven times the rest length) is reached only by a "
      "simulation that is blowing up, never by a body however it moves (actuation asks for at most "
      "0.4), so it guards against divergence without selecting against bodies that move hard "
      "(at 1 it zeroed up to 64 of 80 gaits of a 256-cell body)"},
-    {"gravity", CFG_DOUBLE, "L/s^2", "5", 0, 1e4, NULL, F(gravity), 0,
-     "land gravity. paper: gravity on land, value not stated; 5 sags a 16-cell column by "
-     "16 g m / k = 8 %, so bodies keep their shape"},
+    {"gravity", CFG_DOUBLE, "L/s^2", "30", 0, 1e4, NULL, F(gravity), 0,
+     "land gravity. paper: gravity on land, value not stated; 30 sags a 16-cell column by 16 g "
+     "m / k = 12 % at k_spring 4000 (sag benchmark; 5 at k 1000 sagged 8 %), and is strong "
+     "enough that a gait cannot throw the body clear of the ground: at 5, evolved land gaits "
+     "hopped and were airborne for whole cycles, the regime in which bench convergence found "
+     "their distances chaotic"},
     {"friction", CFG_DOUBLE, "", "0.8", 0, 100, NULL, F(friction), 0,
      "Coulomb friction coefficient node-ground, bounded by the ground's normal impulse of the "
      "same step (rigid inelastic ground: no penetration, no bounce; sticks exactly). paper: "
      "friction on land, value not stated; 0.8 (rubber-like) gives walkers grip"},
-    {"drag_normal", CFG_DOUBLE, "M/L^2", "10", 0, 1e9, NULL, F(drag_normal), 0,
+    {"drag_normal", CFG_DOUBLE, "M/L^2", "1.15", 0, 1e9, NULL, F(drag_normal), 0,
      "normal drag per outline edge, f = -C_n len |v_n| v_n. paper: Sfakiotakis & Tsakiris 2006 "
-     "resistive model, value not stated; 10 makes drag on a 1 L/s edge as large as the inertia "
-     "of its nodes at 1 Hz"},
-    {"drag_tangential", CFG_DOUBLE, "M/L^2", "0.5", 0, 1e9, NULL, F(drag_tangential), 0,
-     "tangential drag per outline edge. paper: not stated (normal >> tangential); 0.5 = C_n/20, "
-     "the anisotropy that makes undulation swim"},
+     "resistive model, value not stated; C_n = rho C_d / 2 with the fluid as dense as the body "
+     "(rho = 1.155 M/L^2, the cells' packing density, a neutrally buoyant swimmer) and C_d = 2 "
+     "(a flat plate broadside): so the force on a body moving as a whole grows with its "
+     "cross-section, the mechanism the paper states"},
+    {"drag_tangential", CFG_DOUBLE, "M/L^2", "0.02", 0, 1e9, NULL, F(drag_tangential), 0,
+     "tangential drag per outline edge. paper: not stated (normal >> tangential); 0.02 is skin "
+     "friction of a body a few cells long at the speeds it swims (C_f ~ 0.03 at Re ~ 100-1000, "
+     "times rho / 2), C_n / 57; the anisotropy is what makes undulation swim"},
     {"slope", CFG_DOUBLE, "deg", "10", -60, 60, NULL, F(slope), 0,
      "the uphill scene's ground rises by this angle towards +x; the scene is land in the slope's "
      "frame (gravity g sin(slope) down it, g cos(slope) into it) and its distance the centre of "
@@ -68,10 +88,10 @@ const CfgKey sim_cfg_keys[] = {
      "on a horizontal surface and uphill', angle not stated; 10 pulls a body down the slope with "
      "17 % of its weight, far below what friction holds (tan(slope) < friction: a resting body "
      "stays), so climbing is work, not luck"},
-    {"shore_gravity", CFG_DOUBLE, "L/s^2", "1", 0, 1e4, NULL, F(shore_gravity), 0,
+    {"shore_gravity", CFG_DOUBLE, "L/s^2", "6", 0, 1e4, NULL, F(shore_gravity), 0,
      "gravity in the shore scene (shallow water over ground: land's ground and friction, water's "
      "drag): the weight less the water's lift. paper: not stated (the shore a rescue robot "
-     "crosses); 1 = land's 5 for a body 1.25 times as dense as the water, so feet still grip "
+     "crosses); 6 = land's 30 for a body 1.25 times as dense as the water, so feet still grip "
      "(friction is bounded by the lightened weight) while the water drags"},
     {"k_collide", CFG_DOUBLE, "M/s^2", "2000", 0, 1e9, NULL, F(k_collide), 0,
      "penalty stiffness node against outline edge (elastic collision). paper: masses collide "
@@ -96,8 +116,12 @@ const CfgKey sim_cfg_keys[] = {
      "drag and contact not in the estimate and gives 7-8 ms steps: rank correlation of distance "
      "with a converged reference 0.97 (water) / 0.89 (land) over 24 random bodies; 0.25 buys "
      "0.99 / 0.90 at twice the cost (README work-precision)"},
-    {"dt_safety_land", CFG_DOUBLE, "", "0.5", 0.01, 1, NULL, F(dt_safety_land), 0,
-     "dt_safety on land. paper: step not stated"},
+    {"dt_safety_land", CFG_DOUBLE, "", "0.25", 0.01, 1, NULL, F(dt_safety_land), 0,
+     "dt_safety on land. paper: step not stated; 0.25 (half of water's) on bench convergence "
+     "of evolved champions (top 20 at generation 60-73, both orders): at 0.5 their land "
+     "distances changed by a median 5.7 % (worst 53 %) between 1/2 and 1/8 of 0.5's step and "
+     "the coarse step scored higher for 10 of 10; at 0.25 the remaining change is as large as "
+     "the perturbation test's and not biased (README physics)"},
     {"dt_fixed", CFG_DOUBLE, "s", "0", 0, 10, NULL, F(dt_fixed), 0,
      "force this step (0 = choose per body); a step above the body's limit is refused. paper: "
      "not stated"},
@@ -115,8 +139,8 @@ const CfgKey sim_cfg_keys[] = {
      "amplitude ramps 0 -> A over this; distance counted after it. paper: 'a short warm-up', "
      "length not stated; 1 s lets a land body settle on the ground"},
     {"eval_time", CFG_DOUBLE, "s", "10", 0, 1e5, NULL, F(eval_time), 0,
-     "evaluation after the warm-up. paper: not stated; 10 s is >= 5 cycles of the slowest period; "
-     "two such scenes of a 256-mass body cost ~25-30 ms CPU at the default step (README physics)"},
+     "evaluation after the warm-up. paper: not stated; 10 s is 5 cycles of the fastest period "
+     "and 1.25 of the slowest (README physics gives the cost of a life by body size)"},
     {"disc_k", CFG_DOUBLE, "M/s^2", "50", 0, 1e9, NULL, F(disc_k), 0,
      "development: spring constant between neighbouring discs. paper: not stated; soft (relaxes "
      "in ~0.2 s) and stable at disc_dt"},

@@ -62,6 +62,8 @@ static unsigned run_reset(SimWorld *w, SimScene scene, const SimParams *p)
         w->act[i] = 0.0;
     }
     w->t = 0.0;
+    w->n_steps = 0;
+    w->osc_step = -1; /* periods and phases changed */
     w->pairs_valid = 0;
     if (sim_scene_has_ground(scene)) {
         double ymin = INFINITY;

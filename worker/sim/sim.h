@@ -184,12 +184,14 @@ typedef struct SimWorld {
     int32_t *ea, *eb;
 
     double t;            /* s, simulated time of the current run */
+    int64_t n_steps;     /* steps taken since t = 0 (sim_world_clear, set_nodes, a run's reset) */
 
     /* internal scratch (do not touch): RK4/CG stages, oscillator state,
        candidate list */
     double *omega;         /* 2 pi / period, rad/s */
     double *osc_s, *osc_c; /* sin, cos of omega t + phase at w->t */
     double *rot_c, *rot_s; /* cos, sin of omega h for the current step */
+    int64_t osc_step;      /* n_steps when osc_s/osc_c were last brought to t (-1: stale) */
     double *scratch;
     int32_t *pair_node, *pair_edge;
     int n_pairs;

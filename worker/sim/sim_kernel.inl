@@ -163,7 +163,9 @@ SIM_ALWAYS_INLINE void forces(const SimStepCtx *ctx, const double *px, const dou
  * velocities given), implicitly: v <- v_r + (v - v_r) / (1 + hc). The
  * corrections m (v_r - v) sum to zero and have zero moment, so momentum
  * and angular momentum are kept exactly (to rounding); only deformation is
- * damped. Positions px, py; velocities (vx, vy) in place. */
+ * damped. The world is taken as one body (the evaluator's worlds hold
+ * one; two bodies in one world would have their approach damped).
+ * Positions px, py; velocities (vx, vy) in place. */
 SIM_ALWAYS_INLINE void body_damp(const SimWorld *w, double hc, const double *px, const double *py,
                                  double *vx, double *vy)
 {

@@ -6,7 +6,10 @@
  * Oscillators: sin/cos of (omega t + phi) is computed once per node per
  * step without calling sin(): (s, c) is rotated by the node's
  * (cos omega h, sin omega h) each step, and re-synchronised exactly with
- * sin/cos at the start of every call and every SIM_OSC_RESYNC steps. */
+ * sin/cos every SIM_OSC_RESYNC steps of the run (w->n_steps) and when the
+ * state is stale (a new run, new nodes, a step without actuation). The
+ * count is the run's, not the call's: a run stepped in chunks (render's
+ * recorder) is the same bits as in one call. */
 #include "sim_internal.h"
 
 #include <math.h>
@@ -117,7 +120,8 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
     const int n = w->n_nodes;
     double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
     if (terms & SIM_TERM_ACTUATION) {
-        sim_osc_sync(w, w->t);
+        if (w->osc_step != w->n_steps)
+            sim_osc_sync(w, w->t);
         osc_tables(w, h);
     }
     unsigned flags = 0;
@@ -175,13 +179,15 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
             }
         }
         w->t += h;
+        w->n_steps++;
         if (terms & SIM_TERM_ACTUATION) {
-            if ((step + 1) % SIM_OSC_RESYNC == 0) {
+            if (w->n_steps % SIM_OSC_RESYNC == 0) {
                 sim_osc_sync(w, w->t);
                 sim_set_act(w, sim_ramp_amp(p, w->t));
             } else {
                 osc_rotate_act(w, sim_ramp_amp(p, w->t));
             }
+            w->osc_step = w->n_steps;
         }
         if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
             /* the disc scene's springs change with development: only finiteness */
@@ -243,7 +249,8 @@ static unsigned run_rk4(const SimStepCtx *ctx, int nsteps)
     double *ax = S + 8 * n, *ay = S + 9 * n, *au = S + 10 * n, *aw = S + 11 * n; /* accumulators */
     double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
     if (terms & SIM_TERM_ACTUATION) {
-        sim_osc_sync(w, w->t);
+        if (w->osc_step != w->n_steps)
+            sim_osc_sync(w, w->t);
         osc_tables(w, 0.5 * h);
     }
     static const double wgt[4] = {1.0, 2.0, 2.0, 1.0};
@@ -291,8 +298,12 @@ static unsigned run_rk4(const SimStepCtx *ctx, int nsteps)
         }
         rk4_finish(ctx, S);
         w->t = t0 + h;
-        if ((terms & SIM_TERM_ACTUATION) && (step + 1) % SIM_OSC_RESYNC == 0)
-            sim_osc_sync(w, w->t);
+        w->n_steps++;
+        if (terms & SIM_TERM_ACTUATION) {
+            if (w->n_steps % SIM_OSC_RESYNC == 0)
+                sim_osc_sync(w, w->t);
+            w->osc_step = w->n_steps;
+        }
         if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
             flags = sim_check_state(w, p);
             if (flags)

@@ -72,6 +72,7 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
         st_fail(st, ST_NOMEM, "sim_world_create: out of memory for %d nodes", n);
         return NULL;
     }
+    w->osc_step = -1;
     return w;
 }
 
@@ -98,6 +99,8 @@ void sim_world_clear(SimWorld *w)
     w->n_pairs = 0;
     w->pairs_valid = 0;
     w->t = 0.0;
+    w->n_steps = 0;
+    w->osc_step = -1;
 }
 
 static int check_index(const int32_t *idx, int n, int n_nodes)
@@ -134,6 +137,7 @@ int sim_world_set_nodes(SimWorld *w, const double *x, const double *y, double ma
     w->n_onode = 0;
     w->n_edges = 0; /* edges refer to the old nodes */
     w->pairs_valid = 0;
+    w->osc_step = -1; /* new periods and phases */
     return 0;
 }
 
