@@ -21,7 +21,7 @@ static const Command commands[] = {
     {"inspect", cmd_inspect, "inspect FILE.h5"},
     {"export", cmd_export, "export CHECKPOINT [--genome best|ID] --out FILE.genome"},
     {"config", cmd_config, "config [FILE] (--dump | --markdown | --hash)"},
-    {"bench", NULL, "bench (physics | workprecision | xor | eval | farm | develop | scaling | convergence | growth) [options]"},
+    {"bench", NULL, "bench (physics | workprecision | xor | eval | farm | develop | scaling | convergence | growth | calibrate) [options]"},
     {"help", NULL, "help"},
 };
 
@@ -36,6 +36,7 @@ static const Command benches[] = {
     {"scaling", bench_scaling, "bench scaling [CONFIG] [--scene water|land] [--csv FILE] [--png FILE] [--all FILE]"},
     {"convergence", bench_convergence, "bench convergence CHECKPOINT [--top K] [--csv FILE] [--nudges N] [--nudge EPS]"},
     {"growth", bench_growth, "bench growth [CONFIG] [--genomes N] [--mutations K] [--checkpoint FILE [--top K]] [--csv FILE]"},
+    {"calibrate", bench_calibrate, "bench calibrate [CONFIG] [--csv FILE]"},
 };
 
 #define N_OF(a) ((int)(sizeof(a) / sizeof((a)[0])))
@@ -112,7 +113,7 @@ int main(int argc, char **argv)
         return 2;
     if (strcmp(argv[0], "bench") == 0) {
         if (argc < 2) {
-            fprintf(stderr, "metamorph: bench needs a name: physics, workprecision, xor, eval, farm, develop, scaling, convergence, growth\n");
+            fprintf(stderr, "metamorph: bench needs a name: physics, workprecision, xor, eval, farm, develop, scaling, convergence, growth, calibrate\n");
             return 2;
         }
         return dispatch(benches, N_OF(benches), "benchmark", argc - 1, argv + 1);

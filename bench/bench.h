@@ -18,5 +18,6 @@ int bench_develop(int argc, char **argv);
 int bench_scaling(int argc, char **argv);
 int bench_convergence(int argc, char **argv);
 int bench_growth(int argc, char **argv);
+int bench_calibrate(int argc, char **argv);
 
 #endif

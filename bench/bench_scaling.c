@@ -45,34 +45,6 @@
 static const int sc_sizes[SC_N_SIZES] = {8, 16, 32, 64, 128, 256};
 static const double sc_waves[SC_N_WAVES] = {0.5, 1.0, 1.5, 2.0};
 
-/* The n lattice points nearest the centre of a 2:1 ellipse (distance
- * (x/2)^2 + y^2; ties by lattice index, so the body is deterministic). */
-static void ellipse_body(int n, double *x, double *y)
-{
-    enum { R = 40 };
-    static double cx[(2 * R + 1) * (2 * R + 1)], cy[(2 * R + 1) * (2 * R + 1)], key[(2 * R + 1) * (2 * R + 1)];
-    int m = 0;
-    for (int i = -R; i <= R; i++)
-        for (int j = -R; j <= R; j++) {
-            cx[m] = j + 0.5 * (i & 1) - 0.25; /* off-centre by a quarter: no symmetric ties */
-            cy[m] = i * 0.86602540378443864676 + 0.1;
-            key[m] = 0.25 * cx[m] * cx[m] + cy[m] * cy[m];
-            m++;
-        }
-    for (int k = 0; k < n; k++) { /* selection of the n smallest keys */
-        int best = k;
-        for (int q = k + 1; q < m; q++)
-            if (key[q] < key[best])
-                best = q;
-        double t;
-        t = key[k], key[k] = key[best], key[best] = t;
-        t = cx[k], cx[k] = cx[best], cx[best] = t;
-        t = cy[k], cy[k] = cy[best], cy[best] = t;
-        x[k] = cx[k];
-        y[k] = cy[k];
-    }
-}
-
 typedef struct ScRow {
     int scene, cells, masses;
     double best, best_period, best_waves;
@@ -175,7 +147,7 @@ static int scale_row(ScCtx *c, int scene, int n, ScRow *r, Status *st)
 {
     BodyMesh *mesh = c->es->mesh;
     double x[BODY_MAX_NODES], y[BODY_MAX_NODES], u[BODY_MAX_NODES];
-    ellipse_body(n, x, y);
+    bench_ellipse_body(n, 2.0, x, y);
     for (int i = 0; i < n; i++)
         u[i] = 0.5;
     BodyEmbryo be = {n, x, y, u, u};

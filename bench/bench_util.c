@@ -87,3 +87,30 @@ int bench_best_exit(int code)
 {
     return code == ST_FORMAT || code == ST_REFUSED ? 2 : app_exit_code(code);
 }
+
+void bench_ellipse_body(int n, double aspect, double *x, double *y)
+{
+    enum { R = 40, M = (2 * R + 1) * (2 * R + 1) };
+    static double cx[M], cy[M], key[M];
+    const double a2 = 1.0 / (aspect * aspect);
+    int m = 0;
+    for (int i = -R; i <= R; i++)
+        for (int j = -R; j <= R; j++) {
+            cx[m] = j + 0.5 * (i & 1) - 0.25; /* off-centre by a quarter: no symmetric ties */
+            cy[m] = i * 0.86602540378443864676 + 0.1;
+            key[m] = a2 * cx[m] * cx[m] + cy[m] * cy[m];
+            m++;
+        }
+    for (int k = 0; k < n && k < M; k++) { /* selection of the n smallest keys */
+        int best = k;
+        for (int q = k + 1; q < m; q++)
+            if (key[q] < key[best])
+                best = q;
+        double t;
+        t = key[k], key[k] = key[best], key[best] = t;
+        t = cx[k], cx[k] = cx[best], cx[best] = t;
+        t = cy[k], cy[k] = cy[best], cy[best] = t;
+        x[k] = cx[k];
+        y[k] = cy[k];
+    }
+}

@@ -16,6 +16,12 @@
  * status (2 for a bad --set) after printing the one-line reason. */
 int bench_sim_params(SimParams *out);
 
+/* The n points of a triangular lattice of spacing one diameter (the
+ * packing development makes) nearest the centre of an ellipse of
+ * width / height `aspect`, (x / aspect)^2 + y^2, ties by lattice index:
+ * geometrically similar bodies of any size, deterministic. n <= 6561. */
+void bench_ellipse_body(int n, double aspect, double *x, double *y);
+
 /* A checkpoint's best genomes, the way its run scored them: the run's
  * resolved config (then every --set) in app, /population's genome tables
  * and fitness, and order[0..top) the indices of the `top` highest

@@ -67,6 +67,23 @@ scaling_writes_issue_columns() {
     tail -1 <<<"$out" | grep -qE '^alpha_water=[-0-9.]+ alpha_land=nan land_over_water=nan$' ||
         { echo "    last line: $(tail -1 <<<"$out")"; return 1; }
 }
+# The calibration benchmarks at the defaults show what the constants were
+# chosen for (every body driven below its resonance, a fold unfolds), and
+# can show the opposite: at k_area 2000 the fold stays, at k_spring 1000
+# the largest body's bending period exceeds period_min.
+calibrate_reports_the_benchmarks() {
+    local out
+    out=$("$bin" bench calibrate --csv "$tmp/cal.csv") || return 1
+    grep -q "every body is driven below its resonance" <<<"$out" || { echo "$out"; return 1; }
+    grep -q ": unfolds$" <<<"$out" || { echo "$out"; return 1; }
+    [ "$(head -1 "$tmp/cal.csv")" = "benchmark,body,cells,quantity,value" ] || return 1
+    [ "$(grep -c '^ringdown,' "$tmp/cal.csv")" = 6 ] && [ "$(grep -c '^sag,' "$tmp/cal.csv")" = 18 ] &&
+        [ "$(grep -c '^fold,' "$tmp/cal.csv")" = 1 ] || { cat "$tmp/cal.csv"; return 1; }
+    out=$("$bin" bench calibrate --set sim.k_area=2000 --set sim.k_spring=1000 --set sim.period_min=1) || return 1
+    grep -q "driven at or above their resonance" <<<"$out" || { echo "$out"; return 1; }
+    out=$("$bin" bench calibrate --set sim.k_area=2000) || return 1
+    grep -q ": stays folded$" <<<"$out" || { echo "$out"; return 1; }
+}
 scaling_refuses_bad_flag() {
     it_expect_fail 2 "bench scaling: unknown argument '--sizes'" "$bin" bench scaling --sizes 8
 }
@@ -77,4 +94,5 @@ it_check test_bench_convergence_reports_every_stage convergence_reports_every_st
 it_check test_bench_workprecision_measures_evolved_bodies workprecision_measures_evolved_bodies
 it_check test_bench_scaling_writes_issue_columns scaling_writes_issue_columns
 it_check test_bench_scaling_refuses_bad_flag scaling_refuses_bad_flag
+it_check test_bench_calibrate_reports_the_benchmarks calibrate_reports_the_benchmarks
 it_summary

@@ -17,13 +17,13 @@ const CfgKey sim_cfg_keys[] = {
      "mass of every point mass. paper: uniform, value not stated; 1 defines the mass unit"},
     {"k_spring", CFG_DOUBLE, "M/s^2", "4000", 1e-3, 1e9, NULL, F(k_spring), 0,
      "Hooke constant shared by all springs. paper: one shared k, value not stated; chosen on "
-     "the ring-down benchmark (a 256-cell 2:1 ellipse, actuation off, tapped): its lowest "
-     "bending mode has a period of 0.97 s at 4000 (1.36 s at 2000, 1.91 s at 1000), below "
-     "period_min, so every body up to the 256-cell limit is driven below its resonance and its "
-     "actuators' work grows with its cell count, the mechanism the paper states (\"the "
-     "available power of actuators will be proportional to the number of cells\"); at 1000 "
-     "large bodies were driven above resonance and went slower the bigger they were (README "
-     "physics, bench scaling)"},
+     "the ring-down benchmark (bench calibrate: 2:1 ellipse bodies, actuation off, bent and "
+     "released): the lowest bending period of the 256-cell body is 0.87 s at 4000 (1.7 s at "
+     "1000), below period_min, so every body up to the 256-cell limit is driven below its "
+     "resonance and its actuators' work grows with its cell count, the mechanism the paper "
+     "states (\"the available power of actuators will be proportional to the number of cells\"); "
+     "at 1000 with periods from 0.25 s large bodies were driven above resonance and went "
+     "slower the bigger they were (bench scaling)"},
     {"c_spring", CFG_DOUBLE, "M/s", "5", 0, 1e9, NULL, F(c_spring), 0,
      "damping along each spring. paper: Hooke's law with damping, value not stated; 5 keeps "
      "random bodies driven near resonance below strain 1 (at 2, 2 of 16 random 6x6 walkers "
@@ -34,9 +34,9 @@ const CfgKey sim_cfg_keys[] = {
      "damps the deformation modes, a mode of frequency w by the ratio c_body / (2 w) (the slow "
      "modes most, where spring damping, c w / (2 k), hardly acts), and never the body's motion "
      "as a whole (momentum and angular momentum are kept). paper: not stated (\"Hooke's law "
-     "with damping\"); 1.3 gives the lowest mode of the largest body (0.97 s, ring-down "
-     "benchmark) a damping ratio of 0.1, so a tapped body rings a few cycles, as soft tissue "
-     "does, instead of tens"},
+     "with damping\"); 1.3 gives the lowest bending mode a damping ratio of 0.07 / 0.10 / 0.12 "
+     "at 16 / 64 / 256 cells (ring-down, bench calibrate), so a tapped body rings a few "
+     "cycles, as soft tissue does, instead of tens"},
     {"k_area", CFG_DOUBLE, "M/(L^2 s^2)", "6000", 0, 1e9, NULL, F(k_area), 0,
      "triangle pressure: f = -k_area (S - S0) dS/dx. paper: equilibrium area S0 per triangle, "
      "stiffness not stated; chosen on the fold benchmark (a triangle turned inside out, its "
@@ -48,8 +48,8 @@ const CfgKey sim_cfg_keys[] = {
      "actuation amplitude A of equation (1). paper: 0.2"},
     {"period_min", CFG_DOUBLE, "s", "2", 1e-4, 1e4, NULL, F(period_min), 0,
      "shortest oscillation period (GRN output 0). paper: periods 'scaled to span desired "
-     "range', range not stated; 2 s is twice the lowest bending period of the largest body "
-     "(0.97 s at k_spring 4000), so no body is driven through its resonance and bigger bodies "
+     "range', range not stated; 2 s is 2.3 x the lowest bending period of the largest body "
+     "(0.87 s, bench calibrate), so no body is driven through its resonance and bigger bodies "
      "are not penalised by it; >= 100 steps per period"},
     {"period_max", CFG_DOUBLE, "s", "8", 1e-4, 1e4, NULL, F(period_max), 0,
      "longest oscillation period (GRN output 1). paper: not stated; 8 s spans two octaves "
@@ -62,11 +62,11 @@ const CfgKey sim_cfg_keys[] = {
      "0.4), so it guards against divergence without selecting against bodies that move hard "
      "(at 1 it zeroed up to 64 of 80 gaits of a 256-cell body)"},
     {"gravity", CFG_DOUBLE, "L/s^2", "30", 0, 1e4, NULL, F(gravity), 0,
-     "land gravity. paper: gravity on land, value not stated; 30 sags a 16-cell column by 16 g "
-     "m / k = 12 % at k_spring 4000 (sag benchmark; 5 at k 1000 sagged 8 %), and is strong "
-     "enough that a gait cannot throw the body clear of the ground: at 5, evolved land gaits "
-     "hopped and were airborne for whole cycles, the regime in which bench convergence found "
-     "their distances chaotic"},
+     "land gravity. paper: gravity on land, value not stated; at 30 a flat body lying on the "
+     "ground sags 0.7 / 2.3 / 5.2 % at 16 / 64 / 256 cells (sag benchmark, bench calibrate), "
+     "so bodies keep their shape, and a gait cannot throw the body clear of the ground: at 5, "
+     "evolved land gaits hopped and were airborne for whole cycles, the regime in which bench "
+     "convergence found their distances chaotic"},
     {"friction", CFG_DOUBLE, "", "0.8", 0, 100, NULL, F(friction), 0,
      "Coulomb friction coefficient node-ground, bounded by the ground's normal impulse of the "
      "same step (rigid inelastic ground: no penetration, no bounce; sticks exactly). paper: "
