@@ -172,16 +172,15 @@ static void test_evaluate_cell_cap_penalty(void **state)
 /* water2land = (water specialist at the larva stage, land specialist at
  * the adult stage), bit for bit; land2water the reverse. The adult
  * specialists never stop at step 600, so equal d2 also proves that the
- * metamorph's saved-and-restored development gives the same adult. One
- * land run: the nudges of land_runs' extra runs are streams of the
- * stage's slot, which differs between a specialist's one stage and the
- * metamorph's second (test_evaluate_stage_runs_and_median covers runs). */
+ * metamorph's saved-and-restored development gives the same adult (and
+ * the nudged land runs the same nudges: they are streams of the
+ * development step the body was taken at). */
 static void test_evaluate_both_orders_match_specialists(void **state)
 {
     (void)state;
     Fix f;
     fix_default(&f);
-    f.eval.land_runs = 1;
+    assert_true(f.eval.land_runs > 1);
     Genome g;
     make_patterned(&g, 9);
     EvalResult r[2], spec_larva[2], spec_adult[2];

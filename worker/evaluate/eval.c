@@ -34,9 +34,9 @@ const CfgKey eval_cfg_keys[] = {
      "metamorph's adult"},
     {"land_runs", CFG_INT, "", "3", 1, 15, NULL, F(land_runs), 0,
      "a land stage's (any stage with a ground: land, uphill, shore) distance is the median of "
-     "this many runs of the same body: the first as "
-     "developed, the others with every node moved by up to land_nudge (fixed streams of the run "
-     "seed). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
+     "this many runs of the same body: the first as developed, the others with every node moved "
+     "by up to land_nudge (streams of the run seed and the development step the body was taken "
+     "at). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
      "gait; the median scores the gait, not the luck (README physics, bench convergence). paper: "
      "not stated (one run); 3: on evolved champions it cut the median change of land distances "
      "between the run's step and a quarter of it from 14 % to 5 % (worst 191 % to 42 %, "
@@ -426,11 +426,14 @@ static int plan_check(const EvalPlan *plan, Status *st)
 }
 
 /* Moves every node of s->world by up to +-eps, uniform from stream
- * (seed, slot, run). */
-static void nudge_world(const EvalSetup *s, double eps, uint64_t seed, int slot, int run)
+ * (seed, step, run): step is the development step the stage's body was
+ * taken at, so a stage's nudges are the same whatever else the life
+ * scores (a land specialist at 1200 steps and water2land's adult, or a
+ * stage of a longer cycle with grow stages around it). */
+static void nudge_world(const EvalSetup *s, double eps, uint64_t seed, int step, int run)
 {
     Rng r;
-    rng_stream(&r, seed, (uint64_t)slot, (uint64_t)run, RNG_PURPOSE_EVAL);
+    rng_stream(&r, seed, (uint64_t)step, (uint64_t)run, RNG_PURPOSE_EVAL);
     for (int i = 0; i < s->world->n_nodes; i++) {
         s->world->px[i] += rng_range(&r, -eps, eps);
         s->world->py[i] += rng_range(&r, -eps, eps);
@@ -447,9 +450,9 @@ static int scene_run(const EvalSetup *s, const EvalStage *g, int run, EvalStageR
     if (rc)
         return rc;
     if (s->nudge > 0.0) /* bench convergence's perturbation test */
-        nudge_world(s, s->nudge, s->nudge_seed, g->slot, run);
+        nudge_world(s, s->nudge, s->nudge_seed, rec->step, run);
     if (run > 0 && g->nudge > 0.0)
-        nudge_world(s, g->nudge, s->run_seed, g->slot, run);
+        nudge_world(s, g->nudge, s->run_seed, rec->step, run);
     SimRunResult rr;
     double t0 = clock_thread_cpu_s();
     rc = sim_run_locomotion(s->world, (SimScene)g->scene, s->sim, NULL, &rr, st);
