@@ -102,7 +102,9 @@ videos_exact() {
         n=$(ls "$out/frames/${f}_"*.png | wc -l)
         period=$(awk -v s=$f '$1 == s {for (i = 2; i < NF; i++) if ($i == "period") print $(i + 1)}' "$out/render.txt")
         ms=$(awk -v T="$period" 'BEGIN {printf "%d", 1000 * T / 24 + 0.5}')
-        [ "$n" -gt 100 ] && [ "$ms" -ge 10 ] || { echo "    $f: $n frames, $ms ms"; return 1; }
+        # 24 frames per motion cycle over the whole 11 s run (warm-up and evaluation)
+        [ "$ms" -ge 10 ] && [ $(((n - 1) * ms)) -ge 10500 ] && [ $(((n - 1) * ms)) -le 11500 ] ||
+            { echo "    $f: $n frames of $ms ms do not span the 11 s run"; return 1; }
         # ffprobe reduces the rate 1000/ms
         want="80,60,$(awk -v m="$ms" 'function g(a, b) {return b ? g(b, a % b) : a}
             BEGIN {d = g(1000, m); printf "%d/%d", 1000 / d, m / d}'),$(awk -v n="$n" -v m="$ms" 'BEGIN {printf "%.6f", n * m / 1000}'),$n"

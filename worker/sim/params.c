@@ -113,9 +113,9 @@ const CfgKey sim_cfg_keys[] = {
      "nothing)"},
     {"dt_safety", CFG_DOUBLE, "", "0.5", 0.01, 1, NULL, F(dt_safety), 0,
      "step = dt_safety x critical step of the body. paper: step not stated; 0.5 leaves room for "
-     "drag and contact not in the estimate and gives 7-8 ms steps: rank correlation of distance "
-     "with a converged reference 0.97 (water) / 0.89 (land) over 24 random bodies; 0.25 buys "
-     "0.99 / 0.90 at twice the cost (README work-precision)"},
+     "drag and contact not in the estimate (~4.8 ms for a 64-mass body): rank correlation of "
+     "distance with a converged reference 1.000 over 24 random bodies in water, and evolved "
+     "swimmers change by 0.1-0.4 % at a quarter of the step (README work-precision)"},
     {"dt_safety_land", CFG_DOUBLE, "", "0.25", 0.01, 1, NULL, F(dt_safety_land), 0,
      "dt_safety on land. paper: step not stated; 0.25 (half of water's) on bench convergence "
      "of evolved champions (top 20 at generation 60-73, both orders): at 0.5 their land "
