@@ -165,6 +165,7 @@ static int run_master(const EvolveArgs *a, AppConfig *app, Evaluator *setup, Sta
     r.step_guard_warn = app->run.step_guard_warn;
     r.seed = app->run.seed;
     r.neat = &app->neat;
+    r.cell_limit_penalty = app->dev.cell_limit_penalty;
     r.n_inputs = DEV_N_INPUTS;
     r.n_outputs = DEV_N_OUTPUTS;
     r.farm = &app->farm;

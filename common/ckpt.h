@@ -101,19 +101,21 @@ void ckpt_meta_free(CkptMeta *m);
 
 /* Where ckpt_find_genome found a genome: its group (read whole, owned:
  * ckpt_found_free), the group's name ("champion", "population",
- * "history/champion") and the genome's row in its tables. */
+ * "history/champion", "history/pareto") and the genome's row in its
+ * tables. */
 typedef struct CkptFound {
     Bundle group;
     char where[32];
-    const char *prefix; /* of the tables in group: "" or "champion/" */
+    const char *prefix; /* of the tables in group: "", "champion/" or "pareto/" */
     size_t row;
 } CkptFound;
 
 /* Genome id (-1: the best-ever champion, /champion) of the checkpoint f
  * (opened from path): searched in /population, then among the generation
- * champions (/history/champion). Fills out (validated) and found. 0,
- * ST_INVALID "PATH: genome ID is in neither /population nor
- * /history/champion", or a read / table error. */
+ * champions (/history/champion), then on nsga2's Pareto front
+ * (/history/pareto, when the run has one). Fills out (validated) and
+ * found. 0, ST_INVALID "PATH: genome ID is in neither /population nor
+ * /history/champion[ nor /history/pareto]", or a read / table error. */
 int ckpt_find_genome(CkptFile *f, const char *path, int64_t id, Genome *out, CkptFound *found,
                      Status *st);
 /* Accepts NULL. */

@@ -38,8 +38,16 @@ static int look_in(CkptFile *f, const char *path, const char *group, const char 
     char origin[4400];
     snprintf(origin, sizeof origin, "%s: /%s", path, group);
     RecordGenomes t;
-    int rc = ckpt_read_group(f, strcmp(group, SCHEMA_GROUP_HISTORY_CHAMPION) == 0
-                                    ? SCHEMA_GROUP_HISTORY : group, &found->group, st);
+    /* the tables inside /history are read with the whole group */
+    int in_history = strcmp(group, SCHEMA_GROUP_HISTORY_CHAMPION) == 0 ||
+                     strcmp(group, SCHEMA_GROUP_HISTORY_PARETO) == 0;
+    int rc = ckpt_read_group(f, in_history ? SCHEMA_GROUP_HISTORY : group, &found->group, st);
+    /* /history/pareto is there only with [neat] selection = nsga2 */
+    char gid[BUNDLE_NAME_MAX];
+    snprintf(gid, sizeof gid, "%s%s", prefix, SCHEMA_GT_GENOME_ID);
+    if (!rc && strcmp(group, SCHEMA_GROUP_HISTORY_PARETO) == 0 &&
+        !bundle_get(&found->group, gid, BUNDLE_I64))
+        return ST_INVALID;
     if (!rc)
         rc = record_genomes_open(&found->group, &record_genome_names_ckpt, prefix, origin, &t, st);
     if (rc)
@@ -68,8 +76,14 @@ int ckpt_find_genome(CkptFile *f, const char *path, int64_t id, Genome *out, Ckp
         rc = look_in(f, path, SCHEMA_GROUP_HISTORY_CHAMPION, SCHEMA_HISTORY_CHAMPION_PREFIX, id, out,
                      found, st);
     if (rc == ST_INVALID)
-        rc = st_fail(st, ST_INVALID, "%s: genome %lld is in neither /%s nor /%s", path,
-                     (long long)id, SCHEMA_GROUP_POPULATION, SCHEMA_GROUP_HISTORY_CHAMPION);
+        rc = look_in(f, path, SCHEMA_GROUP_HISTORY_PARETO, SCHEMA_HISTORY_PARETO_PREFIX, id, out, found,
+                     st);
+    if (rc == ST_INVALID)
+        rc = st_fail(st, ST_INVALID, "%s: genome %lld is in neither /%s nor /%s%s", path,
+                     (long long)id, SCHEMA_GROUP_POPULATION, SCHEMA_GROUP_HISTORY_CHAMPION,
+                     found->group.count && bundle_get(&found->group, SCHEMA_HISTORY_PARETO_PREFIX
+                                                      SCHEMA_GT_GENOME_ID, BUNDLE_I64)
+                         ? " nor /" SCHEMA_GROUP_HISTORY_PARETO : "");
     return rc;
 }
 

@@ -444,6 +444,40 @@ int cfg_apply_override(CfgSet *set, const char *assignment, Status *st)
     return 0;
 }
 
+/* Key k's default as get_value would format it (the default parsed into
+ * a scratch field first, so "1.0" and "1" compare equal). */
+static void default_value(const CfgKey *k, char *buf, size_t n)
+{
+    union {
+        int i;
+        uint64_t u;
+        double d;
+        char s[CFG_STRING_MAX];
+    } v;
+    memset(&v, 0, sizeof v);
+    CfgKey kk = *k;
+    kk.offset = 0;
+    CfgSection sec = {"", &kk, 1, &v};
+    char why[256];
+    if (set_value(&sec, &kk, k->def, why, sizeof why) < 0)
+        snprintf(buf, n, "%s", k->def);
+    else
+        get_value(&sec, &kk, buf, n);
+}
+
+/* Is the key part of the canonical (identity) dump with this value? */
+static int in_identity(const CfgKey *key, const char *val)
+{
+    if (key->flags & CFG_NOT_IDENTITY)
+        return 0;
+    if (key->flags & CFG_IDENTITY_UNLESS_DEFAULT) {
+        char def[CFG_STRING_MAX + 32];
+        default_value(key, def, sizeof def);
+        return strcmp(def, val) != 0;
+    }
+    return 1;
+}
+
 void cfg_dump(const CfgSet *set, FILE *out, int identity_only)
 {
     char val[CFG_STRING_MAX + 32];
@@ -452,9 +486,9 @@ void cfg_dump(const CfgSet *set, FILE *out, int identity_only)
         fprintf(out, "%s[%s]\n", s ? "\n" : "", sec->name);
         for (int k = 0; k < sec->n_keys; k++) {
             const CfgKey *key = &sec->keys[k];
-            if (identity_only && (key->flags & CFG_NOT_IDENTITY))
-                continue;
             get_value(sec, key, val, sizeof val);
+            if (identity_only && !in_identity(key, val))
+                continue;
             if (identity_only)
                 fprintf(out, "%s = %s\n", key->key, val);
             else
@@ -513,7 +547,10 @@ void cfg_markdown(const CfgSet *set, FILE *out)
             md_cell(out, key->type == CFG_ENUM ? key->choices : type_name(key->type));
             fprintf(out, " | %s | `%s` | %s | %s | ", key->unit[0] ? key->unit : "-", def, lo, hi);
             md_cell(out, key->doc);
-            fprintf(out, "%s |\n", (key->flags & CFG_NOT_IDENTITY) ? " (not part of the run identity)" : "");
+            fprintf(out, "%s |\n", (key->flags & CFG_NOT_IDENTITY) ? " (not part of the run identity)"
+                                    : (key->flags & CFG_IDENTITY_UNLESS_DEFAULT)
+                                        ? " (part of the run identity only when not at its default)"
+                                        : "");
         }
     }
 }

@@ -34,6 +34,12 @@ typedef enum CfgType {
 #define CFG_NOT_IDENTITY 1u /* does not change the trajectory (stop
                                generation, paths, verbosity, checkpoint
                                interval): left out of the run hash */
+#define CFG_IDENTITY_UNLESS_DEFAULT 2u /* part of the run hash (and of the
+                               canonical dump) only when its value is not
+                               its default: for keys added after runs were
+                               made whose default does what those runs did,
+                               so their checkpoints keep their hash and
+                               bytes */
 
 typedef struct CfgKey {
     const char *key;
@@ -91,7 +97,8 @@ int cfg_load_text(CfgSet *set, const char *text, const char *origin, Status *st)
 int cfg_apply_override(CfgSet *set, const char *assignment, Status *st);
 
 /* Writes every key with its resolved value as INI, with unit and doc as
- * comments. With identity_only, keys flagged CFG_NOT_IDENTITY are left
+ * comments. With identity_only, keys flagged CFG_NOT_IDENTITY, and those
+ * flagged CFG_IDENTITY_UNLESS_DEFAULT that hold their default, are left
  * out and comments omitted: the canonical text the run hash is taken of. */
 void cfg_dump(const CfgSet *set, FILE *out, int identity_only);
 

@@ -34,6 +34,13 @@
  * the group path they make. */
 #define SCHEMA_HISTORY_CHAMPION_PREFIX "champion/"
 #define SCHEMA_GROUP_HISTORY_CHAMPION "history/champion"
+/* [neat] selection = nsga2: the run's Pareto front inside /history (its
+ * genome tables under the prefix, beside them the generation each was
+ * evaluated in and its objectives). */
+#define SCHEMA_HISTORY_PARETO_PREFIX "pareto/"
+#define SCHEMA_GROUP_HISTORY_PARETO "history/pareto"
+#define SCHEMA_PARETO_GENERATION "pareto/generation"
+#define SCHEMA_PARETO_STAGE_DISTANCE "pareto/stage_distance" /* genomes x stages */
 
 /* ---- genome tables in /population, /champion, /history/champion -------- */
 /* n genomes: node_offset and conn_offset (n + 1 each), genome_id (n), the

@@ -74,6 +74,7 @@ static void master_free(Master *m)
     free(m->cost);
     free(m->prev_id);
     free(m->prev_cpu);
+    master_pareto_free(&m->front);
 }
 
 int master_alloc_pop_arrays(Master *m, Status *st)
@@ -323,8 +324,8 @@ typedef struct GenClock {
     double t0, te0, te1, t1; /* start; evaluation start and end; end (checkpoint included) */
 } GenClock;
 
-/* One generation: the next population from the last one's fitness (fit:
- * scratch of the population's size), its evaluation, the history row,
+/* One generation: the next population from the last one's scores ([neat]
+ * selection; fit: scratch of the population's size), its evaluation, the history row,
  * and the checkpoint when one is due. */
 static int one_generation(Master *m, double *fit, GenClock *c, Status *st)
 {
@@ -333,9 +334,7 @@ static int one_generation(Master *m, double *fit, GenClock *c, Status *st)
     c->t0 = comm_now();
     if (m->need_advance) {
         remember_costs(m);
-        for (int i = 0; i < m->n; i++)
-            fit[i] = m->res[i].fitness;
-        if ((rc = neat_pop_advance(m->pop, fit, st)))
+        if ((rc = master_select_scores(m, fit, st)) || (rc = neat_pop_advance(m->pop, fit, st)))
             return rc;
         m->need_advance = 0;
     }

@@ -54,6 +54,7 @@ typedef struct MasterRun {
     double step_guard_warn;  /* warn when a stage's relative change exceeds this */
     uint64_t seed;           /* run seed (NEAT streams) */
     const NeatParams *neat;
+    double cell_limit_penalty; /* [dev]'s: nsga2's objectives carry it as the fitness does */
     int n_inputs, n_outputs; /* GRN: 6, 7 */
     const FarmParams *farm;
     /* run identity, written as root attributes and checked on resume */

@@ -60,7 +60,8 @@ int master_ckpt_write(Master *m, Status *st)
         goto done;
     for (int g = 0; g < m->h.n; g++)
         gs[g] = &m->h.champ[g];
-    if ((rc = record_genomes_put(&hist, GT, SCHEMA_HISTORY_CHAMPION_PREFIX, gs, m->h.n, st)))
+    if ((rc = record_genomes_put(&hist, GT, SCHEMA_HISTORY_CHAMPION_PREFIX, gs, m->h.n, st)) ||
+        (rc = master_pareto_put(m, &hist, st)))
         goto done;
     CkptMeta meta;
     memset(&meta, 0, sizeof meta);
@@ -162,7 +163,8 @@ static int load_champion(Master *m, const Bundle *cb, const char *path, Status *
     return 0;
 }
 
-/* /history: G rows (generation g in row g) and G champions. */
+/* /history: G rows (generation g in row g), G champions, and nsga2's
+ * Pareto front. */
 static int load_history(Master *m, const Bundle *hb, int G, const char *path, Status *st)
 {
     int rc = master_history_reserve(&m->h, G, st);
@@ -189,7 +191,7 @@ static int load_history(Master *m, const Bundle *hb, int G, const char *path, St
         if ((rc = record_genome_get(&t, (size_t)g, &m->h.champ[g], st)))
             return rc;
     }
-    return 0;
+    return master_pareto_get(m, hb, G, path, st);
 }
 
 /* The whole state of the checkpoint f (generation meta->generation), in

@@ -102,6 +102,8 @@ int master_record(Master *m, Status *st)
     if (genome_copy(&m->h.champ[g], neat_pop_genome(m->pop, best)))
         return st_fail(st, ST_NOMEM, "history: out of memory for a champion");
     m->h.n = g + 1;
+    if ((rc = master_pareto_update(m, st)))
+        return rc;
     if (!m->have_champ || b->fitness > m->champ_res.fitness) {
         if (genome_copy(&m->champ, neat_pop_genome(m->pop, best)))
             return st_fail(st, ST_NOMEM, "master: out of memory for the champion");

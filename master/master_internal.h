@@ -28,6 +28,23 @@ void master_history_free(History *h);
 /* Room for n rows. 0 or ST_NOMEM. */
 int master_history_reserve(History *h, int n, Status *st);
 
+/* ---- selection (master_select.c) -------------------------------------- */
+
+/* Objectives a genome can have: its stages. */
+#define MASTER_MAX_OBJ RESULT_MAX_STAGES
+
+/* nsga2's Pareto front of every genome evaluated so far (/history/pareto):
+ * n genomes, the generation each was evaluated in, n_obj objectives each
+ * (row i at obj + i * MASTER_MAX_OBJ). */
+typedef struct ParetoSet {
+    int n, cap, n_obj;
+    Genome *g;
+    int64_t *gen;
+    double *obj;
+} ParetoSet;
+
+void master_pareto_free(ParetoSet *ps);
+
 /* ---- the master's state ---------------------------------------------- */
 
 typedef struct Master {
@@ -57,6 +74,7 @@ typedef struct Master {
     int last_ckpt;
     int write_failed; /* a checkpoint or timings write failed: MASTER_WRITE_FAILED */
     double guard_s; /* wall seconds of the last generation's step guard */
+    ParetoSet front; /* [neat] selection = nsga2: the run's Pareto front */
 } Master;
 
 static inline int master_exists(const char *p)
@@ -80,6 +98,23 @@ int master_record(Master *m, Status *st);
  * changes by more than [run] step_guard_warn. 0, or the evaluation's or
  * the farm's StatusCode. */
 int master_step_guard(Master *m, Status *st);
+
+/* master_select.c: the objectives nsga2 sees for result r (its stage
+ * distances with its fitness's penalties: 0 for a non-finite or strained
+ * run, x [dev] cell_limit_penalty over the cell limit) into obj; returns
+ * their count (<= MASTER_MAX_OBJ). Cannot fail. */
+int master_objectives(const Master *m, const EvalResult *r, double *obj);
+/* The score NEAT reads for each genome of m->res ([neat] selection) into
+ * score[0..n). 0, ST_NOMEM or ST_CONFIG. */
+int master_select_scores(Master *m, double *score, Status *st);
+/* nsga2: merges the generation just evaluated into m->front (nothing for
+ * another selection). 0 or ST_NOMEM. */
+int master_pareto_update(Master *m, Status *st);
+/* nsga2: /history/pareto into hist / from hb of a checkpoint of G
+ * generations (path names the file in messages; every dataset checked);
+ * nothing for another selection. 0, ST_NOMEM, ST_FORMAT. */
+int master_pareto_put(const Master *m, Bundle *hist, Status *st);
+int master_pareto_get(Master *m, const Bundle *hb, int G, const char *path, Status *st);
 
 /* master_ckpt.c: writes the checkpoint of generation m->gen_done (signals
  * held off meanwhile); m->last_ckpt on success. 0 or a ckpt_write code

@@ -24,6 +24,7 @@ typedef struct TParams {
     int mode;
     char name[CFG_STRING_MAX];
     int stop;
+    int sel;
 } TParams;
 
 #define F(x) offsetof(TParams, x)
@@ -35,6 +36,9 @@ static const CfgKey t_keys[] = {
     {"mode", CFG_ENUM, "", "rk4", 0, 0, "euler|rk4|xpbd", F(mode), 0, "integrator"},
     {"name", CFG_STRING, "", "abc", 0, 0, NULL, F(name), 0, "a name"},
     {"stop", CFG_INT, "", "10", 1, 1000, NULL, F(stop), CFG_NOT_IDENTITY, "stop generation"},
+    /* last: the table without it is the table before it was added */
+    {"sel", CFG_ENUM, "", "fitness", 0, 0, "fitness|pareto", F(sel), CFG_IDENTITY_UNLESS_DEFAULT,
+     "a key added later"},
 };
 #undef F
 
@@ -245,6 +249,44 @@ static void test_config_identity_hash_ignores_non_identity_and_comments(void **s
     assert_true(cfg_identity_hash(&fx->set) == h1);
     assert_int_equal(cfg_apply_override(&fx->set, "sim.n=6", &st), 0);
     assert_true(cfg_identity_hash(&fx->set) != h1);
+}
+
+/* A key flagged CFG_IDENTITY_UNLESS_DEFAULT leaves the hash (and the
+ * canonical dump) of every config that keeps its default as it was
+ * before the key existed; once set to another value it is part of both. */
+static void test_config_identity_unless_default_keeps_old_hashes(void **state)
+{
+    Fixture *fx = *state;
+    Status st;
+    TParams q;
+    memset(&q, 0, sizeof q);
+    CfgSection old_sec = {"sim", t_keys, (int)(sizeof t_keys / sizeof t_keys[0]) - 1, &q};
+    CfgSet old = {&old_sec, 1, NULL};
+    assert_int_equal(cfg_set_defaults(&old, &st), 0);
+    assert_int_equal(cfg_load_text(&old, "[sim]\nn = 5\n", "x.ini", &st), 0);
+    assert_int_equal(load(fx, "[sim]\nn = 5\n", &st), 0);
+    uint64_t h_old = cfg_identity_hash(&old);
+    assert_true(cfg_identity_hash(&fx->set) == h_old);
+    char *dump = cfg_dump_string(&fx->set, 1);
+    assert_non_null(dump);
+    assert_null(strstr(dump, "sel"));
+    free(dump);
+    /* its default spelled out is still the old identity */
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.sel=fitness", &st), 0);
+    assert_true(cfg_identity_hash(&fx->set) == h_old);
+    /* another value is a new identity, and the canonical dump says it */
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.sel=pareto", &st), 0);
+    assert_true(cfg_identity_hash(&fx->set) != h_old);
+    dump = cfg_dump_string(&fx->set, 1);
+    assert_non_null(dump);
+    assert_non_null(strstr(dump, "\nsel = pareto\n"));
+    /* the full dump always lists it */
+    free(dump);
+    assert_int_equal(cfg_apply_override(&fx->set, "sim.sel=fitness", &st), 0);
+    dump = cfg_dump_string(&fx->set, 0);
+    assert_non_null(strstr(dump, "\nsel = fitness"));
+    free(dump);
+    cfg_set_release(&old);
 }
 
 /* Each key says where its value came from: the table, the text, --set. */
@@ -463,6 +505,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_config_override_errors, setup, teardown),
         cmocka_unit_test_setup_teardown(test_config_missing_file, setup, teardown),
         cmocka_unit_test_setup_teardown(test_config_dump_lists_every_key_and_round_trips, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(test_config_identity_unless_default_keeps_old_hashes, setup,
                                         teardown),
         cmocka_unit_test_setup_teardown(test_config_identity_hash_ignores_non_identity_and_comments,
                                         setup, teardown),

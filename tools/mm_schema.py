@@ -21,6 +21,9 @@ GROUP_POPULATION = "population"
 GROUP_CHAMPION = "champion"
 GROUP_HISTORY = "history"
 GROUP_HISTORY_CHAMPION = "history/champion"
+GROUP_HISTORY_PARETO = "history/pareto"
+PARETO_GENERATION = "pareto/generation"
+PARETO_STAGE_DISTANCE = "pareto/stage_distance"
 HISTORY_GENERATION = "generation"
 GENOME_TABLES = (
     "node_offset",

@@ -49,6 +49,14 @@ typedef enum NeatCompatNorm {
     NEAT_NORM_NEAT2002 = 2 /* N = larger genome's genes, or 1 below 20 genes */
 } NeatCompatNorm;
 
+/* What NEAT's reproduction reads as each genome's fitness
+ * (master/neat/neat_select.h computes the other). */
+typedef enum NeatSelection {
+    NEAT_SELECT_FITNESS = 0, /* the evaluation's fitness (the paper's sqrt(dL dA)) */
+    NEAT_SELECT_NSGA2 = 1,   /* rank by Pareto front and crowding over the stage distances
+                                (Deb et al. 2002) */
+} NeatSelection;
+
 /* The [neat] section (master/neat/neat_config.c holds the table: units,
  * bounds, defaults and which values are the paper's / MultiNEAT's). */
 typedef struct NeatParams {
@@ -111,6 +119,9 @@ typedef struct NeatParams {
     int dropoff_age;             /* generations without improvement before a species gets no offspring (0: never) */
     double stagnation_delta;     /* improvement needed to reset stagnation */
     int kill_worst_every;        /* remove the worst non-best species every N generations (0: never) */
+    /* selection */
+    int selection;               /* NeatSelection; not fitness: stagnation (dropoff_age) is not
+                                    applied, the score being relative to its generation */
 } NeatParams;
 
 extern const CfgKey neat_cfg_keys[];

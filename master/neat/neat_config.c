@@ -155,6 +155,13 @@ const CfgKey neat_cfg_keys[] = {
     {"kill_worst_every", CFG_INT, "generations", "15", 0, 1e7, NULL, F(kill_worst_every), 0,
      "every N generations the species with the lowest best fitness (not young, not the best) "
      "is removed (0: never). paper: not stated; authors' MultiNEAT KillWorstSpeciesEach 15"},
+    {"selection", CFG_ENUM, "", "fitness", 0, 0, "fitness|nsga2", F(selection),
+     CFG_IDENTITY_UNLESS_DEFAULT,
+     "what reproduction reads as a genome's fitness: fitness (the evaluation's, the paper's "
+     "sqrt(dL dA)); nsga2 (Deb et al. 2002: Pareto front, then crowding, over the stage "
+     "distances, as a rank score in (0, 1]; /history/pareto holds the front). Not fitness: "
+     "species stagnation (dropoff_age) is not applied. paper: fitness (sqrt(dL dA)); a "
+     "multi-objective algorithm is what it expected to be advantageous"},
 };
 #undef F
 #undef ACTS

@@ -157,9 +157,9 @@ static int group_members(Repro *r)
     return 0;
 }
 
-/* Stagnation and removal: stagnant species get no offspring, and every
- * kill_worst_every generations the weakest grown-up species goes; the
- * best species is exempt from both. */
+/* Stagnation and removal: stagnant species get no offspring (with
+ * selection = fitness), and every kill_worst_every generations the
+ * weakest grown-up species goes; the best species is exempt from both. */
 static void judge_species(Repro *r)
 {
     const NeatParams *p = r->p;
@@ -174,7 +174,11 @@ static void judge_species(Repro *r)
         } else {
             q->stagnation++;
         }
-        s[k].alive = k == kb || p->dropoff_age == 0 || q->stagnation <= p->dropoff_age;
+        /* a score relative to its generation (nsga2's ranks) has no
+           history to improve on: its best would end every species but
+           the best one dropoff_age generations after it peaked */
+        s[k].alive = k == kb || p->dropoff_age == 0 || q->stagnation <= p->dropoff_age ||
+                     p->selection != NEAT_SELECT_FITNESS;
     }
     if (p->kill_worst_every > 0 && (pop->generation + 1) % p->kill_worst_every == 0) {
         int worst = -1;
