@@ -172,13 +172,27 @@ int master_step_guard(Master *m, Status *st)
         row->champion_quarter_stage_distance[k] = d;
         row->champion_step_error_stage[k] = step_error(row->best_stage_distance[k], d);
     }
+    const double warn = m->r->step_guard_warn;
     double e1 = fabs(row->champion_step_error_d1), e2 = fabs(row->champion_step_error_d2);
-    if (e1 > m->r->step_guard_warn || e2 > m->r->step_guard_warn)
+    int stage_over = 0; /* a stage between the first and the last scored ones counts too */
+    for (int k = 0; k < m->r->n_stages; k++)
+        stage_over |= fabs(row->champion_step_error_stage[k]) > warn;
+    if (m->r->n_stages == 2 && (e1 > warn || e2 > warn))
         log_warn("generation %d: the champion's distances change by %.0f %% (d1 %.4g -> %.4g) and %.0f %% "
                  "(d2 %.4g -> %.4g) at a quarter of the step: its score is partly a numerical artefact "
                  "(step_guard_warn %g)",
                  (int)m->cur_gen, 100.0 * row->champion_step_error_d1, row->best_d1, q.d1,
-                 100.0 * row->champion_step_error_d2, row->best_d2, q.d2, m->r->step_guard_warn);
+                 100.0 * row->champion_step_error_d2, row->best_d2, q.d2, warn);
+    else if (m->r->n_stages != 2 && (e1 > warn || e2 > warn || stage_over)) {
+        char what[RESULT_MAX_STAGES * 48] = "";
+        size_t len = 0;
+        for (int k = 0; k < m->r->n_stages && len < sizeof what; k++)
+            len += (size_t)snprintf(what + len, sizeof what - len, "%s%.0f %% (stage %d %.4g -> %.4g)",
+                                    k ? ", " : "", 100.0 * row->champion_step_error_stage[k], k + 1,
+                                    row->best_stage_distance[k], row->champion_quarter_stage_distance[k]);
+        log_warn("generation %d: the champion's distances change by %s at a quarter of the step: its score "
+                 "is partly a numerical artefact (step_guard_warn %g)", (int)m->cur_gen, what, warn);
+    }
     m->guard_s = comm_now() - t0;
     return 0;
 }

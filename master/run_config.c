@@ -17,11 +17,13 @@ const CfgKey run_cfg_keys[] = {
      "no progress line per generation (evolve --quiet sets it)"},
     {"step_guard", CFG_BOOL, "", "true", 0, 1, NULL, F(step_guard), 0,
      "re-score every generation's champion at a quarter of its step and write the relative "
-     "change of each stage's distance to /history (champion_step_error_d1, _d2): shows when a "
+     "change of each stage's distance to /history (champion_step_error_d1, _d2; per stage "
+     "champion_step_error_stage): shows when a "
      "run's scores are numerical artefacts that selection exploits. Costs one evaluation at 4x "
      "per generation, run after the generation's evaluations. paper: not stated"},
     {"step_guard_warn", CFG_DOUBLE, "", "0.3", 0, 1e9, NULL, F(step_guard_warn), CFG_NOT_IDENTITY,
-     "one warning line when a stage of the champion changes by more than this (relative) at a "
+     "one warning line when a stage of the champion (any stage of a longer life) changes by more "
+     "than this (relative) at a "
      "quarter of the step. paper: not stated; 0.3, the worst change the land convergence test "
      "allows"},
 };

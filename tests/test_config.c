@@ -412,6 +412,36 @@ static void test_config_shipped_configs_load(void **state)
     load_app("configs/demo.ini");
     load_app("configs/paper-water2land.ini");
     load_app("configs/paper-land2water.ini");
+    load_app("configs/cycle-water-land-water.ini");
+    load_app("configs/flat-uphill.ini");
+}
+
+/* The shipped life cycles: the paper's two written as stages lists resolve
+ * to their scenarios (the run identity of `scenario = ...`), the new ones
+ * keep their lists; all four are paper-sized. */
+static void test_config_shipped_life_cycles(void **state)
+{
+    (void)state;
+    struct { const char *path; int scenario; const char *stages; } c[] = {
+        {"configs/paper-water2land.ini", EVAL_WATER2LAND, ""},
+        {"configs/paper-land2water.ini", EVAL_LAND2WATER, ""},
+        {"configs/cycle-water-land-water.ini", EVAL_STAGES, "water:600, land:600, water:600"},
+        {"configs/flat-uphill.ini", EVAL_STAGES, "land:600, uphill:600"},
+    };
+    for (size_t i = 0; i < sizeof c / sizeof c[0]; i++) {
+        AppConfig app;
+        Status st;
+        st_clear(&st);
+        if (app_config_load(&app, c[i].path, &st))
+            fail_msg("%s", st.msg);
+        assert_int_equal(app.eval.scenario, c[i].scenario);
+        assert_string_equal(app.eval.stages, c[i].stages);
+        assert_int_equal(app.neat.population, 300);
+        assert_int_equal(app.run.generations, 2000);
+        if (strstr(c[i].path, "uphill"))
+            assert_true(app.sim.slope > 0.0);
+        app_config_release(&app);
+    }
 }
 
 static void test_config_paper_configs_are_population_300_and_2000_generations(void **state)
@@ -513,6 +543,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_config_key_origin_default_text_set, setup, teardown),
         cmocka_unit_test(test_config_stages_and_scenario),
         cmocka_unit_test(test_config_shipped_configs_load),
+        cmocka_unit_test(test_config_shipped_life_cycles),
         cmocka_unit_test(test_config_paper_configs_are_population_300_and_2000_generations),
         cmocka_unit_test(test_config_every_key_has_doc_unit_and_valid_default),
         cmocka_unit_test(test_config_readme_reference_is_current),
