@@ -18,11 +18,19 @@
 # MM_SLURM_MAX_JOBS set MaxArraySize and MaxJobCount (defaults 1001, 10000).
 # MM_SLURM_PREEMPT=1 adds partition "high" (PriorityTier 2), whose jobs
 # preempt those of "debug" (PreemptMode=REQUEUE, GraceTime 15 s, the
-# --signal sent at preemption: SlurmctldParameters=preempt_send_user_signal). The two ports are chosen free
-# at start (override with MM_SLURM_PORT, which uses PORT and PORT+1), so
-# several test clusters can run side by side. Auth is auth/none: the
-# cluster trusts every local user, which is fine on a test machine and
-# wrong anywhere else.
+# --signal sent at preemption: SlurmctldParameters=preempt_send_user_signal).
+#
+# Several clusters can run side by side (two test suites at once), sharing
+# nothing: a free port pair picked at start (override with MM_SLURM_PORT,
+# which uses PORT and PORT+1), and a start succeeds only once both daemons
+# listen on them themselves (a pair taken meanwhile by another cluster:
+# another pair, up to 5 tries); the cluster name mmPORT; job ids from
+# 1000 + 1000 x PORT + 1 (Open MPI names its shared-memory files and
+# session folders after the job id; the pmix plugin fails a step whose
+# folder spmix_appdir_UID_JOB.STEP exists); TmpFS (where that folder goes)
+# DIR/tmp; state, spool, pids and logs under DIR, one start at a time in a
+# DIR. Auth is auth/none: the cluster trusts every local user, which is
+# fine on a test machine and wrong anywhere else.
 #
 # Exit status: 0 ok; 1 failure with one line on stderr saying what (the
 # daemons' logs are DIR/log/slurmctld.log and DIR/log/slurmd.log).
@@ -58,6 +66,13 @@ our_stepds() { # DIR -> pids of the slurmstepd processes of the cluster in DIR
     done
 }
 
+# First job id of the cluster on PORT: 1000 ids per port, at most
+# 60,000,001 (below Slurm's default MaxJobId, 67,043,328). Two clusters
+# running side by side hold different port pairs, so different ranges.
+first_job_id() { # PORT
+    echo $((1000 + ($1 % 60000) * 1000 + 1))
+}
+
 pid_alive() { [ -n "${1:-}" ] && kill -0 "$1" 2>/dev/null; }
 
 write_conf() { # DIR PORT
@@ -67,7 +82,8 @@ write_conf() { # DIR PORT
     [ "${mem:-0}" -gt 256 ] || mem=256
     cat >"$dir/slurm.conf" <<EOF
 # Written by slurm/local-cluster.sh; a throw-away one-node cluster.
-ClusterName=mmlocal
+# Names of its own (the ports are this cluster's while it runs).
+ClusterName=mm$port
 SlurmctldHost=localhost
 SlurmctldPort=$port
 SlurmdPort=$((port + 1))
@@ -91,6 +107,14 @@ KillWait=5
 MinJobAge=600
 MaxArraySize=${MM_SLURM_MAX_ARRAY:-1001}
 MaxJobCount=${MM_SLURM_MAX_JOBS:-10000}
+# Job ids of their own: Open MPI names its shared-memory files and session
+# folders (/dev/shm/vader_segment.HOST.JOBID.RANK, /tmp/ompi.HOST.UID/)
+# after a hash of the PMIx namespace slurm.pmix.JOB.STEP, so two clusters
+# on one machine that both number from 1 would share them.
+FirstJobId=$(first_job_id "$port")
+# srun --mpi=pmix's per-step client folder (TmpFS/spmix_appdir_UID_JOB.STEP)
+# is this cluster's too.
+TmpFS=$dir/tmp
 SchedulerType=sched/backfill
 SchedulerParameters=sched_interval=2
 StateSaveLocation=$dir/state
@@ -120,45 +144,103 @@ EOF
     : >"$dir/plugstack.conf"
 }
 
-cmd_start() {
-    local dir=$1 port state
-    [ "$(id -u)" = 0 ] || die "must run as root (slurmd starts jobs as their user)"
-    for p in slurmctld slurmd sinfo; do
-        command -v "$p" >/dev/null 2>&1 || [ -x "/usr/sbin/$p" ] ||
-            die "$p not found (Debian packages slurmctld, slurmd, slurm-client)"
+# Is PID the process listening on TCP PORT? (The port was free when it was
+# picked, but another cluster starting at the same moment may have taken
+# it: then this daemon exits, and a client would reach the other one.)
+listens() { # PORT PID
+    ss -Htlnp "sport = :$1" 2>/dev/null | grep -q "pid=$2,"
+}
+
+# Waits until the daemon NAME of DIR listens on PORT. 0 yes; 2 it died
+# because the port was taken; 1 it failed otherwise or timed out.
+daemon_up() { # DIR NAME PORT
+    local pid=
+    for _ in $(seq 1 150); do
+        [ -n "$pid" ] || pid=$(cat "$1/run/$2.pid" 2>/dev/null)
+        if [ -n "$pid" ]; then
+            listens "$3" "$pid" && return 0
+            pid_alive "$pid" || break
+        fi
+        sleep 0.2
     done
-    mkdir -p "$dir"/{state,spool,run,log} || die "cannot create $dir"
-    dir=$(cd "$dir" && pwd)
-    if [ -f "$dir/run/slurmctld.pid" ] && pid_alive "$(cat "$dir/run/slurmctld.pid")"; then
-        die "a cluster is already running in $dir (stop it first)"
-    fi
-    if [ -n "${MM_SLURM_PORT:-}" ]; then
-        port=$MM_SLURM_PORT
-    else
-        port=$(pick_port) || die "no free TCP port pair found"
-    fi
+    grep -q 'Address already in use' "$1/log/$2.log" 2>/dev/null && return 2
+    return 1
+}
+
+# Starts both daemons of DIR on PORT, PORT+1 and waits until the node is
+# idle. 0 ok; 2 a port was taken meanwhile (the caller stops what started
+# and tries another pair); 1 failure, with one line on stderr.
+start_daemons() { # DIR PORT
+    local dir=$1 port=$2 sbin=/usr/sbin state rc
     # A fresh cluster each time (slurmctld -i ignores the old state anyway).
-    rm -rf "${dir:?}/state" "${dir:?}/spool"
-    mkdir -p "$dir/state" "$dir/spool"
+    rm -rf "${dir:?}/state" "${dir:?}/spool" "${dir:?}/tmp" "$dir"/run/*.pid
+    mkdir -p "$dir/state" "$dir/spool" "$dir/tmp"
     write_conf "$dir" "$port"
     export SLURM_CONF=$dir/slurm.conf
-    local sbin=/usr/sbin
     # -i: ignore (there is no) saved state; both daemons fork into the
     # background and write their pid files.
-    "$sbin/slurmctld" -f "$SLURM_CONF" -i >>"$dir/log/slurmctld.start" 2>&1 ||
-        die "slurmctld did not start (see $dir/log/slurmctld.log)"
-    "$sbin/slurmd" -f "$SLURM_CONF" -N localhost >>"$dir/log/slurmd.start" 2>&1 ||
-        die "slurmd did not start (see $dir/log/slurmd.log)"
+    "$sbin/slurmctld" -f "$SLURM_CONF" -i >>"$dir/log/slurmctld.start" 2>&1 8>&- || {
+        echo "local-cluster: slurmctld did not start (see $dir/log/slurmctld.log)" >&2
+        return 1
+    }
+    daemon_up "$dir" slurmctld "$port"
+    rc=$?
+    [ $rc = 0 ] || {
+        [ $rc = 2 ] || echo "local-cluster: slurmctld is not listening on port $port (see $dir/log/slurmctld.log)" >&2
+        return $rc
+    }
+    "$sbin/slurmd" -f "$SLURM_CONF" -N localhost >>"$dir/log/slurmd.start" 2>&1 8>&- || {
+        echo "local-cluster: slurmd did not start (see $dir/log/slurmd.log)" >&2
+        return 1
+    }
+    daemon_up "$dir" slurmd $((port + 1))
+    rc=$?
+    [ $rc = 0 ] || {
+        [ $rc = 2 ] || echo "local-cluster: slurmd is not listening on port $((port + 1)) (see $dir/log/slurmd.log)" >&2
+        return $rc
+    }
     # sinfo shows idle within ~2 s (HPC-NOTES); allow 30 s on a busy machine.
     for _ in $(seq 1 60); do
         state=$(sinfo -h -N -o '%T' 2>/dev/null | head -1)
         case "$state" in
-        idle*) echo "export SLURM_CONF=$SLURM_CONF"; return 0 ;;
+        idle*) return 0 ;;
         esac
         sleep 0.5
     done
-    cmd_stop "$dir" >/dev/null 2>&1
-    die "node not idle after 30 s (state '${state:-none}'; see $dir/log/)"
+    echo "local-cluster: node not idle after 30 s (state '${state:-none}'; see $dir/log/)" >&2
+    return 1
+}
+
+cmd_start() {
+    local dir=$1 port tries=5 rc
+    [ "$(id -u)" = 0 ] || die "must run as root (slurmd starts jobs as their user)"
+    for p in slurmctld slurmd sinfo ss; do
+        command -v "$p" >/dev/null 2>&1 || [ -x "/usr/sbin/$p" ] ||
+            die "$p not found (Debian packages slurmctld, slurmd, slurm-client, iproute2)"
+    done
+    mkdir -p "$dir"/{state,spool,run,log,tmp} || die "cannot create $dir"
+    dir=$(cd "$dir" && pwd)
+    # One start at a time in DIR (two at once would share every file).
+    exec 8>"$dir/run/start.lock"
+    flock -n 8 || die "another start is running in $dir"
+    if [ -f "$dir/run/slurmctld.pid" ] && pid_alive "$(cat "$dir/run/slurmctld.pid")"; then
+        die "a cluster is already running in $dir (stop it first)"
+    fi
+    [ -z "${MM_SLURM_PORT:-}" ] || tries=1
+    for _ in $(seq 1 $tries); do
+        if [ -n "${MM_SLURM_PORT:-}" ]; then
+            port=$MM_SLURM_PORT
+        else
+            port=$(pick_port) || die "no free TCP port pair found"
+        fi
+        start_daemons "$dir" "$port"
+        rc=$?
+        [ $rc = 0 ] && { echo "export SLURM_CONF=$SLURM_CONF"; return 0; }
+        cmd_stop "$dir" >/dev/null 2>&1
+        [ $rc = 2 ] || exit 1
+        [ $tries = 1 ] || echo "local-cluster: port $port or $((port + 1)) was taken meanwhile; trying another pair" >&2
+    done
+    die "port $port or $((port + 1)) is in use by another process${MM_SLURM_PORT:+ (MM_SLURM_PORT=$MM_SLURM_PORT)}"
 }
 
 kill_tree() { # PID: SIGKILL it and every descendant
