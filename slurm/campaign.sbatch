@@ -36,8 +36,12 @@
 #     I/O error; the last checkpoint is intact) -> the task fails with 74
 #     and is never requeued: a resume would fail the same way until there
 #     is room; re-submit then;
-#   - exit 0 -> COMPLETE (generations, config hash, job); anything else
-#     fails the task (see run.log).
+#   - exit 0 and checkpoint.h5 at the target generation (`metamorph
+#     inspect`) -> COMPLETE (generations, config hash, job). Exit 0 short
+#     of the target (srun returns 0 for a step whose tasks never
+#     launched: "task 0 launch failed") fails the task (exit 1, one event
+#     saying so), never requeued; anything else fails the task too (see
+#     run.log).
 # Logs: CAMPAIGN/<scenario>/seed-<n>/events.log (one line per event, every
 # attempt, with SLURM_RESTART_COUNT and the continuation count),
 # .../run.log (the program's output, appended across attempts), and
@@ -166,6 +170,13 @@ else
     mode=fresh
 fi
 
+# The generation of the run's checkpoint (`metamorph inspect`), or nothing
+# when there is none or it cannot be read.
+checkpoint_generation() {
+    [ -f "$rundir/checkpoint.h5" ] || return 0
+    "$MM_BIN" inspect "$rundir/checkpoint.h5" 2>/dev/null | awk '$1 == "generation" && $2 ~ /^[0-9]+$/ {print $2; exit}'
+}
+
 # Is Slurm preempting this job? Then it requeues (PreemptMode=REQUEUE) or
 # cancels it itself when the grace time ends.
 preempt_time() {
@@ -231,18 +242,34 @@ else
         [ $signalled = 1 ] || break
     done
     child=
-    if [ $rc = 0 ]; then
-        hash=$("$MM_BIN" config "$config" --hash 2>/dev/null | head -1)
-        {
-            echo "finished=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
-            echo "job=${SLURM_JOB_ID:-?}"
-            echo "generations=${target:-}"
-            echo "config_hash=${hash:-unknown}"
-        } >"$rundir/COMPLETE.tmp" && mv -f "$rundir/COMPLETE.tmp" "$rundir/COMPLETE"
-        event "complete${target:+ ($target generations)}"
-        exit 0
-    fi
     case $rc in
+    0)
+        # The launcher's 0 is not the program's: srun returns 0 when the
+        # step never launched ("task 0 launch failed"). Complete only when
+        # the checkpoint really is at the target.
+        want=${target:-$("$MM_BIN" config "$config" --dump 2>/dev/null | sed -n 's/^generations = \([0-9]*\).*/\1/p' | head -1)}
+        reached=$(checkpoint_generation)
+        if [ -n "$want" ] && [ -n "$reached" ] && [ "$reached" -ge "$want" ]; then
+            hash=$("$MM_BIN" config "$config" --hash 2>/dev/null | head -1)
+            {
+                echo "finished=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
+                echo "job=${SLURM_JOB_ID:-?}"
+                echo "generations=$reached"
+                echo "config_hash=${hash:-unknown}"
+            } >"$rundir/COMPLETE.tmp" && mv -f "$rundir/COMPLETE.tmp" "$rundir/COMPLETE"
+            event "complete ($reached generations)"
+            exit 0
+        fi
+        # Not COMPLETE, and not requeued: a launch that failed once
+        # (a node's leftover step folder, a broken MPI) fails the same
+        # way again; re-submit once it is mended and the run resumes.
+        if [ -z "$want" ]; then
+            event "fail: $launcher exit 0, but no target to check it against ($config has no [run] generations, none given); not complete"
+        else
+            event "fail: $launcher exit 0, but checkpoint.h5 is at generation ${reached:-none (missing or unreadable)}, not the target $want: the program did not run to the end (a failed launch? see $rundir/run.log); not complete, not requeued"
+        fi
+        exit 1
+        ;;
     99) what="checkpointed (exit 99)" ;;
     74)
         event "fail: the run could not write its files (exit 74: disk full or I/O error, see $rundir/run.log); the last checkpoint stands; not requeued: make room, then re-submit"

@@ -17,10 +17,21 @@
 # MM_STANDIN_HOLD=S (fresh runs only): after the first generation, wait
 # up to S seconds for a signal before going on, so that a test can give a
 # signal from Slurm all the time it needs to arrive (checked every 0.1 s).
+#
+#   slurm-standin.sh inspect CHECKPOINT
+#
+# prints "generation N" as `metamorph inspect` does (campaign.sbatch reads
+# it before it writes COMPLETE); exit 1 when the file is not a stand-in's.
 set -u
+if [ "${1:-}" = inspect ]; then
+    g=$(awk '$1 == "generation" {print $2}' "${2:?checkpoint}" 2>/dev/null)
+    [ -n "$g" ] || { echo "standin: ${2}: not a stand-in checkpoint" >&2; exit 1; }
+    printf 'file             %s\ngeneration       %s\n' "$2" "$g"
+    exit 0
+fi
 rank=${SLURM_PROCID:-${OMPI_COMM_WORLD_RANK:-0}}
 [ "$rank" = 0 ] || exit 0
-[ "${1:-}" = evolve ] || { echo "standin: only 'evolve'" >&2; exit 2; }
+[ "${1:-}" = evolve ] || { echo "standin: only 'evolve' and 'inspect'" >&2; exit 2; }
 config=${2:?config}
 shift 2
 out='' resume=0 gens='' seed=1
