@@ -2,18 +2,26 @@
 # it_slurm.sh BUILD - slurm/ against a real Slurm on this machine.
 #
 # Starts slurmctld + slurmd under a temporary folder (slurm/local-cluster.sh,
-# MaxArraySize=3, MaxJobCount=60), runs an uninterrupted reference of every
-# (scenario, seed) directly with mpirun (no Slurm), then with slurm/submit:
+# MaxArraySize=3, MaxJobCount=60), then:
+#   - a second cluster side by side shares no port, name, job id or pmix
+#     folder (a 2-rank srun evolve in each at once), and a third on the
+#     first one's ports refuses;
 #   - refusals (nothing submitted): a margin that leaves no time, more runs
 #     than MaxJobCount, and a preflight whose MPI plugin makes singletons;
 #   - `evolve` itself refuses to run as a singleton in a 2-task srun step;
-#   - a 2 x 2 pilot (--generations 2) of configs/tiny.ini, 2 ranks per run,
-#     then the full campaign (split into two arrays by MaxArraySize), which
-#     resumes every pilot run; each run gets the batch-shell USR1 (even
-#     runs) or TERM (odd runs) once its attempt wrote a checkpoint, and must
-#     checkpoint (exit 99), be requeued and resume; final checkpoints
-#     byte-identical (cmp) to the references; the summary after both
-#     arrays; slurm/status; a re-submission skips every run;
+#   - with slurm/submit, a 2 x 2 pilot (--generations 2) of
+#     configs/tiny.ini, 2 ranks per run; an open-ended submission
+#     (--generations 1000000 --max-restarts 1: no run can end before its
+#     signal) split into two arrays by MaxArraySize resumes every pilot
+#     run; each run's batch shell gets USR1 (even runs) or TERM (odd runs)
+#     once its attempt wrote a checkpoint, in its first and its requeued
+#     attempt: checkpoint (exit 99), requeue, resume, and the restart cap;
+#     then the full campaign to the furthest generation + 3 completes every
+#     run; final checkpoints byte-identical (cmp) to uninterrupted mpirun
+#     runs to that generation (no Slurm); the summary after both arrays;
+#     slurm/status; a re-submission skips every run;
+#   - a requeued attempt whose srun launch fails (srun exits 0) fails with
+#     one event, no COMPLETE; with the fault gone a re-submission completes;
 #   - a run whose requeue Slurm refuses (--no-requeue) gets SIGINT, submits
 #     a continuation that the summary waits for, and ends identical;
 #   - a run on a full tmpfs that cannot write its first checkpoint exits 74
@@ -23,8 +31,10 @@
 #   - the real time-limit signal from slurmctld (stand-in program);
 #   - every daemon started here is gone afterwards.
 # Every wait polls for the event it needs, with a bound
-# (MM_IT_SLURM_TIMEOUT seconds per campaign, default 420); the daemons are
-# stopped on every exit path.
+# (MM_IT_SLURM_TIMEOUT seconds per campaign, default 420), never a fixed
+# sleep; a signalled run's work lasts until its signal has come (an
+# open-ended target, or the stand-in holding for it, bounded). The
+# daemons are stopped on every exit path.
 #
 # Uses BUILD/metamorph evolve; with MM_IT_SLURM_STANDIN=1 it uses
 # tests/slurm-standin.sh instead and says so.
@@ -70,13 +80,15 @@ fi
 
 tmp=$(mktemp -d /tmp/mm-it-slurm.XXXXXX)
 cluster=$tmp/cluster
+cluster2=$tmp/cluster2 # a second one, side by side, for one test
+cluster3=$tmp/cluster3 # one that must not start on cluster's ports
 daemon_pids=()
 # Kills the daemons this test started by the pids it noted at start (the
 # folder with their pid files may be gone), then their job steps.
 kill_daemons() {
     local p _
     for p in "${daemon_pids[@]}"; do
-        tr '\0' ' ' 2>/dev/null <"/proc/$p/cmdline" | grep -q "$cluster/slurm.conf" || continue
+        tr '\0' ' ' 2>/dev/null <"/proc/$p/cmdline" | grep -qE "$tmp/cluster[23]?/slurm.conf" || continue
         kill -TERM "$p" 2>/dev/null
         for _ in $(seq 1 20); do kill -0 "$p" 2>/dev/null || break; sleep 0.25; done
         kill -KILL "$p" 2>/dev/null
@@ -88,6 +100,9 @@ cleanup() {
         scancel --quiet --full "${array_ids[@]:-0}" 2>/dev/null
     fi
     bash "$root/slurm/local-cluster.sh" stop "$cluster" >/dev/null 2>&1
+    for c in "$cluster2" "$cluster3"; do
+        [ -d "$c" ] && bash "$root/slurm/local-cluster.sh" stop "$c" >/dev/null 2>&1
+    done
     kill_daemons
     [ -n "$watchdog" ] && kill -KILL "$watchdog" 2>/dev/null
     [ -n "${MM_IT_SLURM_KEEP:-}" ] || rm -rf "$tmp"
@@ -134,45 +149,6 @@ reference() { # SCENARIO SEED GENERATIONS -> ref/SCENARIO/seed-N/checkpoint.h5
         --seed "$2" --generations "$3" --quiet >"$d.log" 2>&1
 }
 
-run_test test_slurm_reference_runs
-# Calibrate the length so that a run is still going when its signal
-# arrives: about 4 s between the first checkpoint and the end (at most 80
-# generations), from the mean generation time in timings.csv (else the
-# whole run's time). The signal takes well under 1 s to arrive.
-gens=${MM_IT_SLURM_GENERATIONS:-6}
-t0=$(date +%s.%N)
-reference water2land 1 "$gens"
-rc=$?
-t1=$(date +%s.%N)
-per=$(awk -F, 'NR > 1 {s += $2; n++} END {if (n) printf "%.6f", s / n}' \
-    "$tmp/ref/water2land/seed-1/timings.csv" 2>/dev/null)
-[ -n "$per" ] || per=$(echo "($t1 - $t0) / $gens" | bc -l)
-if [ -z "${MM_IT_SLURM_GENERATIONS:-}" ]; then
-    want=$(echo "g = 4 / $per + 2; if (g > 80) g = 80; scale = 0; g / 1" | bc -l)
-    if [ "$want" -gt "$gens" ]; then
-        gens=$want
-        reference water2land 1 "$gens"
-        rc=$?
-    fi
-fi
-echo "it_slurm: $gens generations per run (about $(printf '%.3f' "$per") s each)"
-ref_ok=1
-[ $rc = 0 ] || ref_ok=0
-# the other references side by side (the result does not depend on load)
-ref_pids=()
-for s in $scenarios; do
-    for n in $seeds; do
-        [ "$s/$n" = water2land/1 ] && continue
-        reference "$s" "$n" "$gens" &
-        ref_pids+=($!)
-    done
-done
-for p in "${ref_pids[@]}"; do wait "$p" || ref_ok=0; done
-if [ $ref_ok = 1 ]; then ok test_slurm_reference_runs; else
-    bad test_slurm_reference_runs "an uninterrupted run failed: $(tail -n 3 "$tmp"/ref/*/*.log | tr '\n' ' ')"
-    finish
-fi
-
 # ---- the cluster -----------------------------------------------------------
 run_test test_slurm_cluster_starts
 # MaxArraySize=3 splits the 4-run campaign into two arrays; MaxJobCount=60
@@ -188,6 +164,9 @@ if out=$(MM_SLURM_MAX_ARRAY=3 MM_SLURM_MAX_JOBS=60 MM_SLURM_PREEMPT=1 bash "$roo
         trap '' INT TERM
         while kill -0 "$me" 2>/dev/null; do sleep 2; done
         bash "$root/slurm/local-cluster.sh" stop "$cluster" >/dev/null 2>&1
+        for c in "$cluster2" "$cluster3"; do
+            [ -d "$c" ] && bash "$root/slurm/local-cluster.sh" stop "$c" >/dev/null 2>&1
+        done
         kill_daemons
         umount -l "$tmp/writefail-mnt" 2>/dev/null
         [ -n "${MM_IT_SLURM_KEEP:-}" ] || rm -rf "$tmp"
@@ -223,43 +202,69 @@ epoch_of() { date -d "$1" +%s 2>/dev/null || echo "${2:-0}"; }
 
 # Waits until no job of JOBS (array or plain ids) is pending or running.
 # With SIGNALS (a list, one per run folder in RUNDIRS order, or "-"), sends
-# each run's batch shell that signal once, when the run's first attempt is
-# RUNNING and has written a checkpoint of its own (so the program's
-# handlers are installed). A task requeued by Slurm waits ~120 s before it
-# may start (BeginTime); it is started as soon as slurmd has finished the
-# killed attempt (the job no longer COMPLETING) and the clock has passed
-# the second of that event (slurmd refuses a launch whose credential is
-# not newer, in whole seconds, than the kill: "already killed, do not
-# launch batch job"). nudge_extra: more fields for that update.
+# each run's batch shell that signal once in each attempt of ATTEMPTS
+# ("CONT.RESTART" labels of events.log, default "0.0"), when that attempt
+# is RUNNING and has written a checkpoint of its own (so the program's
+# handlers are installed): one whose inode (a checkpoint is renamed into
+# place: a new one, a new inode) differs from the one there before the
+# attempt started. That one is ck_base[RUN]: set by note_checkpoints
+# before a submission, and on every look at a run whose last event is not
+# a start (the checkpoint is read before the event, so it predates the
+# start). A task requeued by Slurm waits ~120 s before it may start
+# (BeginTime); it is started as soon as slurmd has finished the killed
+# attempt (the job no longer COMPLETING) and the clock has passed the
+# second of that event (slurmd refuses a launch whose credential is not
+# newer, in whole seconds, than the kill: "already killed, do not launch
+# batch job"). nudge_extra: more fields for that update. A signal whose
+# scancel failed (or hung: it is given 10 s) is sent again while the
+# attempt's last event is still its start. wait_hook: a function called
+# on every look, before the nudges (so before a requeued task can start).
 nudge_extra=
+wait_hook=
 rundirs=()
-wait_campaign() { # "JOBS" "SIGNALS" -> 0, or 1 on timeout
-    local jobs=$1 sigs=$2 deadline i d st reason task mt sig
+declare -A ck_base=()
+ck_id() { stat -c %i "$1" 2>/dev/null || echo none; }
+note_checkpoints() { # ck_base of every run in RUNDIRS = its checkpoint now
+    local d
+    for d in "${rundirs[@]}"; do ck_base[$d]=$(ck_id "$d/checkpoint.h5"); done
+}
+checkpoint_gen() { # RUN -> the generation of its checkpoint (prog inspect)
+    "$prog" inspect "$1/checkpoint.h5" 2>/dev/null | awk '$1 == "generation" {print $2; exit}'
+}
+wait_campaign() { # "JOBS" "SIGNALS" ["ATTEMPTS"] -> 0, or 1 on timeout
+    local jobs=$1 sigs=$2 attempts=" ${3:-0.0} " deadline i d st reason task cur last label sig sigdir
     local -a siglist
     read -r -a siglist <<<"$sigs"
     deadline=$((SECONDS + ${MM_IT_SLURM_TIMEOUT:-420}))
-    declare -A sent=() seen=() ck0=()
+    declare -A seen=()
+    sigdir=$(mktemp -d "$tmp/signals.XXXXXX") # RUN.LABEL: sent (or being sent)
     while [ $SECONDS -lt $deadline ]; do
         if [ "$sigs" != - ]; then
             for i in "${!rundirs[@]}"; do
                 d=${rundirs[$i]}
-                [ -n "${sent[$i]:-}" ] && continue
-                [ ! -f "$d/COMPLETE" ] || continue
-                task=$(tail -n 1 "$d/events.log" 2>/dev/null | sed -n 's/.* task=\([0-9_]*\) cont=[0-9]* restart=0 start: .*/\1/p')
-                [ -n "$task" ] || continue
-                # a checkpoint is renamed into place: a new one, a new inode
-                mt=$(stat -c %i "$d/checkpoint.h5" 2>/dev/null || echo none)
-                [ -n "${ck0[$i]:-}" ] || ck0[$i]=$mt
-                [ "$mt" != none ] && [ "$mt" != "${ck0[$i]}" ] || continue
+                cur=$(ck_id "$d/checkpoint.h5")
+                last=$(tail -n 1 "$d/events.log" 2>/dev/null)
+                label=$(sed -n 's/.* cont=\([0-9]*\) restart=\([0-9]*\) start: .*/\1.\2/p' <<<"$last")
+                if [ -z "$label" ]; then
+                    ck_base[$d]=$cur
+                    continue
+                fi
+                [[ $attempts == *" $label "* ]] && [ ! -e "$sigdir/$i.$label" ] || continue
+                [ "$cur" != none ] && [ "$cur" != "${ck_base[$d]:-none}" ] || continue
+                task=$(sed -n 's/.* task=\([0-9_]*\) cont=.*/\1/p' <<<"$last")
                 [ "$(timeout 10 squeue -h -j "$task" -o '%T' 2>/dev/null)" = RUNNING ] || continue
-                sent[$i]=1
+                : >"$sigdir/$i.$label"
                 sig=${siglist[$i]:-USR1}
                 # in the background: scancel may go on retrying after it
                 # delivered, and the loop must keep watching the others
-                echo "it_slurm: sending SIG$sig to the batch shell of $task ($d)"
-                timeout 10 scancel --batch --signal="$sig" "$task" >>"$tmp/scancel.log" 2>&1 &
+                echo "it_slurm: sending SIG$sig to the batch shell of $task, attempt $label ($d)"
+                {
+                    timeout 10 scancel --batch --signal="$sig" "$task" >>"$tmp/scancel.log" 2>&1 ||
+                        rm -f "$sigdir/$i.$label"
+                } &
             done
         fi
+        [ -z "$wait_hook" ] || "$wait_hook"
         while read -r id st reason; do
             [ -n "$id" ] || continue
             if [ "$st" = PENDING ] && [ "$reason" = "(BeginTime)" ]; then
@@ -290,6 +295,70 @@ dump_runs() { # CAMPAIGN
     for f in "$1"/*/seed-*/events.log; do echo "== $f"; cat "$f"; done
     for f in "$1"/*/seed-*/run.log; do echo "== $f"; tail -n 5 "$f"; done
 }
+
+# ---- two clusters side by side ---------------------------------------------
+run_test test_slurm_two_clusters_side_by_side
+# Two suites at once mean two clusters on one machine. They must share
+# nothing a job step uses: ports (picked free), job ids (Open MPI names its
+# shared-memory files /dev/shm/vader_segment.HOST.JOBID.RANK and session
+# folders after a hash of the PMIx namespace slurm.pmix.JOB.STEP, and the
+# pmix plugin creates TmpFS/spmix_appdir_UID_JOB.STEP, failing the launch
+# when it exists), the pmix client folder (TmpFS). A second cluster beside
+# the first, before either ran a job (clusters numbering from 1 would give
+# both steps the same names here); a 2-rank srun evolve in each at once:
+# both reach the target, identical to each other; each cluster's first job
+# has its FirstJobId and its pmix folder in its TmpFS. A third cluster
+# told to use the first one's ports (as if another had taken a picked pair
+# meanwhile) must refuse with one line, leave no daemon, and the first
+# must still run a step. The second one's daemons stop.
+msg=
+if out=$(bash "$root/slurm/local-cluster.sh" start "$cluster2" 2>&1); then
+    read -r -a p2 <<<"$(cat "$cluster2"/run/slurmctld.pid "$cluster2"/run/slurmd.pid | tr '\n' ' ')"
+    daemon_pids+=("${p2[@]}")
+    conf_of() { sed -n "s/^$2=//p" "$1/slurm.conf"; }
+    f1=$(conf_of "$cluster" FirstJobId) f2=$(conf_of "$cluster2" FirstJobId)
+    [ -n "$f1" ] && [ -n "$f2" ] && [ $((f1 > f2 ? f1 - f2 : f2 - f1)) -ge 1000 ] ||
+        msg+=" FirstJobId $f1 and $f2: not 1000 apart;"
+    [ "$(conf_of "$cluster" SlurmctldPort)" != "$(conf_of "$cluster2" SlurmctldPort)" ] || msg+=" one port for both;"
+    [ "$(conf_of "$cluster" ClusterName)" != "$(conf_of "$cluster2" ClusterName)" ] || msg+=" one cluster name for both;"
+    [ "$(conf_of "$cluster" TmpFS)" = "$cluster/tmp" ] && [ "$(conf_of "$cluster2" TmpFS)" = "$cluster2/tmp" ] ||
+        msg+=" TmpFS not each cluster's own;"
+    side=()
+    for c in "$cluster" "$cluster2"; do
+        # each task says its step and whether the pmix folder is the cluster's
+        SLURM_CONF=$c/slurm.conf timeout 120 srun --ntasks=$ranks -K0 bash -c \
+            'd=$1/tmp/spmix_appdir_$(id -u)_$SLURM_JOB_ID.$SLURM_STEP_ID; [ -d "$d" ] && w=own || w=elsewhere
+             echo "step $SLURM_JOB_ID.$SLURM_STEP_ID pmix folder $w"; shift; exec "$@"' _ "$c" \
+            "$prog" evolve "$config" --out "$c-side" --seed 4 --generations 3 --quiet >"$c-side.log" 2>&1 &
+        side+=($!)
+    done
+    for k in 0 1; do
+        wait "${side[$k]}" || msg+=" srun in cluster $((k + 1)): exit $?;"
+    done
+    for c in "$cluster" "$cluster2"; do
+        [ "$(checkpoint_gen "$c-side")" = 3 ] ||
+            msg+=" $(basename "$c"): checkpoint at generation $(checkpoint_gen "$c-side"), not 3: $(tr '\n' ' ' <"$c-side.log");"
+        j=$(grep -m1 '^step ' "$c-side.log")
+        [ "$j" = "step $(conf_of "$c" FirstJobId).0 pmix folder own" ] || msg+=" $(basename "$c"): '$j';"
+    done
+    cmp -s "$cluster-side/checkpoint.h5" "$cluster2-side/checkpoint.h5" || msg+=" the two runs differ;"
+    p1=$(conf_of "$cluster" SlurmctldPort)
+    out=$(MM_SLURM_PORT=$p1 bash "$root/slurm/local-cluster.sh" start "$cluster3" 2>&1)
+    rc=$?
+    [ $rc = 1 ] && [ "$(wc -l <<<"$out")" = 1 ] &&
+        grep -q "^local-cluster: port $p1 or $((p1 + 1)) is in use by another process" <<<"$out" ||
+        msg+=" a cluster on taken ports: exit $rc, '$(tr '\n' ' ' <<<"$out")';"
+    for f in "$cluster3"/run/*.pid; do
+        [ -f "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null && msg+=" cluster 3's $(basename "$f" .pid) alive;"
+    done
+    out=$(timeout 60 srun --ntasks=1 bash -c 'echo "$SLURM_CLUSTER_NAME $SLURM_JOB_ID"' 2>&1)
+    [ "${out% *}" = "$(conf_of "$cluster" ClusterName)" ] || msg+=" the first cluster after that: '$out';"
+    bash "$root/slurm/local-cluster.sh" stop "$cluster2" >/dev/null 2>&1 || msg+=" cluster 2 did not stop;"
+    for p in "${p2[@]}"; do kill -0 "$p" 2>/dev/null && msg+=" daemon $p of cluster 2 alive;"; done
+else
+    msg+=" the second cluster did not start: $out;"
+fi
+if [ -z "$msg" ]; then ok test_slurm_two_clusters_side_by_side; else bad test_slurm_two_clusters_side_by_side "$msg"; fi
 
 # ---- refusals: one line, nothing submitted ---------------------------------
 run_test test_slurm_submit_refuses_margin_and_size
@@ -332,10 +401,19 @@ else
 fi
 if [ -z "$msg" ]; then ok test_slurm_singleton_refused; else bad test_slurm_singleton_refused "$msg"; fi
 
-# ---- a pilot, then the full campaign ---------------------------------------
+# ---- a pilot, an open-ended campaign, then the full one ---------------------
 run_test test_slurm_pilot_then_full_campaign_finish
+# 1. a pilot (--generations 2) completes every run;
+# 2. an open-ended submission (--generations $big: no run can end before
+#    its signal) resumes them; each run's batch shell gets USR1 (even runs)
+#    or TERM (odd runs) in its first attempt and again in its requeued one,
+#    once that attempt wrote a checkpoint of its own; --max-restarts 1
+#    ends the run after the second (not requeued, re-submit to continue);
+# 3. the full campaign, to T = the furthest run's generation + 3, resumes
+#    every run and completes it; the uninterrupted references go to T.
 figs=--no-figures
 [ "$prog" = "$bin" ] && [ -f "$root/tools/figures.py" ] && figs=
+big=1000000
 msg=
 out=$(submit "$camp" --generations 2 --no-summary 2>&1)
 echo "$out"
@@ -346,7 +424,36 @@ wait_campaign "$pilot" - || msg+=" pilot did not finish;"
 for d in "${rundirs[@]}"; do
     grep -qx 'generations=2' "$d/COMPLETE" 2>/dev/null || msg+=" $d: pilot COMPLETE without generations=2;"
 done
-out=$(submit "$camp" --generations "$gens" $figs 2>&1)
+note_checkpoints
+out=$(submit "$camp" --generations $big --max-restarts 1 --no-summary --no-preflight 2>&1)
+echo "$out"
+open_arr=$(ids_of "$out" array)
+array_ids+=($open_arr)
+[ "$(wc -w <<<"$open_arr")" = 2 ] || msg+=" open-ended submission: not two arrays: $out;"
+wait_campaign "$open_arr" "USR1 TERM USR1 TERM" "0.0 0.1" || msg+=" open-ended submission did not end;"
+gmax=0
+declare -A gen_open=()
+for d in "${rundirs[@]}"; do
+    grep -q "COMPLETE at 2 generations, target $big: resuming" "$d/events.log" 2>/dev/null ||
+        msg+=" $d: the open-ended submission did not resume the pilot;"
+    [ ! -e "$d/COMPLETE" ] || msg+=" $d: COMPLETE after the open-ended submission: $(tr '\n' ' ' <"$d/COMPLETE");"
+    g=$(checkpoint_gen "$d")
+    gen_open[$d]=$g
+    [ "${g:-0}" -gt 2 ] || msg+=" $d: no progress past the pilot (generation ${g:-none});"
+    [ "${g:-0}" -le "$gmax" ] || gmax=$g
+done
+T=$((gmax + 3))
+echo "it_slurm: the signalled runs stopped at generations $(for d in "${rundirs[@]}"; do printf '%s ' "${gen_open[$d]:-?}"; done); the full campaign goes to $T"
+# the references, side by side while the campaign runs (the result does
+# not depend on load)
+ref_pids=()
+for s in $scenarios; do
+    for n in $seeds; do
+        reference "$s" "$n" "$T" &
+        ref_pids+=($!)
+    done
+done
+out=$(submit "$camp" --generations "$T" --no-preflight $figs 2>&1)
 echo "$out"
 arr=$(ids_of "$out" array)
 sum=$(ids_of "$out" summary)
@@ -355,19 +462,16 @@ if [ "$(wc -w <<<"$arr")" != 2 ] || [ -z "$sum" ]; then
     bad test_slurm_pilot_then_full_campaign_finish "submit printed no arrays/summary: $out"
     finish
 fi
-# even runs USR1 (the time-limit warning), odd runs TERM (an admin or a
-# preemption without send_user_signal): both must end in a checkpoint
-wait_campaign "$arr $sum" "USR1 TERM USR1 TERM"
+wait_campaign "$arr $sum" -
 waited=$?
 for d in "${rundirs[@]}"; do
-    grep -q "COMPLETE at 2 generations, target $gens: resuming" "$d/events.log" 2>/dev/null ||
-        msg+=" $d: the full run did not resume the pilot;"
-    grep -qx "generations=$gens" "$d/COMPLETE" 2>/dev/null || msg+=" $d: no COMPLETE with generations=$gens;"
+    grep -qx "generations=$T" "$d/COMPLETE" 2>/dev/null || msg+=" $d: no COMPLETE with generations=$T;"
     grep -q '^config_hash=[0-9a-f]\{16\}$' "$d/COMPLETE" 2>/dev/null || [ "$prog" != "$bin" ] ||
         msg+=" $d: COMPLETE without the config hash;"
-    # one completion per submission, nothing refused, failed or run twice
-    [ "$(grep -c " complete ($gens generations)\$" "$d/events.log" 2>/dev/null)" = 1 ] ||
-        msg+=" $d: not exactly one completion at $gens;"
+    [ "$(checkpoint_gen "$d")" = "$T" ] || msg+=" $d: checkpoint at generation $(checkpoint_gen "$d"), not $T;"
+    # one completion per submission, nothing refused, failed or skipped
+    [ "$(grep -c " complete ($T generations)\$" "$d/events.log" 2>/dev/null)" = 1 ] ||
+        msg+=" $d: not exactly one completion at $T;"
     ! grep -qE '(refused|fail:|skip:)' "$d/events.log" 2>/dev/null ||
         msg+=" $d: $(grep -E 'refused|fail:|skip:' "$d/events.log" | head -1);"
 done
@@ -383,23 +487,37 @@ if [ -z "$msg" ]; then ok test_slurm_pilot_then_full_campaign_finish; else
 fi
 
 run_test test_slurm_usr1_and_term_checkpoint_requeue_resume
-# Each run: the forwarded signal (USR1 for USR1 and TERM alike), exit 99
-# and a requeue in attempt 0, a resume with restart >= 1, complete; Slurm
-# counts the restart too.
+# Each run of the open-ended submission: the forwarded signal (USR1 for
+# USR1 and TERM alike) and exit 99 in attempt 0, a requeue, a resume with
+# restart 1 (Slurm counts it too), the signal and exit 99 again, and no
+# requeue past --max-restarts 1 (the task fails with 99); then the full
+# campaign resumed it once more.
 msg=
 want=(USR1 TERM USR1 TERM)
 for i in "${!rundirs[@]}"; do
     e=${rundirs[$i]}/events.log
-    grep -q "restart=0 signal ${want[$i]}: forwarding USR1 to the launcher" "$e" 2>/dev/null ||
-        { msg+=" $e: no forwarded SIG${want[$i]};"; continue; }
-    grep -q 'restart=0 checkpointed (exit 99): requeue' "$e" || { msg+=" $e: no checkpoint + requeue;"; continue; }
-    grep -qE 'restart=[1-9][0-9]* start: resume' "$e" || { msg+=" $e: requeued but no resume;"; continue; }
-    task=$(grep -m1 'restart=0 checkpointed' "$e" | sed 's/.* task=\([0-9_]*\) .*/\1/')
-    r=$(job_field "$task" Restarts)
-    [ "${r:-0}" -ge 1 ] || msg+=" $task: Slurm shows Restarts=${r:-none};"
+    for p in "restart=0 signal ${want[$i]}: forwarding USR1 to the launcher" 'restart=0 checkpointed \(exit 99\): requeue job' \
+        "restart=1 start: resume, .*, $big generations" "restart=1 signal ${want[$i]}: forwarding USR1 to the launcher" \
+        'restart=1 checkpointed \(exit 99\) but restart 1 \+ continuation 0 >= max 1: not requeued' \
+        "restart=0 start: resume, .*, $T generations"; do
+        grep -qE "$p" "$e" 2>/dev/null || msg+=" $e: no event '$p';"
+    done
+    task=$(grep -m1 'restart=1 checkpointed' "$e" 2>/dev/null | sed 's/.* task=\([0-9_]*\) .*/\1/')
+    if [ -n "$task" ]; then
+        [ "$(job_field "$task" Restarts)" = 1 ] || msg+=" $task: Slurm shows Restarts=$(job_field "$task" Restarts);"
+        [ "$(job_field "$task" JobState) $(job_field "$task" ExitCode)" = "FAILED 99:0" ] ||
+            msg+=" $task: $(job_field "$task" JobState) $(job_field "$task" ExitCode), not FAILED 99:0 at the restart cap;"
+    fi
 done
 if [ -z "$msg" ]; then ok test_slurm_usr1_and_term_checkpoint_requeue_resume; else
     bad test_slurm_usr1_and_term_checkpoint_requeue_resume "$msg"
+fi
+
+run_test test_slurm_reference_runs
+ref_ok=1
+for p in "${ref_pids[@]}"; do wait "$p" || ref_ok=0; done
+if [ $ref_ok = 1 ]; then ok test_slurm_reference_runs; else
+    bad test_slurm_reference_runs "an uninterrupted run failed: $(tail -n 3 "$tmp"/ref/*/*.log | tr '\n' ' ')"
 fi
 
 run_test test_slurm_checkpoints_match_uninterrupted
@@ -442,8 +560,8 @@ echo "$out" | sed 's/^/    /'
 [ $rc = 0 ] || msg+=" exit $rc;"
 for s in $scenarios; do
     for n in $seeds; do
-        grep -qE "^$s seed=$n complete gen=$gens best=[0-9.e+-]+ restarts=1 last: .* complete \\($gens generations\\)\$" <<<"$out" ||
-            msg+=" no 'complete gen=$gens ... restarts=1' line for $s seed $n;"
+        grep -qE "^$s seed=$n complete gen=$T best=[0-9.e+-]+ restarts=2 last: .* complete \\($T generations\\)\$" <<<"$out" ||
+            msg+=" no 'complete gen=$T ... restarts=2' line for $s seed $n;"
     done
 done
 [ "$(grep -c ' seed=' <<<"$out")" = "$ntask" ] || msg+=" not $ntask run lines;"
@@ -454,10 +572,10 @@ run_test test_slurm_resubmit_skips_complete
 starts_before=$(cat "$camp"/*/seed-*/events.log | grep -c ' start: ')
 sums_before=$(md5sum "$camp"/*/seed-*/checkpoint.h5)
 msg=
-out=$(submit "$camp" --generations "$gens" --only-unfinished 2>&1)
+out=$(submit "$camp" --generations "$T" --only-unfinished --no-preflight 2>&1)
 grep -q 'every run of .* is complete at this target; nothing submitted' <<<"$out" ||
     msg+=" --only-unfinished: '$out';"
-out=$(submit "$camp" --generations "$gens" --no-figures 2>&1)
+out=$(submit "$camp" --generations "$T" --no-figures --no-preflight 2>&1)
 arr2=$(ids_of "$out" array)
 sum2=$(ids_of "$out" summary)
 if [ -z "$arr2" ] || [ -z "$sum2" ]; then
@@ -465,7 +583,7 @@ if [ -z "$arr2" ] || [ -z "$sum2" ]; then
 else
     array_ids+=($arr2 $sum2)
     wait_campaign "$arr2 $sum2" - || msg+=" re-submitted campaign did not finish;"
-    [ "$(cat "$camp"/*/seed-*/events.log | grep -c " skip: already complete ($gens generations)")" = "$ntask" ] ||
+    [ "$(cat "$camp"/*/seed-*/events.log | grep -c " skip: already complete ($T generations)")" = "$ntask" ] ||
         msg+=" not every run was skipped;"
     [ "$(cat "$camp"/*/seed-*/events.log | grep -c ' start: ')" = "$starts_before" ] ||
         msg+=" a finished run was started again;"
@@ -476,18 +594,135 @@ if [ -z "$msg" ]; then ok test_slurm_resubmit_skips_complete; else
     bad test_slurm_resubmit_skips_complete "$msg"
 fi
 
+# ---- a requeued attempt whose launch fails --------------------------------
+run_test test_slurm_launch_failure_not_complete
+# srun returns 0 for a step whose tasks never launched ("task 0 launch
+# failed: Unspecified error"): the task must read the checkpoint's
+# generation, not write COMPLETE, and fail with one event. Made to happen
+# as on a node with a leftover step folder: the pmix plugin cannot create
+# its per-step folder TmpFS/spmix_appdir_UID_JOB.0 when it exists (a
+# requeued task keeps its job id, and its step is .0 again). An
+# open-ended run (the real evolve, srun, 2 ranks) gets USR1 once it wrote
+# a checkpoint of its own, checkpoints (exit 99) and is requeued; the
+# folder is made once the job is pending again (wait_hook: before the
+# nudge that starts it). The requeued attempt: "launch failed", srun exit
+# 0 -> one 'fail:' event naming the generation G and the target, the task
+# FAILED 1:0 with 1 restart, no COMPLETE, the checkpoint untouched,
+# status "failed". The folder removed, a re-submission to G + 3 resumes
+# and completes byte-identical to an uninterrupted run.
+camp_lf=$tmp/campaign-launch
+d=$camp_lf/water2land/seed-3
+e=$d/events.log
+lf_fault='' lf_job='' lf_sum='' lf_err=''
+msg=
+lf_run() { # GENERATIONS submit-args... -> submit's output
+    local g=$1
+    shift
+    bash "$root/slurm/submit" --campaign "$camp_lf" --scenarios water2land \
+        --config water2land="${cfg[water2land]}" --seeds 3 --tasks-per-run $ranks --time 00:10:00 \
+        --signal-margin 60 --launcher srun --setup "$root/tools/mpi-env.sh" --bin "$prog" \
+        --generations "$g" --no-summary --no-preflight "$@" 2>&1
+}
+lf_make_fault() { # wait_hook: once attempt 0 is requeued and pending again
+    [ -z "$lf_fault$lf_err" ] || return 0
+    lf_job=$(sed -n 's/.* job=\([0-9]*\) .*restart=0 checkpointed (exit 99): requeue job.*/\1/p' "$e" 2>/dev/null)
+    [ -n "$lf_job" ] || return 0
+    [ "$(job_field "$lf_job" JobState) $(job_field "$lf_job" Restarts)" = "PENDING 1" ] || return 0
+    lf_sum=$(md5sum <"$d/checkpoint.h5")
+    if mkdir "$cluster/tmp/spmix_appdir_$(id -u)_$lf_job.0" 2>"$tmp/lf-mkdir.err"; then
+        lf_fault=$cluster/tmp/spmix_appdir_$(id -u)_$lf_job.0
+        echo "it_slurm: made $lf_fault before job $lf_job's requeued attempt"
+    else
+        lf_err="cannot make the step folder: $(head -1 "$tmp/lf-mkdir.err")"
+    fi
+}
+if [ "$prog" != "$bin" ]; then
+    echo "[ SKIPPED  ] test_slurm_launch_failure_not_complete: needs the real evolve under srun --mpi=pmix"
+    skipped=$((skipped + 1))
+    msg=skip
+else
+    saved=("${rundirs[@]}")
+    rundirs=("$d")
+    note_checkpoints
+    out=$(lf_run $big)
+    echo "$out"
+    a=$(ids_of "$out" array)
+    array_ids+=($a)
+    wait_hook=lf_make_fault
+    wait_campaign "$a" USR1 "0.0" || msg+=" the open-ended run did not end;"
+    wait_hook=
+    rundirs=("${saved[@]}")
+    g=$(checkpoint_gen "$d")
+    if [ -n "$lf_err" ] || [ -z "$lf_fault" ]; then
+        msg+=" ${lf_err:-the requeued attempt was never seen pending};"
+    else
+        [ "$(job_field "$lf_job" JobState) $(job_field "$lf_job" ExitCode) $(job_field "$lf_job" Restarts)" = "FAILED 1:0 1" ] ||
+            msg+=" job $lf_job: $(job_field "$lf_job" JobState) $(job_field "$lf_job" ExitCode) restarts $(job_field "$lf_job" Restarts), not FAILED 1:0 1;"
+        for p in 'restart=0 signal USR1: forwarding USR1' 'restart=0 checkpointed \(exit 99\): requeue job' \
+            "restart=1 start: resume, srun x $ranks, .*, $big generations"; do
+            grep -qE "$p" "$e" 2>/dev/null || msg+=" no event '$p';"
+        done
+        lf_line="restart=1 fail: srun exit 0, but checkpoint.h5 is at generation $g, not the target $big: the program did not run to the end \\(a failed launch\\? see $d/run.log\\); not complete, not requeued\$"
+        tail -n 1 "$e" 2>/dev/null | grep -qE "$lf_line" || msg+=" last event '$(tail -n 1 "$e" 2>/dev/null)', not the one fail line;"
+        [ "$(grep -c 'fail:' "$e" 2>/dev/null)" = 1 ] || msg+=" $(grep -c 'fail:' "$e" 2>/dev/null) fail events;"
+        ! grep -qE ' complete \(' "$e" 2>/dev/null || msg+=" a completion was logged;"
+        [ ! -e "$d/COMPLETE" ] || msg+=" COMPLETE written: $(tr '\n' ' ' <"$d/COMPLETE");"
+        [ "$(md5sum <"$d/checkpoint.h5")" = "$lf_sum" ] || msg+=" the checkpoint changed;"
+        grep -q 'launch failed' "$d/run.log" 2>/dev/null || msg+=" run.log shows no launch failure;"
+        status_line=$(bash "$root/slurm/status" "$camp_lf" --bin "$bin" 2>&1 | grep '^water2land seed=3 ')
+        grep -qE "^water2land seed=3 failed gen=$g .* restarts=1 last: .*fail: srun exit 0" <<<"$status_line" ||
+            msg+=" status: '$status_line';"
+        rmdir "$lf_fault"
+        reference water2land 3 $((g + 3)) || msg+=" the uninterrupted run to $((g + 3)) failed;"
+        out=$(lf_run $((g + 3)))
+        a=$(ids_of "$out" array)
+        array_ids+=($a)
+        wait_campaign "$a" - || msg+=" the re-submission did not end;"
+        grep -q "restart=0 start: resume, .*, $((g + 3)) generations" "$e" 2>/dev/null || msg+=" the re-submission did not resume;"
+        grep -qx "generations=$((g + 3))" "$d/COMPLETE" 2>/dev/null || msg+=" no COMPLETE at $((g + 3)) after the re-submission;"
+        cmp -s "$d/checkpoint.h5" "$tmp/ref/water2land/seed-3/checkpoint.h5" ||
+            msg+=" final checkpoint differs from the uninterrupted run;"
+    fi
+fi
+if [ -z "$msg" ]; then ok test_slurm_launch_failure_not_complete; elif [ "$msg" != skip ]; then
+    bad test_slurm_launch_failure_not_complete "$msg"
+    cat "$e" 2>/dev/null
+    tail -n 20 "$d/run.log" 2>/dev/null
+fi
+
+# ---- the stand-in: a run that holds until its signal -----------------------
+# The stand-in, 20 generations of 0.2 s, holding after the first until a
+# signal comes (at most HOLD s): a signalled run cannot end first.
+standin_reference() { # DIR SEED
+    MM_STANDIN_SLEEP=0 "$here/slurm-standin.sh" evolve "$config" --out "$1" --seed "$2" \
+        --generations 20 >/dev/null 2>&1
+}
+standin_submit() { # CAMPAIGN SEED HOLD submit-args... (mpirun unless the args say otherwise)
+    local c=$1 seed=$2 hold=$3
+    shift 3
+    MM_STANDIN_SLEEP=0.2 MM_STANDIN_HOLD=$hold bash "$root/slurm/submit" --campaign "$c" \
+        --scenarios water2land --config water2land="$config" --seeds "$seed" --generations 20 \
+        --launcher mpirun --setup "$root/tools/mpi-env.sh" --bin "$here/slurm-standin.sh" \
+        --no-preflight "$@" 2>&1
+}
+
 # ---- requeue refused -> continuation ---------------------------------------
 run_test test_slurm_refused_requeue_continues
 # --no-requeue: `scontrol requeue` is refused ("Requested operation is
 # presently disabled"). SIGINT to the batch shell -> USR1 to the program
 # -> exit 99 -> refused -> a one-task continuation (afterany on the job),
 # added to the summary's dependency -> it resumes and ends identical.
+# The stand-in under srun, holding until the signal.
 camp_nr=$tmp/campaign-norequeue
+ref_nr=$tmp/ref-norequeue
+e=$camp_nr/water2land/seed-3/events.log
 msg=
-out=$(bash "$root/slurm/submit" --campaign "$camp_nr" --scenarios water2land \
-    --config water2land="${cfg[water2land]}" --seeds 1 --tasks-per-run $ranks --time 00:10:00 \
-    --signal-margin 60 --launcher srun --setup "$root/tools/mpi-env.sh" --bin "$prog" \
-    --generations "$gens" --no-figures --no-preflight --sbatch-arg --no-requeue 2>&1)
+standin_reference "$ref_nr" 3 || msg+=" stand-in reference failed;"
+saved=("${rundirs[@]}")
+rundirs=("$camp_nr/water2land/seed-3")
+note_checkpoints
+out=$(standin_submit "$camp_nr" 3 120 --launcher srun --tasks-per-run 1 --time 00:10:00 \
+    --signal-margin 60 --no-figures --sbatch-arg --no-requeue)
 echo "$out"
 a_nr=$(ids_of "$out" array)
 s_nr=$(ids_of "$out" summary)
@@ -496,14 +731,10 @@ if [ -z "$a_nr" ] || [ -z "$s_nr" ]; then
     msg+=" submit printed no ids;"
 else
     array_ids+=($a_nr $s_nr)
-    saved=("${rundirs[@]}")
-    rundirs=("$camp_nr/water2land/seed-1")
     # the continuation's id is known once it is submitted: wait for the
     # first array, then for the continuation and the summary
     wait_campaign "$a_nr" INT || msg+=" first job did not end;"
-    e=$camp_nr/water2land/seed-1/events.log
     c_nr=$(sed -n 's/.* continuation: job \([0-9]*\) submitted.*/\1/p' "$e" 2>/dev/null | head -1)
-    rundirs=("${saved[@]}")
     if [ -z "$c_nr" ]; then
         msg+=" no continuation submitted;"
     else
@@ -512,20 +743,20 @@ else
     fi
     for p in 'cont=0 restart=0 signal INT: forwarding USR1 to the launcher' 'cont=0 restart=0 checkpointed \(exit 99\): requeue' \
         'cont=0 restart=0 requeue refused \(.*disabled.*\): submitting a continuation' \
-        "summary $s_nr now waits for afterok:$a_nr:${c_nr:-X}" 'cont=1 restart=0 start: resume' "cont=1 restart=0 complete \\($gens generations\\)"; do
+        "summary $s_nr now waits for afterok:$a_nr:${c_nr:-X}" 'cont=1 restart=0 start: resume' 'cont=1 restart=0 complete \(20 generations\)'; do
         grep -qE "$p" "$e" 2>/dev/null || msg+=" no event '$p';"
     done
-    cmp -s "$camp_nr/water2land/seed-1/checkpoint.h5" "$tmp/ref/water2land/seed-1/checkpoint.h5" ||
+    cmp -s "$camp_nr/water2land/seed-3/checkpoint.h5" "$ref_nr/checkpoint.h5" ||
         msg+=" final checkpoint differs from the uninterrupted run;"
     [ "$(job_field "$s_nr" JobState)" = COMPLETED ] || msg+=" summary: $(job_field "$s_nr" JobState);"
     [ -n "$c_nr" ] && [ "$(epoch_of "$(job_field "$s_nr" StartTime)")" -ge "$(epoch_of "$(job_field "$c_nr" EndTime)" 9999999999)" ] ||
         msg+=" summary started before the continuation ended;"
 fi
+rundirs=("${saved[@]}")
 if [ -z "$msg" ]; then ok test_slurm_refused_requeue_continues; else
     bad test_slurm_refused_requeue_continues "$msg"
-    cat "$camp_nr"/water2land/seed-1/events.log 2>/dev/null
+    cat "$e" 2>/dev/null
 fi
-
 # ---- a run that cannot write: failed, never requeued ------------------------
 run_test test_slurm_write_failure_not_requeued
 # The campaign on a 1 MB tmpfs filled to 48 kB left before submission:
@@ -553,7 +784,7 @@ else
     out=$(bash "$root/slurm/submit" --campaign "$camp_wf" --scenarios water2land \
         --config water2land="${cfg[water2land]}" --seeds 1 --tasks-per-run $ranks --time 00:10:00 \
         --signal-margin 60 --launcher srun --setup "$root/tools/mpi-env.sh" --bin "$prog" \
-        --generations "$gens" --no-summary --no-preflight 2>&1)
+        --generations 3 --no-summary --no-preflight 2>&1)
     echo "$out"
     a_wf=$(ids_of "$out" array)
     if [ -z "$a_wf" ]; then
@@ -582,20 +813,6 @@ fi
 [ $wf_mounted = 1 ] && { umount "$wf_mnt" 2>/dev/null || umount -l "$wf_mnt"; }
 
 # ---- preemption: Slurm's requeue, not the task's --------------------------
-# The stand-in, 20 generations of 0.2 s, holding after the first until a
-# signal comes (at most HOLD s); launched with mpirun (the fallback).
-standin_reference() { # DIR SEED
-    MM_STANDIN_SLEEP=0 "$here/slurm-standin.sh" evolve "$config" --out "$1" --seed "$2" \
-        --generations 20 >/dev/null 2>&1
-}
-standin_submit() { # CAMPAIGN SEED HOLD submit-args...
-    local c=$1 seed=$2 hold=$3
-    shift 3
-    MM_STANDIN_SLEEP=0.2 MM_STANDIN_HOLD=$hold bash "$root/slurm/submit" --campaign "$c" \
-        --scenarios water2land --config water2land="$config" --seeds "$seed" --generations 20 \
-        --launcher mpirun --setup "$root/tools/mpi-env.sh" --bin "$here/slurm-standin.sh" \
-        --no-summary "$@" 2>&1
-}
 run_test test_slurm_preemption_waits_for_slurms_requeue
 # A job of partition "high" preempts the run (PreemptMode=REQUEUE,
 # GraceTime 15 s, preempt_send_user_signal): USR1 at preemption -> exit 99
@@ -606,7 +823,7 @@ camp_pr=$tmp/campaign-preempt
 ref_pr=$tmp/ref-preempt
 msg=
 standin_reference "$ref_pr" 5 || msg+=" stand-in reference failed;"
-out=$(standin_submit "$camp_pr" 5 120 --tasks-per-run "$(nproc)" --time 10 --signal-margin 60)
+out=$(standin_submit "$camp_pr" 5 120 --tasks-per-run "$(nproc)" --time 10 --signal-margin 60 --no-summary)
 arr4=$(ids_of "$out" array)
 e=$camp_pr/water2land/seed-5/events.log
 if [ -z "$arr4" ]; then
@@ -655,7 +872,7 @@ camp_tl=$tmp/campaign-tl
 ref_tl=$tmp/ref-tl
 msg=
 standin_reference "$ref_tl" 7 || msg+=" stand-in reference failed;"
-out=$(standin_submit "$camp_tl" 7 58 --tasks-per-run 1 --time 1 --signal-margin 25 --allow-early-signal)
+out=$(standin_submit "$camp_tl" 7 58 --tasks-per-run 1 --time 1 --signal-margin 25 --allow-early-signal --no-summary)
 arr3=$(ids_of "$out" array)
 if [ -z "$arr3" ]; then
     msg+=" submit printed no array id: $out"
