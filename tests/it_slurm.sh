@@ -141,12 +141,17 @@ if [ "$prog" = "$bin" ] && "$bin" config "$config" --dump 2>/dev/null | grep -q 
 fi
 
 # ---- references: uninterrupted, no Slurm, same rank count ------------------
+# Bounded like a campaign (MM_IT_SLURM_TIMEOUT): with two suites at once
+# (load 18), four side by side took over 120 s to 45 generations.
 reference() { # SCENARIO SEED GENERATIONS -> ref/SCENARIO/seed-N/checkpoint.h5
-    local d=$tmp/ref/$1/seed-$2
+    local d=$tmp/ref/$1/seed-$2 limit=${MM_IT_SLURM_TIMEOUT:-420} rc
     rm -rf "$d"
     mkdir -p "$d"
-    timeout --kill-after=5 120 mpirun -np $ranks "$prog" evolve "${cfg[$1]}" --out "$d" \
+    timeout --kill-after=5 "$limit" mpirun -np $ranks "$prog" evolve "${cfg[$1]}" --out "$d" \
         --seed "$2" --generations "$3" --quiet >"$d.log" 2>&1
+    rc=$?
+    [ $rc = 0 ] || echo "reference $1 seed $2 to $3 generations: exit $rc$([ $rc = 124 ] && echo ", not done in $limit s")" >>"$d.log"
+    return $rc
 }
 
 # ---- the cluster -----------------------------------------------------------
