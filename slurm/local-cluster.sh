@@ -151,19 +151,20 @@ listens() { # PORT PID
     ss -Htlnp "sport = :$1" 2>/dev/null | grep -q "pid=$2,"
 }
 
-# Waits until the daemon NAME of DIR listens on PORT. 0 yes; 2 it died
-# because the port was taken; 1 it failed otherwise or timed out.
-daemon_up() { # DIR NAME PORT
-    local pid=
+log_size() { stat -c %s "$1" 2>/dev/null || echo 0; } # FILE
+
+# Waits (at most 30 s) until the daemon NAME of DIR listens on PORT. 0 yes;
+# 2 the port was taken (its log, from byte FROM on, says so); 1 it failed
+# otherwise.
+daemon_up() { # DIR NAME PORT FROM
+    local pid='' log=$1/log/$2.log
     for _ in $(seq 1 150); do
         [ -n "$pid" ] || pid=$(cat "$1/run/$2.pid" 2>/dev/null)
-        if [ -n "$pid" ]; then
-            listens "$3" "$pid" && return 0
-            pid_alive "$pid" || break
-        fi
+        [ -n "$pid" ] && listens "$3" "$pid" && return 0
+        tail -c +$(($4 + 1)) "$log" 2>/dev/null | grep -q 'Address already in use' && return 2
+        [ -z "$pid" ] || pid_alive "$pid" || return 1
         sleep 0.2
     done
-    grep -q 'Address already in use' "$1/log/$2.log" 2>/dev/null && return 2
     return 1
 }
 
@@ -171,7 +172,7 @@ daemon_up() { # DIR NAME PORT
 # idle. 0 ok; 2 a port was taken meanwhile (the caller stops what started
 # and tries another pair); 1 failure, with one line on stderr.
 start_daemons() { # DIR PORT
-    local dir=$1 port=$2 sbin=/usr/sbin state rc
+    local dir=$1 port=$2 sbin=/usr/sbin state rc from
     # A fresh cluster each time (slurmctld -i ignores the old state anyway).
     rm -rf "${dir:?}/state" "${dir:?}/spool" "${dir:?}/tmp" "$dir"/run/*.pid
     mkdir -p "$dir/state" "$dir/spool" "$dir/tmp"
@@ -179,21 +180,23 @@ start_daemons() { # DIR PORT
     export SLURM_CONF=$dir/slurm.conf
     # -i: ignore (there is no) saved state; both daemons fork into the
     # background and write their pid files.
+    from=$(log_size "$dir/log/slurmctld.log")
     "$sbin/slurmctld" -f "$SLURM_CONF" -i >>"$dir/log/slurmctld.start" 2>&1 8>&- || {
         echo "local-cluster: slurmctld did not start (see $dir/log/slurmctld.log)" >&2
         return 1
     }
-    daemon_up "$dir" slurmctld "$port"
+    daemon_up "$dir" slurmctld "$port" "$from"
     rc=$?
     [ $rc = 0 ] || {
         [ $rc = 2 ] || echo "local-cluster: slurmctld is not listening on port $port (see $dir/log/slurmctld.log)" >&2
         return $rc
     }
+    from=$(log_size "$dir/log/slurmd.log")
     "$sbin/slurmd" -f "$SLURM_CONF" -N localhost >>"$dir/log/slurmd.start" 2>&1 8>&- || {
         echo "local-cluster: slurmd did not start (see $dir/log/slurmd.log)" >&2
         return 1
     }
-    daemon_up "$dir" slurmd $((port + 1))
+    daemon_up "$dir" slurmd $((port + 1)) "$from"
     rc=$?
     [ $rc = 0 ] || {
         [ $rc = 2 ] || echo "local-cluster: slurmd is not listening on port $((port + 1)) (see $dir/log/slurmd.log)" >&2
