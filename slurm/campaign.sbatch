@@ -130,14 +130,24 @@ export HDF5_USE_FILE_LOCKING=FALSE
 
 # Two tasks of two submissions must never drive one run: hold a lock on
 # the run folder for the whole task. Only "held by another" (exit 200
-# after 10 s) counts as held; a file system without flock (Lustre mounted
-# noflock: an error) gets a warning and no lock.
+# after 60 s: a requeued attempt may start while the last processes of
+# the one before are still exiting on a busy node) counts as held; a file
+# system without flock (Lustre mounted noflock: an error) gets a warning
+# and no lock.
+lock_holders() { # FILE -> " pid N (COMMAND)" for each other process here that has it open
+    local pid
+    for pid in $(find /proc/[0-9]*/fd -maxdepth 1 -lname "$1" 2>/dev/null | cut -d/ -f3 | sort -un); do
+        [ "$pid" != $$ ] || continue
+        printf ' pid %s (%s)' "$pid" "$(tr '\0' ' ' 2>/dev/null <"/proc/$pid/cmdline" | cut -c1-60)"
+    done | head -c 300
+}
 if command -v flock >/dev/null 2>&1; then
     exec 9>"$rundir/.lock"
-    flock -w 10 -E 200 9 2>"$rundir/.lock.err"
+    flock -w 60 -E 200 9 2>"$rundir/.lock.err"
     lrc=$?
     if [ $lrc = 200 ]; then
-        event "fail: another task holds $rundir/.lock"
+        holders=$(exec 9>&-; lock_holders "$rundir/.lock")
+        event "fail: another task holds $rundir/.lock (${holders:+held here by$holders; }waited 60 s)"
         exit 1
     elif [ $lrc != 0 ]; then
         event "warning: flock on $rundir/.lock failed ($(head -c 200 "$rundir/.lock.err" | tr '\n' ' ')): running without the lock"
@@ -291,9 +301,12 @@ fi
 
 if pt=$(preempt_time); then
     event "$what; preempted at $pt: Slurm requeues or cancels this job itself, not requeued here"
-    # Until Slurm ends the job at the end of the grace time.
+    # Until Slurm ends the job at the end of the grace time. The sleep
+    # does not hold the run's lock: one that outlives this shell (a
+    # process tracker that loses orphans: proctrack/linuxproc) would make
+    # the requeued attempt fail on "another task holds the lock".
     while :; do
-        sleep 30 &
+        sleep 30 9>&- &
         wait $!
     done
 fi
