@@ -862,46 +862,63 @@ fi
 run_test test_slurm_time_limit_signal_requeues
 # Slurm itself sends --signal=B:USR1@MARGIN. slurmctld checks time limits
 # once every 30 s (PERIODIC_TIMEOUT in its background loop) and sends the
-# signal at the first check where now + MARGIN + 30 >= the end time: so
-# anywhere in the 30 s before the asked-for moment, and at the first check
-# after the start when MARGIN >= limit - 30 s (possibly before the batch
-# script is up, and then lost: the old 2-minute/115-s setup did that).
-# Here: limit 60 s, margin 25 s -> the first check from 5 s after the
-# start: the signal comes 5 to ~36 s after the start, while the batch
-# shell already traps it. The stand-in works until the signal has come
-# (MM_STANDIN_HOLD, bounded by the limit), so the outcome does not depend
-# on when the check falls. The requeued attempt gets a 5-minute limit.
-# Launched with mpirun, the fallback. Always the stand-in: the real
-# evolve would need a reference as long as the wait.
+# signal at the first check where now + MARGIN + 30 >= the end time (the
+# start plus the limit, in whole minutes): so anywhere in the 30 s before
+# the asked-for moment. A limit fixed at submission ties that moment to
+# the job's start, not to the program's: with limit 60 s and margin 25 s
+# (the signal 5-36 s after the start) a batch script that was not up 5 s
+# after the start (load 30) took the signal before the program started.
+# So the job is submitted with --time 10 --signal-margin 90 (no signal for
+# 8 minutes), and once the stand-in runs and holds for its signal (its
+# "holding" line in run.log), the limit is cut with scontrol to the whole
+# minutes that end 60-120 s from now: now + 90 + 30 >= the end, so
+# slurmctld sends the signal at its next check (within 30 s), at least
+# 30 s before the limit. The stand-in holds until it comes (at most 300 s:
+# the cut limit ends the job first). The requeued attempt gets a 10-minute
+# limit (no signal in it). Launched with mpirun, the fallback. Always the
+# stand-in: the real evolve would need a reference as long as the wait.
 camp_tl=$tmp/campaign-tl
 ref_tl=$tmp/ref-tl
+d=$camp_tl/water2land/seed-7
+e=$d/events.log
 msg=
 standin_reference "$ref_tl" 7 || msg+=" stand-in reference failed;"
-out=$(standin_submit "$camp_tl" 7 58 --tasks-per-run 1 --time 1 --signal-margin 25 --allow-early-signal --no-summary)
+out=$(standin_submit "$camp_tl" 7 300 --tasks-per-run 1 --time 10 --signal-margin 90 --no-summary)
 arr3=$(ids_of "$out" array)
 if [ -z "$arr3" ]; then
     msg+=" submit printed no array id: $out"
 else
     array_ids+=($arr3)
-    nudge_extra=TimeLimit=5
+    deadline=$((SECONDS + ${MM_IT_SLURM_TIMEOUT:-420}))
+    until grep -q '^standin: holding for a signal' "$d/run.log" 2>/dev/null || [ $SECONDS -ge $deadline ]; do
+        sleep 0.2
+    done
+    started=$(epoch_of "$(job_field "${arr3}_0" StartTime)")
+    cut_at=$(date +%s)
+    lim=$(((cut_at - started + 120) / 60))
+    if ! grep -q '^standin: holding for a signal' "$d/run.log" 2>/dev/null; then
+        msg+=" the stand-in never held for its signal;"
+    elif ! timeout 10 scontrol update JobId="${arr3}_0" TimeLimit="$lim" 2>"$tmp/tl-update.err"; then
+        msg+=" cannot cut the limit to $lim min: $(head -1 "$tmp/tl-update.err");"
+    fi
+    nudge_extra=TimeLimit=10
     wait_campaign "$arr3" - || msg+=" did not finish;"
     nudge_extra=
-    e=$camp_tl/water2land/seed-7/events.log
     grep -q 'restart=0 start: fresh, mpirun x 1' "$e" 2>/dev/null || msg+=" not launched with mpirun;"
     grep -q 'restart=0 signal USR1: forwarding' "$e" 2>/dev/null || msg+=" no USR1 from the time limit in attempt 0;"
     grep -q 'restart=0 checkpointed (exit 99): requeue' "$e" 2>/dev/null || msg+=" attempt 0 did not checkpoint and requeue;"
     grep -qE 'restart=[1-9][0-9]* start: resume' "$e" 2>/dev/null || msg+=" no resumed attempt;"
-    [ -f "$camp_tl/water2land/seed-7/COMPLETE" ] || msg+=" not complete;"
-    cmp -s "$camp_tl/water2land/seed-7/checkpoint.h5" "$ref_tl/checkpoint.h5" ||
-        msg+=" final checkpoint differs from the uninterrupted run;"
-    t0=$(epoch_of "$(sed -n 's/^\([^ ]*\) .*restart=0 start: .*/\1/p' "$e" | head -1)")
+    [ -f "$d/COMPLETE" ] || msg+=" not complete;"
+    cmp -s "$d/checkpoint.h5" "$ref_tl/checkpoint.h5" || msg+=" final checkpoint differs from the uninterrupted run;"
+    # slurmctld's own time-limit warning, not a signal from this test
+    sent_at=$(grep -m1 "send_job_warn_signal: warning signal 10 to JobId=$arr3" "$cluster/log/slurmctld.log" | cut -c2-24)
+    [ -n "$sent_at" ] || msg+=" slurmctld logged no time-limit warning signal;"
     t1=$(epoch_of "$(sed -n 's/^\([^ ]*\) .*restart=0 signal USR1.*/\1/p' "$e" | head -1)")
-    sent_at=$(grep -m1 "send_job_warn_signal: warning signal 10 to JobId=${arr3%% *}" "$cluster/log/slurmctld.log" | cut -c2-24)
-    echo "it_slurm: time-limit USR1 reached the batch shell $((t1 - t0)) s after the start (limit 60 s, margin 25 s; slurmctld sent it at ${sent_at:-?})"
+    echo "it_slurm: time-limit USR1 reached the batch shell $((t1 - cut_at)) s after the limit was cut to $lim min, $((cut_at - started)) s after the start (slurmctld sent it at ${sent_at:-?})"
 fi
 if [ -z "$msg" ]; then ok test_slurm_time_limit_signal_requeues; else
     bad test_slurm_time_limit_signal_requeues "$msg"
-    cat "$camp_tl"/water2land/seed-7/events.log 2>/dev/null
+    cat "$e" 2>/dev/null
 fi
 
 run_test test_slurm_daemons_stopped
