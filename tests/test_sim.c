@@ -658,7 +658,7 @@ static void test_sim_uphill_body_at_rest_stays(void **state)
  * (internal forces and body damping cancel). Over the evaluation window
  * [w, w + e] from rest: dx = g sin(slope) ((w + e)^2 - w^2) / 2, to the
  * step's first-order error (h / (2w + e) and the window's ends rounded to
- * whole steps: ~0.5 % at the chosen ~7 ms step; tolerance 1 %). */
+ * whole steps: ~0.5 % at the chosen step; tolerance 1 %). */
 static void test_sim_uphill_distance_counts_up_the_slope(void **state)
 {
     (void)state;
@@ -733,7 +733,7 @@ static void test_sim_shore_drag_and_friction_together(void **state)
         double want = drag ? log(1.0 + B * v0 * v0 / A) / (2.0 * B) : v0 * v0 / (2.0 * A);
         print_message("shore slide (drag %s): %.6f, closed form %.6f (%.3f %%)\n", drag ? "on" : "off",
                       W->px[0], want, 100.0 * (W->px[0] - want) / want);
-        /* as the Coulomb block: discretisation ~ h v0 / (2 D) ~ 0.05 %; tolerance 1 % */
+        /* as the Coulomb block: discretisation ~ h v0 / (2 D), 0.2 % at D ~ 0.6 L; tolerance 1 % */
         assert_true(fabs(W->px[0] - want) < 0.01 * want);
         assert_true(W->vx[1] == W->vx[0] && fabs(W->px[1] - W->px[0] - 1.0) < 1e-12); /* slid as one */
     }
