@@ -18,6 +18,7 @@
 
 #include "common/rng.h"
 #include "worker/sim/sim.h"
+#include "worker/sim/sim_internal.h" /* sim_cpu_has_avx2 */
 
 static SimWorld *W;
 static SimParams P;
@@ -978,6 +979,223 @@ static void test_sim_collision_list_misses_no_contact(void **state)
     sim_world_destroy(b);
 }
 
+/* Everything a step or a force evaluation writes, bit for bit: state,
+ * forces, actuation, the collision list and its rebuild count. */
+static int same_everything(const SimWorld *a, const SimWorld *b)
+{
+    size_t n = (size_t)a->n_nodes * sizeof(double);
+    size_t np = (size_t)a->n_pairs * sizeof(int32_t);
+    return same_state(a, b) && memcmp(a->fx, b->fx, n) == 0 && memcmp(a->fy, b->fy, n) == 0 &&
+           memcmp(a->act, b->act, n) == 0 && a->t == b->t && a->n_pairs == b->n_pairs &&
+           memcmp(a->pair_node, b->pair_node, np) == 0 && memcmp(a->pair_edge, b->pair_edge, np) == 0 &&
+           a->n_rebuilds == b->n_rebuilds;
+}
+
+/* A copy of w's body and state into c (the setters, then the state). */
+static void copy_world(SimWorld *c, const SimWorld *w)
+{
+    sim_world_clear(c);
+    assert_int_equal(sim_world_set_nodes(c, w->px, w->py, w->mass[0], w->n_nodes, NULL), 0);
+    assert_int_equal(sim_world_set_springs(c, w->sa, w->sb, w->rest, w->n_springs, NULL), 0);
+    assert_int_equal(sim_world_set_triangles(c, w->ta, w->tb, w->tc, w->area0, w->n_tris, NULL), 0);
+    assert_int_equal(sim_world_set_edges(c, w->ea, w->eb, w->n_edges, NULL), 0);
+    assert_int_equal(sim_world_set_oscillators(c, w->period, w->phase, w->n_nodes, NULL), 0);
+    size_t n = (size_t)w->n_nodes * sizeof(double);
+    memcpy(c->vx, w->vx, n);
+    memcpy(c->vy, w->vy, n);
+    memcpy(c->act, w->act, n);
+    memcpy(c->osc_s, w->osc_s, n);
+    memcpy(c->osc_c, w->osc_c, n);
+    c->t = w->t;
+}
+
+/* The AVX2 force kernel, node pass and oscillators
+ * (kernel_avx2.c) against the scalar loops: scalar world s (simd 0),
+ * vector world v (simd 1), the same body and state, the same call. */
+static void simd_check(SimWorld *s, SimWorld *v, const char *what)
+{
+    if (same_everything(s, v))
+        return;
+    size_t n = (size_t)s->n_nodes * sizeof(double);
+    print_message("state same %d, fx %d, fy %d, act %d, t %d; pairs %d / %d, rebuilds %ld / %ld\n",
+                  same_state(s, v), memcmp(s->fx, v->fx, n) == 0, memcmp(s->fy, v->fy, n) == 0,
+                  memcmp(s->act, v->act, n) == 0, s->t == v->t, s->n_pairs, v->n_pairs, (long)s->n_rebuilds,
+                  (long)v->n_rebuilds);
+    fail_msg("AVX2 and scalar paths differ after %s (%d nodes, %d springs, %d triangles)", what, s->n_nodes,
+             s->n_springs, s->n_tris);
+}
+
+static void simd_body(SimWorld *s, SimWorld *v, int rows, int cols, uint64_t seed)
+{
+    random_body(s, rows, cols, seed);
+    /* moving, so velocity terms (damping, drag) and contacts are live */
+    for (int i = 0; i < s->n_nodes; i++) {
+        s->vx[i] = 0.4 * sin(1.7 * i + (double)seed);
+        s->vy[i] = 0.4 * cos(2.3 * i);
+    }
+    copy_world(v, s);
+    s->simd = 0;
+    v->simd = 1;
+    s->n_rebuilds = v->n_rebuilds = 0;
+}
+
+static void test_sim_simd_kernel_bit_identical(void **state)
+{
+    (void)state;
+    if (!sim_cpu_has_avx2()) {
+        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
+        skip();
+    }
+    SimWorld *s = W, *v = sim_world_create(SIM_MAX_NODES, NULL);
+    assert_non_null(v);
+    /* sizes whose node, spring, triangle and edge counts leave every remainder
+       of the four-wide loops */
+    static const int sizes[][2] = {{3, 3}, {4, 5}, {5, 7}, {7, 13}, {8, 8}, {16, 16}};
+    static const unsigned sets[] = {SIM_TERM_SPRING, SIM_TERM_SPRING | SIM_TERM_ACTUATION, SIM_TERM_AREA,
+                                    SIM_TERM_DRAG, SIM_TERM_GRAVITY | SIM_TERM_AREA,
+                                    SIM_TERM_SPRING | SIM_TERM_DRAG | SIM_TERM_COLLIDE, SIM_TERMS_WATER,
+                                    SIM_TERMS_LAND, SIM_TERMS_DISC, SIM_TERMS_UPHILL, SIM_TERMS_SHORE};
+    SimIntegrator ints[] = {SIM_INT_SYMPLECTIC_EULER, SIM_INT_RK4, SIM_INT_BACKWARD_EULER};
+    int quick = sanitized();
+    for (size_t z = 0; z < sizeof sizes / sizeof sizes[0]; z++) {
+        int rows = sizes[z][0], cols = sizes[z][1];
+        for (uint64_t seed = 1; seed <= (quick ? 1u : 3u); seed++) {
+            /* each term set alone on a frozen state */
+            for (size_t t = 0; t < sizeof sets / sizeof sets[0]; t++) {
+                simd_body(s, v, rows, cols, seed);
+                sim_forces(s, &P, sets[t]);
+                sim_forces(v, &P, sets[t]);
+                simd_check(s, v, "one force evaluation");
+            }
+            /* the scenes, each integrator, without and with body damping */
+            for (int cb = 0; cb < 2; cb++)
+                for (int ii = 0; ii < 3; ii++) {
+                    SimParams p = P;
+                    p.c_body = cb ? 2.0 : 0.0;
+                    int steps = ints[ii] == SIM_INT_BACKWARD_EULER ? 20 : (quick ? 100 : 400);
+                    simd_body(s, v, rows, cols, seed);
+                    sim_water_step(s, &p, ints[ii], 0.005, steps);
+                    sim_water_step(v, &p, ints[ii], 0.005, steps);
+                    simd_check(s, v, "water steps");
+                    simd_body(s, v, rows, cols, seed);
+                    sim_land_step(s, &p, ints[ii], 0.005, steps);
+                    sim_land_step(v, &p, ints[ii], 0.005, steps);
+                    simd_check(s, v, "land steps");
+                    simd_body(s, v, rows, cols, seed);
+                    sim_uphill_step(s, &p, ints[ii], 0.005, steps);
+                    sim_uphill_step(v, &p, ints[ii], 0.005, steps);
+                    simd_check(s, v, "uphill steps");
+                    simd_body(s, v, rows, cols, seed);
+                    sim_shore_step(s, &p, ints[ii], 0.005, steps);
+                    sim_shore_step(v, &p, ints[ii], 0.005, steps);
+                    simd_check(s, v, "shore steps");
+                }
+            simd_body(s, v, rows, cols, seed);
+            sim_disc_step(s, &P, 200);
+            sim_disc_step(v, &P, 200);
+            simd_check(s, v, "disc steps");
+            /* whole runs: warm-up, evaluation, the chosen step */
+            SimRunResult rs, rv;
+            static const SimScene scenes[] = {SIM_SCENE_WATER, SIM_SCENE_LAND, SIM_SCENE_UPHILL, SIM_SCENE_SHORE};
+            for (int sc = 0; sc < 4; sc++) {
+                SimScene scene = scenes[sc];
+                SimParams p = P;
+                p.eval_time = quick ? 1.0 : 4.0;
+                simd_body(s, v, rows, cols, seed);
+                assert_int_equal(sim_run_locomotion(s, scene, &p, NULL, &rs, NULL), 0);
+                assert_int_equal(sim_run_locomotion(v, scene, &p, NULL, &rv, NULL), 0);
+                simd_check(s, v, "a whole run");
+                assert_memory_equal(&rs.distance, &rv.distance, sizeof rs.distance);
+            }
+        }
+    }
+    /* collisions that happen: two bodies thrown at each other, the list
+       compared along the way */
+    two_bodies(s);
+    copy_world(v, s);
+    s->simd = 0;
+    v->simd = 1;
+    s->n_rebuilds = v->n_rebuilds = 0;
+    for (int k = 0; k < 20; k++) {
+        sim_step_general(s, &P, SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_COLLIDE, SIM_INT_SYMPLECTIC_EULER,
+                         0.002, 50);
+        sim_step_general(v, &P, SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_COLLIDE, SIM_INT_SYMPLECTIC_EULER,
+                         0.002, 50);
+        simd_check(s, v, "colliding bodies");
+    }
+    assert_true(s->n_rebuilds > 10);
+    /* degenerate: two nodes on one spot (a spring of length 0) and a NaN */
+    simd_body(s, v, 5, 7, 9);
+    s->px[1] = s->px[0], s->py[1] = s->py[0];
+    v->px[1] = v->px[0], v->py[1] = v->py[0];
+    sim_forces(s, &P, SIM_TERMS_WATER);
+    sim_forces(v, &P, SIM_TERMS_WATER);
+    simd_check(s, v, "a zero-length spring");
+    s->vx[6] = v->vx[6] = NAN;   /* inside */
+    s->py[11] = v->py[11] = NAN; /* inside */
+    s->px[3] = v->px[3] = NAN;   /* on the outline: the collision list's NaN path */
+    sim_water_step(s, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 40);
+    sim_water_step(v, &P, SIM_INT_SYMPLECTIC_EULER, 0.005, 40);
+    simd_check(s, v, "a NaN in the state");
+    /* and the comparison sees a difference when there is one */
+    simd_body(s, v, 8, 8, 2);
+    v->px[5] = nextafter(v->px[5], INFINITY);
+    sim_forces(s, &P, SIM_TERMS_WATER);
+    sim_forces(v, &P, SIM_TERMS_WATER);
+    assert_false(same_everything(s, v));
+    sim_world_destroy(v);
+}
+
+/* Whole runs of the bench's 256-mass lattice with every parameter the run
+ * reads pinned here (today's defaults), hashed bit for bit (FNV-1a over
+ * x, y, vx, vy at the end): a change of any result bit, by a kernel change,
+ * a compiler or a libm (sin, cos), shows here, on either force path. */
+static uint64_t state_hash(const SimWorld *w)
+{
+    uint64_t h = 1469598103934665603ull;
+    const double *arr[] = {w->px, w->py, w->vx, w->vy};
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < w->n_nodes; i++) {
+            uint64_t u;
+            memcpy(&u, &arr[k][i], sizeof u);
+            h = (h ^ u) * 1099511628211ull;
+        }
+    return h;
+}
+
+static void test_sim_golden_lattice_runs(void **state)
+{
+    (void)state;
+    SimParams p;
+    sim_params_default(&p);
+    p.node_mass = 1.0, p.k_spring = 1000.0, p.c_spring = 5.0, p.c_body = 0.0, p.k_area = 2000.0;
+    p.amplitude = 0.2, p.period_min = 0.25, p.period_max = 2.0, p.strain_max = 10.0;
+    p.gravity = 5.0, p.friction = 0.8, p.drag_normal = 10.0, p.drag_tangential = 0.5;
+    p.k_collide = 2000.0, p.collide_radius = 0.25, p.collide_skin = 0.25;
+    p.integrator_water = p.integrator_land = SIM_INT_SYMPLECTIC_EULER;
+    p.dt_safety = p.dt_safety_land = 0.5, p.dt_fixed = 0.0, p.dt_scale = 1.0, p.dt_max = 0.01;
+    p.steps_per_period = 20, p.warmup = 1.0, p.eval_time = 10.0;
+    /* main at c6a7245, before the AVX2 kernel, gave these; since, both paths do */
+    static const uint64_t golden[2] = {0x06ecf66963e85e0full, 0xfcf1cb7789f6e40cull};
+    for (int simd = 0; simd <= sim_cpu_has_avx2(); simd++)
+        for (int sc = 0; sc < 2; sc++) {
+            Rng r;
+            rng_stream(&r, 1, 0, 16, RNG_PURPOSE_BENCH);
+            assert_int_equal(sim_build_lattice(W, &p, 16, 16, 0.15, &r, NULL), 0);
+            W->simd = simd;
+            SimRunResult out;
+            assert_int_equal(sim_run_locomotion(W, sc ? SIM_SCENE_LAND : SIM_SCENE_WATER, &p, NULL, &out, NULL), 0);
+            uint64_t h = state_hash(W);
+            print_message("%s, %s path: %ld steps, state hash %016llx\n", sc ? "land" : "water",
+                          simd ? "AVX2" : "scalar", (long)out.steps, (unsigned long long)h);
+            assert_int_equal(out.steps, 1363);
+            if (h != golden[sc])
+                fail_msg("%s run: hash %016llx, expected %016llx", sc ? "land" : "water", (unsigned long long)h,
+                         (unsigned long long)golden[sc]);
+        }
+    W->simd = sim_cpu_has_avx2();
+}
+
 /* Backward Euler at forced steps far above the explicit limits (~15 ms for
  * semi-implicit Euler, ~25 ms for RK4 on these bodies): every random body,
  * actuated, in water and on land, runs warm-up + evaluation with finite
@@ -1148,6 +1366,8 @@ int main(void)
         cmocka_unit_test(test_sim_uphill_distance_counts_up_the_slope),
         cmocka_unit_test(test_sim_shore_drag_and_friction_together),
         cmocka_unit_test(test_sim_uphill_and_shore_steps_bit_identical_to_general),
+        cmocka_unit_test(test_sim_simd_kernel_bit_identical),
+        cmocka_unit_test(test_sim_golden_lattice_runs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -38,6 +38,41 @@ static inline void sim_gravity_vector(const SimParams *p, unsigned terms, double
     }
 }
 
+/* The AVX2 force kernel (kernel_avx2.c) is built on x86-64 with GCC or
+ * clang; elsewhere only the scalar loops exist. A build with
+ * -DSIM_HAVE_AVX2=0 (CPPFLAGS) has only the scalar loops anywhere. */
+#ifndef SIM_HAVE_AVX2
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+#define SIM_HAVE_AVX2 1
+#else
+#define SIM_HAVE_AVX2 0
+#endif
+#endif
+
+/* 1 when this CPU and OS run AVX2 code (cpuid, xgetbv), else 0. Cannot
+ * fail. */
+int sim_cpu_has_avx2(void);
+
+/* The force kernel's terms before the collisions (sim_kernel.inl's
+ * forces()) four at a time: (fx, fy) = gravity or zero, then springs (k,
+ * c; rest lengths actuated when terms has ACTUATION), pressure and drag
+ * when terms has them, at state (px, py, vx, vy); the same bits as the
+ * scalar loops. Uses w->kr. Only where sim_cpu_has_avx2() is 1. */
+void sim_kernel_avx2(const SimWorld *w, unsigned terms, const SimParams *p, double k, double c,
+                     const double *px, const double *py, const double *vx, const double *vy, double *fx,
+                     double *fy);
+
+/* run_euler's pass over the nodes, four at a time (the same bits as
+ * step.c's loops): a set of */
+#define SIM_NODES_KICK 1u    /* v += h f / m */
+#define SIM_NODES_VISCOUS 2u /* v = (v + h f / m) / (1 + hg / m) */
+#define SIM_NODES_GROUND 4u  /* ground_contact (sim_kernel.inl) with mu */
+#define SIM_NODES_DRIFT 8u   /* x += h v */
+void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu);
+
+/* step.c's osc_rotate_act four nodes at a time (the same bits). */
+void sim_osc_rotate_act_avx2(SimWorld *w, double amp);
+
 /* Strain bound and finiteness of the current state: 0 or SIM_FLAG_*. */
 unsigned sim_check_state(const SimWorld *w, const SimParams *p);
 

@@ -130,29 +130,34 @@ SIM_ALWAYS_INLINE void forces(const SimStepCtx *ctx, const double *px, const dou
     const SimParams *p = ctx->p;
     const unsigned terms = ctx->terms;
     const int n = w->n_nodes;
-    if ((terms & (SIM_TERM_SLOPE | SIM_TERM_BUOYANCY)) && (terms & SIM_TERM_GRAVITY)) {
-        double gx, gy; /* uphill: tilted; shore: lightened */
-        sim_gravity_vector(p, terms, &gx, &gy);
-        for (int i = 0; i < n; i++) {
-            fx[i] = -w->mass[i] * gx;
-            fy[i] = -w->mass[i] * gy;
-        }
-    } else if (terms & SIM_TERM_GRAVITY) {
-        const double g = p->gravity;
-        for (int i = 0; i < n; i++) {
-            fx[i] = 0.0;
-            fy[i] = -w->mass[i] * g;
-        }
+    if (SIM_HAVE_AVX2 && w->simd && (terms & (SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_DRAG))) {
+        /* the same bits four springs / triangles / edges at a time (kernel_avx2.c) */
+        sim_kernel_avx2(w, terms, p, ctx->k, ctx->c, px, py, vx, vy, fx, fy);
     } else {
-        for (int i = 0; i < n; i++)
-            fx[i] = fy[i] = 0.0;
+        if ((terms & (SIM_TERM_SLOPE | SIM_TERM_BUOYANCY)) && (terms & SIM_TERM_GRAVITY)) {
+            double gx, gy; /* uphill: tilted; shore: lightened */
+            sim_gravity_vector(p, terms, &gx, &gy);
+            for (int i = 0; i < n; i++) {
+                fx[i] = -w->mass[i] * gx;
+                fy[i] = -w->mass[i] * gy;
+            }
+        } else if (terms & SIM_TERM_GRAVITY) {
+            const double g = p->gravity;
+            for (int i = 0; i < n; i++) {
+                fx[i] = 0.0;
+                fy[i] = -w->mass[i] * g;
+            }
+        } else {
+            for (int i = 0; i < n; i++)
+                fx[i] = fy[i] = 0.0;
+        }
+        if (terms & SIM_TERM_SPRING)
+            spring_forces(w, (terms & SIM_TERM_ACTUATION) != 0, ctx->k, ctx->c, px, py, vx, vy, fx, fy);
+        if (terms & SIM_TERM_AREA)
+            area_forces(w, p->k_area, px, py, fx, fy);
+        if (terms & SIM_TERM_DRAG)
+            drag_forces(w, p->drag_normal, p->drag_tangential, px, py, vx, vy, fx, fy);
     }
-    if (terms & SIM_TERM_SPRING)
-        spring_forces(w, (terms & SIM_TERM_ACTUATION) != 0, ctx->k, ctx->c, px, py, vx, vy, fx, fy);
-    if (terms & SIM_TERM_AREA)
-        area_forces(w, p->k_area, px, py, fx, fy);
-    if (terms & SIM_TERM_DRAG)
-        drag_forces(w, p->drag_normal, p->drag_tangential, px, py, vx, vy, fx, fy);
     if (terms & SIM_TERM_COLLIDE)
         sim_collide_forces(w, p, px, py, fx, fy);
 }

@@ -130,34 +130,47 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
     /* the locomotion scenes' body damping (not the disc scene's medium) */
     const double c_body = (terms & SIM_TERM_VISCOUS) ? 0.0 : p->c_body;
     const double mu = (terms & SIM_TERM_FRICTION) ? p->friction : 0.0;
+    const int simd = SIM_HAVE_AVX2 && w->simd;
+    const unsigned ground = (terms & SIM_TERM_GROUND) ? SIM_NODES_GROUND : 0u;
     for (int step = 0; step < nsteps; step++) {
         forces(ctx, px, py, vx, vy, fx, fy);
         /* kick, friction projection and drift fused into one pass per node */
         if (terms & SIM_TERM_VISCOUS) {
             const double hg = h * p->disc_viscosity;
-            for (int i = 0; i < n; i++) {
-                double im = w->inv_mass[i];
-                double d = 1.0 / (1.0 + hg * im);
-                vx[i] = (vx[i] + h * fx[i] * im) * d;
-                vy[i] = (vy[i] + h * fy[i] * im) * d;
-                px[i] += h * vx[i];
-                py[i] += h * vy[i];
-            }
+            if (simd)
+                sim_nodes_avx2(w, SIM_NODES_VISCOUS | SIM_NODES_DRIFT, h, hg, 0.0);
+            else
+                for (int i = 0; i < n; i++) {
+                    double im = w->inv_mass[i];
+                    double d = 1.0 / (1.0 + hg * im);
+                    vx[i] = (vx[i] + h * fx[i] * im) * d;
+                    vy[i] = (vy[i] + h * fy[i] * im) * d;
+                    px[i] += h * vx[i];
+                    py[i] += h * vy[i];
+                }
         } else if (c_body > 0.0) {
             /* the kick, the body damping (it needs every kicked velocity), then
                the ground and the drift */
-            for (int i = 0; i < n; i++) {
-                double im = w->inv_mass[i];
-                vx[i] += h * fx[i] * im;
-                vy[i] += h * fy[i] * im;
-            }
+            if (simd)
+                sim_nodes_avx2(w, SIM_NODES_KICK, h, 0.0, mu);
+            else
+                for (int i = 0; i < n; i++) {
+                    double im = w->inv_mass[i];
+                    vx[i] += h * fx[i] * im;
+                    vy[i] += h * fy[i] * im;
+                }
             body_damp(w, h * c_body, px, py, vx, vy);
-            for (int i = 0; i < n; i++) {
-                if (terms & SIM_TERM_GROUND)
-                    ground_contact(mu, h, py[i] + h * vy[i], &vx[i], &vy[i]);
-                px[i] += h * vx[i];
-                py[i] += h * vy[i];
-            }
+            if (simd)
+                sim_nodes_avx2(w, ground | SIM_NODES_DRIFT, h, 0.0, mu);
+            else
+                for (int i = 0; i < n; i++) {
+                    if (terms & SIM_TERM_GROUND)
+                        ground_contact(mu, h, py[i] + h * vy[i], &vx[i], &vy[i]);
+                    px[i] += h * vx[i];
+                    py[i] += h * vy[i];
+                }
+        } else if (simd) {
+            sim_nodes_avx2(w, SIM_NODES_KICK | ground | SIM_NODES_DRIFT, h, 0.0, mu);
         } else if (terms & SIM_TERM_GROUND) {
             for (int i = 0; i < n; i++) {
                 double im = w->inv_mass[i];
@@ -184,6 +197,8 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
             if (w->n_steps % SIM_OSC_RESYNC == 0) {
                 sim_osc_sync(w, w->t);
                 sim_set_act(w, sim_ramp_amp(p, w->t));
+            } else if (simd) {
+                sim_osc_rotate_act_avx2(w, sim_ramp_amp(p, w->t));
             } else {
                 osc_rotate_act(w, sim_ramp_amp(p, w->t));
             }

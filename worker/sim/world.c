@@ -66,7 +66,17 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
     ALLOC(w->o_x, n);
     ALLOC(w->o_order_y, n);
     ALLOC(w->o_y, n);
+    ALLOC(w->ko_sa, w->cap_springs);
+    ALLOC(w->ko_sb, w->cap_springs);
+    ALLOC(w->ko_ta, w->cap_tris);
+    ALLOC(w->ko_tb, w->cap_tris);
+    ALLOC(w->ko_tc, w->cap_tris);
+    ALLOC(w->ko_ea, w->cap_edges);
+    ALLOC(w->ko_eb, w->cap_edges);
 #undef ALLOC
+    /* aligned_alloc wants a multiple of the alignment */
+    ok &= (w->kr = aligned_alloc(64, (size_t)n * 8 * sizeof(double))) != NULL;
+    w->simd = sim_cpu_has_avx2();
     if (!ok) {
         sim_world_destroy(w);
         st_fail(st, ST_NOMEM, "sim_world_create: out of memory for %d nodes", n);
@@ -85,7 +95,9 @@ void sim_world_destroy(SimWorld *w)
                     w->osc_s, w->osc_c,  w->rot_c,    w->rot_s,     w->sa,        w->sb,
                     w->rest,  w->ta,     w->tb,       w->tc,        w->area0,     w->ea,
                     w->eb,    w->scratch, w->pair_node, w->pair_edge, w->ref_x,   w->ref_y,
-                    w->fn,    w->onode,  w->o_order, w->o_x, w->o_order_y, w->o_y};
+                    w->fn,    w->onode,  w->o_order, w->o_x, w->o_order_y, w->o_y,
+                    w->kr,    w->ko_sa,  w->ko_sb,    w->ko_ta,     w->ko_tb,     w->ko_tc,
+                    w->ko_ea, w->ko_eb};
     for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++)
         free(ptrs[i]);
     free(w);
@@ -101,6 +113,13 @@ void sim_world_clear(SimWorld *w)
     w->t = 0.0;
     w->n_steps = 0;
     w->osc_step = -1;
+}
+
+/* The AVX2 kernel's byte offsets of node records (kernel_avx2.c). */
+static void record_offsets(uint32_t *ko, const int32_t *idx, int n)
+{
+    for (int i = 0; i < n; i++)
+        ko[i] = (uint32_t)idx[i] * 64u;
 }
 
 static int check_index(const int32_t *idx, int n, int n_nodes)
@@ -162,6 +181,8 @@ int sim_world_set_springs(SimWorld *w, const int32_t *a, const int32_t *b, const
         memcpy(w->sb, b, (size_t)n * sizeof *b);
         memcpy(w->rest, rest, (size_t)n * sizeof *rest);
     }
+    record_offsets(w->ko_sa, w->sa, n);
+    record_offsets(w->ko_sb, w->sb, n);
     w->n_springs = n;
     return 0;
 }
@@ -194,6 +215,9 @@ int sim_world_set_triangles(SimWorld *w, const int32_t *a, const int32_t *b, con
             w->area0[i] = -area0[i];
         }
     }
+    record_offsets(w->ko_ta, w->ta, n);
+    record_offsets(w->ko_tb, w->tb, n);
+    record_offsets(w->ko_tc, w->tc, n);
     w->n_tris = n;
     return 0;
 }
@@ -212,6 +236,8 @@ int sim_world_set_edges(SimWorld *w, const int32_t *a, const int32_t *b, int n, 
         memcpy(w->ea, a, (size_t)n * sizeof *a);
         memcpy(w->eb, b, (size_t)n * sizeof *b);
     }
+    record_offsets(w->ko_ea, w->ea, n);
+    record_offsets(w->ko_eb, w->eb, n);
     w->n_edges = n;
     /* outline nodes, in index order (marks in fn, which is scratch here) */
     for (int i = 0; i < w->n_nodes; i++)
