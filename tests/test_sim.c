@@ -1009,7 +1009,7 @@ static void copy_world(SimWorld *c, const SimWorld *w)
     c->t = w->t;
 }
 
-/* The AVX2 force kernel, node pass and oscillators
+/* The AVX2 force kernel, node pass, oscillators and collision strips
  * (kernel_avx2.c) against the scalar loops: scalar world s (simd 0),
  * vector world v (simd 1), the same body and state, the same call. */
 static void simd_check(SimWorld *s, SimWorld *v, const char *what)
@@ -1144,6 +1144,77 @@ static void test_sim_simd_kernel_bit_identical(void **state)
     sim_forces(v, &P, SIM_TERMS_WATER);
     assert_false(same_everything(s, v));
     sim_world_destroy(v);
+}
+
+/* The collision list as it is defined, by brute force: for each outline
+ * edge in order, every outline node in the order of the sweep (sorted by
+ * the coordinate the edge runs along, as the last rebuild left them), not
+ * an end of the edge, inside the edge's box grown by the reach and within
+ * the reach of the segment, at the positions of that rebuild. */
+static int brute_pairs(const SimWorld *w, const SimParams *p, int32_t *pn, int32_t *pe)
+{
+    const double *px = w->ref_x, *py = w->ref_y;
+    double reach = p->collide_radius + p->collide_skin;
+    int np = 0;
+    for (int e = 0; e < w->n_edges; e++) {
+        int a = w->ea[e], b = w->eb[e];
+        double ax = px[a], ay = py[a], bx = px[b], by = py[b];
+        double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
+        const int32_t *ord = fabs(ey) > fabs(ex) ? w->o_order_y : w->o_order;
+        for (int k = 0; k < w->n_onode; k++) {
+            int i = ord[k];
+            double x = px[i], y = py[i];
+            if (i == a || i == b || x < fmin(ax, bx) - reach || x > fmax(ax, bx) + reach ||
+                y < fmin(ay, by) - reach || y > fmax(ay, by) + reach)
+                continue;
+            double t = ee > 0.0 ? ((x - ax) * ex + (y - ay) * ey) * (1.0 / ee) : 0.0;
+            t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+            double dx = x - (ax + t * ex), dy = y - (ay + t * ey);
+            if (dx * dx + dy * dy < reach * reach) {
+                pn[np] = i;
+                pe[np] = e;
+                np++;
+            }
+        }
+    }
+    return np;
+}
+
+static void test_sim_collision_list_is_brute_force_list(void **state)
+{
+    (void)state;
+    int32_t *pn = malloc(sizeof(int32_t) * (size_t)W->cap_pairs), *pe = malloc(sizeof(int32_t) * (size_t)W->cap_pairs);
+    assert_non_null(pn);
+    assert_non_null(pe);
+    /* a large body wobbling hard (many nodes per strip) and two bodies in contact */
+    SimParams p = P;
+    p.amplitude = 0.45;
+    int total = 0, lists = 0;
+    for (int body = 0; body < 2; body++) {
+        if (body == 0)
+            random_body(W, 16, 16, 5);
+        else
+            two_bodies(W);
+        for (int simd = 0; simd <= sim_cpu_has_avx2(); simd++) {
+            W->simd = simd;
+            for (int k = 0; k < 40; k++) {
+                unsigned terms = body ? SIM_TERM_SPRING | SIM_TERM_AREA | SIM_TERM_COLLIDE : SIM_TERMS_WATER;
+                sim_step_general(W, &p, terms, SIM_INT_SYMPLECTIC_EULER, 0.004, 25);
+                W->pairs_valid = 0; /* a rebuild at this state */
+                sim_forces(W, &p, SIM_TERM_COLLIDE);
+                int np = brute_pairs(W, &p, pn, pe);
+                assert_int_equal(W->n_pairs, np);
+                assert_memory_equal(W->pair_node, pn, sizeof(int32_t) * (size_t)np);
+                assert_memory_equal(W->pair_edge, pe, sizeof(int32_t) * (size_t)np);
+                total += np;
+                lists++;
+            }
+        }
+    }
+    print_message("%d lists, %d pairs in all\n", lists, total);
+    assert_true(total > lists); /* lists with pairs in them, not only empty ones */
+    free(pn);
+    free(pe);
 }
 
 /* Whole runs of the bench's 256-mass lattice with every parameter the run
@@ -1367,6 +1438,7 @@ int main(void)
         cmocka_unit_test(test_sim_shore_drag_and_friction_together),
         cmocka_unit_test(test_sim_uphill_and_shore_steps_bit_identical_to_general),
         cmocka_unit_test(test_sim_simd_kernel_bit_identical),
+        cmocka_unit_test(test_sim_collision_list_is_brute_force_list),
         cmocka_unit_test(test_sim_golden_lattice_runs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -34,21 +34,41 @@ static void sort_by(int32_t *ord, double *key, const double *coord, int n)
     }
 }
 
-static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
+/* The strip of one edge, scalar: the nodes k in [lo, end) of the sorted
+ * order whose other coordinate is in range, which are not the edge's
+ * ends and are within reach of the segment, appended to (pn, pe) in k
+ * order while np < cap. Returns the new np. */
+static int strip_scalar(const SimStrip *st, int lo, int end, int32_t *pn, int32_t *pe, int np, int cap)
 {
-    double reach = p->collide_radius + p->collide_skin;
-    /* sweep: outline nodes sorted by x and by y; an edge scans the nodes inside
-       its range along the axis it runs along (a strip across a vertical edge would
-       hold the whole vertical side, a strip along it only the few places where the
-       outline crosses that band). The result is a pure function of the trajectory. */
-    int no = w->n_onode;
-    sort_by(w->o_order, w->o_x, px, no);
-    sort_by(w->o_order_y, w->o_y, py, no);
-    int np = 0;
+    for (int k = lo; k < end; k++) {
+        double o = st->o[k];
+        if (o < st->q0 || o > st->q1)
+            continue;
+        int i = st->ord[k];
+        if (i == st->a || i == st->b)
+            continue;
+        double x = st->x[k], y = st->y[k];
+        double s = ((x - st->ax) * st->ex + (y - st->ay) * st->ey) * st->inv_ee;
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+        double dx = x - (st->ax + s * st->ex), dy = y - (st->ay + s * st->ey);
+        if (dx * dx + dy * dy < st->reach2 && np < cap) {
+            pn[np] = i;
+            pe[np] = st->e;
+            np++;
+        }
+    }
+    return np;
+}
+
+/* The list as it was built before the strips (a bisection per edge, every
+ * coordinate tested): the path for a NaN position, where the sorted
+ * orders are not ascending and only this gives the same list. */
+static int pairs_nan(SimWorld *w, const double *px, const double *py, double reach)
+{
+    int no = w->n_onode, np = 0;
     for (int e = 0; e < w->n_edges; e++) {
         int a = w->ea[e], b = w->eb[e];
         double ax = px[a], ay = py[a], bx = px[b], by = py[b];
-        /* ternaries, not fmin/fmax: those are library calls without -ffast-math */
         double x0 = (ax < bx ? ax : bx) - reach, x1 = (ax > bx ? ax : bx) + reach;
         double y0 = (ay < by ? ay : by) - reach, y1 = (ay > by ? ay : by) + reach;
         double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
@@ -79,6 +99,67 @@ static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const
                 np++;
             }
         }
+    }
+    return np;
+}
+
+static void pairs_build(SimWorld *w, const SimParams *p, const double *px, const double *py)
+{
+    double reach = p->collide_radius + p->collide_skin;
+    /* sweep: outline nodes sorted by x and by y; an edge scans the nodes inside
+       its range along the axis it runs along (a strip across a vertical edge would
+       hold the whole vertical side, a strip along it only the few places where the
+       outline crosses that band). The result is a pure function of the trajectory. */
+    int no = w->n_onode;
+    sort_by(w->o_order, w->o_x, px, no);
+    sort_by(w->o_order_y, w->o_y, py, no);
+    /* beside each sorted key the node's other coordinate (so a strip is read
+       in order, not through node indices) and each node's place */
+    int finite = 1;
+    for (int k = 0; k < no; k++) {
+        w->o_xo[k] = py[w->o_order[k]];
+        w->o_yo[k] = px[w->o_order_y[k]];
+        w->o_rank[w->o_order[k]] = k;
+        w->o_rank_y[w->o_order_y[k]] = k;
+        finite &= (w->o_x[k] == w->o_x[k]) & (w->o_y[k] == w->o_y[k]);
+    }
+    /* with no NaN key both orders are ascending, so an edge's strip, the k
+       whose key is within [k0, k1], is where the list above found it, and a
+       key in the strip is the node's coordinate in range: only the other
+       coordinate is tested */
+    int np = finite ? 0 : pairs_nan(w, px, py, reach);
+    for (int e = 0; finite && e < w->n_edges; e++) {
+        int a = w->ea[e], b = w->eb[e];
+        double ax = px[a], ay = py[a], bx = px[b], by = py[b];
+        /* ternaries, not fmin/fmax: those are library calls without -ffast-math */
+        double x0 = (ax < bx ? ax : bx) - reach, x1 = (ax > bx ? ax : bx) + reach;
+        double y0 = (ay < by ? ay : by) - reach, y1 = (ay > by ? ay : by) + reach;
+        double ex = bx - ax, ey = by - ay, ee = ex * ex + ey * ey;
+        int along_y = fabs(ey) > fabs(ex);
+        SimStrip st = {
+            .x = along_y ? w->o_yo : w->o_x, .y = along_y ? w->o_y : w->o_xo,
+            .o = along_y ? w->o_yo : w->o_xo, .ord = along_y ? w->o_order_y : w->o_order,
+            .ax = ax, .ay = ay, .ex = ex, .ey = ey, .inv_ee = ee > 0.0 ? 1.0 / ee : 0.0,
+            .q0 = along_y ? x0 : y0, .q1 = along_y ? x1 : y1, .reach2 = reach * reach,
+            .a = a, .b = b, .e = e,
+        };
+        const double *key = along_y ? w->o_y : w->o_x;
+        const int32_t *rank = along_y ? w->o_rank_y : w->o_rank;
+        double k0 = along_y ? y0 : x0, k1 = along_y ? y1 : x1;
+        /* the strip [lo, end): from the edge's lower end (key k0 + reach) down,
+           from its upper end (key k1 - reach) up, over the few keys within
+           reach (a bisection's chain of dependent loads was most of this
+           function's time) */
+        int lo = rank[along_y ? (ay < by ? a : b) : (ax < bx ? a : b)];
+        while (lo > 0 && key[lo - 1] >= k0)
+            lo--;
+        int end = rank[along_y ? (ay < by ? b : a) : (ax < bx ? b : a)] + 1;
+        while (end < no && key[end] <= k1)
+            end++;
+        if (SIM_HAVE_AVX2 && w->simd)
+            np = sim_strip_avx2(&st, lo, end, w->pair_node, w->pair_edge, np, w->cap_pairs);
+        else
+            np = strip_scalar(&st, lo, end, w->pair_node, w->pair_edge, np, w->cap_pairs);
     }
     w->n_pairs = np;
     memcpy(w->ref_x, px, (size_t)w->n_nodes * sizeof *px);

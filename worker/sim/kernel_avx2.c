@@ -464,6 +464,49 @@ AVX2 void sim_osc_rotate_act_avx2(SimWorld *w, double amp)
     }
 }
 
+/* collide.c's strip_scalar four nodes at a time: the same distance
+ * arithmetic lane by lane (the clamp of s to [0, 1] as max and min, whose
+ * definitions are the scalar code's selects, NaN and signed zeros
+ * included), the tests as a mask, the kept nodes appended in lane order.
+ * The last group's lanes past end are masked loads. */
+AVX2 int sim_strip_avx2(const SimStrip *st, int lo, int end, int32_t *pn, int32_t *pe, int np, int cap)
+{
+    const __m256d ax = _mm256_set1_pd(st->ax), ay = _mm256_set1_pd(st->ay);
+    const __m256d ex = _mm256_set1_pd(st->ex), ey = _mm256_set1_pd(st->ey), ie = _mm256_set1_pd(st->inv_ee);
+    const __m256d q0 = _mm256_set1_pd(st->q0), q1 = _mm256_set1_pd(st->q1), r2 = _mm256_set1_pd(st->reach2);
+    const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+    const __m128i va = _mm_set1_epi32(st->a), vb = _mm_set1_epi32(st->b);
+    const __m128i lane = _mm_set_epi32(3, 2, 1, 0);
+    for (int k = lo; k < end; k += 4) {
+        __m128i in = _mm_cmpgt_epi32(_mm_set1_epi32(end - k), lane); /* lanes k + j < end */
+        __m256i in64 = _mm256_cvtepi32_epi64(in);
+        __m256d x = _mm256_maskload_pd(st->x + k, in64), y = _mm256_maskload_pd(st->y + k, in64);
+        __m256d o = _mm256_maskload_pd(st->o + k, in64);
+        __m128i id = _mm_maskload_epi32(st->ord + k, in);
+        __m256d s = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, ax), ex),
+                                                _mm256_mul_pd(_mm256_sub_pd(y, ay), ey)), ie);
+        s = _mm256_min_pd(one, _mm256_max_pd(zero, s));
+        __m256d dx = _mm256_sub_pd(x, _mm256_add_pd(ax, _mm256_mul_pd(s, ex)));
+        __m256d dy = _mm256_sub_pd(y, _mm256_add_pd(ay, _mm256_mul_pd(s, ey)));
+        __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        __m256d ok = _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(o, q0, _CMP_NLT_UQ), _mm256_cmp_pd(o, q1, _CMP_NGT_UQ)),
+                                   _mm256_cmp_pd(d2, r2, _CMP_LT_OQ));
+        __m128i ends = _mm_or_si128(_mm_cmpeq_epi32(id, va), _mm_cmpeq_epi32(id, vb));
+        unsigned bits = (unsigned)_mm256_movemask_pd(ok) & (unsigned)_mm_movemask_ps(_mm_castsi128_ps(in)) &
+                        ~(unsigned)_mm_movemask_ps(_mm_castsi128_ps(ends));
+        while (bits) {
+            int j = __builtin_ctz(bits);
+            bits &= bits - 1;
+            if (np < cap) {
+                pn[np] = st->ord[k + j];
+                pe[np] = st->e;
+                np++;
+            }
+        }
+    }
+    return np;
+}
+
 #else
 
 int sim_cpu_has_avx2(void)
@@ -487,6 +530,12 @@ void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu)
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp)
 {
     (void)w, (void)amp;
+}
+
+int sim_strip_avx2(const SimStrip *st, int lo, int end, int32_t *pn, int32_t *pe, int np, int cap)
+{
+    (void)st, (void)lo, (void)end, (void)pn, (void)pe, (void)cap;
+    return np;
 }
 
 #endif

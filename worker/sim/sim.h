@@ -201,6 +201,8 @@ typedef struct SimWorld {
     double *o_x;           /* their x, same order */
     int32_t *o_order_y;    /* outline nodes sorted by y */
     double *o_y;           /* their y, same order */
+    double *o_xo, *o_yo;   /* the other coordinate of each: y of o_order's, x of o_order_y's */
+    int32_t *o_rank, *o_rank_y; /* per node: its place in o_order, in o_order_y */
     double *ref_x, *ref_y; /* positions when the candidate list was built */
     double *fn;            /* per-node scratch: outline marks while setting edges, the ground
                               penalty of backward Euler (its friction bound) */

@@ -101,6 +101,24 @@ static inline void sim_set_act(SimWorld *w, double amp)
 void sim_collide_forces(SimWorld *w, const SimParams *p, const double *px, const double *py,
                         double *fx, double *fy);
 
+/* One outline edge's strip while the collision list is built (collide.c):
+ * the sorted outline nodes' coordinates (x, y) and the one tested for
+ * range (o: y along x, x along y), their node ids, the edge (a, b, index
+ * e) from (ax, ay) along (ex, ey) with 1/|e|^2, the range [q0, q1] of the
+ * other coordinate and the squared reach. */
+typedef struct SimStrip {
+    const double *x, *y, *o;
+    const int32_t *ord;
+    double ax, ay, ex, ey, inv_ee, q0, q1, reach2;
+    int a, b, e;
+} SimStrip;
+
+/* The strip's nodes k in [lo, end) in range and within reach of the
+ * segment (not a or b), appended to (pn, pe) in k order while np < cap,
+ * four at a time; returns the new np. The same list as collide.c's scalar
+ * strip. Only where sim_cpu_has_avx2() is 1. */
+int sim_strip_avx2(const SimStrip *st, int lo, int end, int32_t *pn, int32_t *pe, int np, int cap);
+
 /* Backward Euler (backward_euler.c): nsteps steps of ctx's size, term set
  * and spring constants; flags as the other integrators. */
 unsigned sim_run_backward_euler(const SimStepCtx *ctx, int nsteps);

@@ -66,6 +66,8 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
     ALLOC(w->o_x, n);
     ALLOC(w->o_order_y, n);
     ALLOC(w->o_y, n);
+    ALLOC(w->o_xo, n);
+    ALLOC(w->o_yo, n);
     ALLOC(w->ko_sa, w->cap_springs);
     ALLOC(w->ko_sb, w->cap_springs);
     ALLOC(w->ko_ta, w->cap_tris);
@@ -73,6 +75,8 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
     ALLOC(w->ko_tc, w->cap_tris);
     ALLOC(w->ko_ea, w->cap_edges);
     ALLOC(w->ko_eb, w->cap_edges);
+    ALLOC(w->o_rank, n);
+    ALLOC(w->o_rank_y, n);
 #undef ALLOC
     /* aligned_alloc wants a multiple of the alignment */
     ok &= (w->kr = aligned_alloc(64, (size_t)n * 8 * sizeof(double))) != NULL;
@@ -96,8 +100,8 @@ void sim_world_destroy(SimWorld *w)
                     w->rest,  w->ta,     w->tb,       w->tc,        w->area0,     w->ea,
                     w->eb,    w->scratch, w->pair_node, w->pair_edge, w->ref_x,   w->ref_y,
                     w->fn,    w->onode,  w->o_order, w->o_x, w->o_order_y, w->o_y,
-                    w->kr,    w->ko_sa,  w->ko_sb,    w->ko_ta,     w->ko_tb,     w->ko_tc,
-                    w->ko_ea, w->ko_eb};
+                    w->kr,    w->o_xo,   w->o_yo,     w->o_rank,    w->o_rank_y,  w->ko_sa,
+                    w->ko_sb, w->ko_ta,  w->ko_tb,    w->ko_tc,     w->ko_ea,     w->ko_eb};
     for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++)
         free(ptrs[i]);
     free(w);
