@@ -16,20 +16,49 @@
 
 #define SIM_POWER_ITERS 30
 
-/* y = M^-1/2 (ks K_s + ka K_a) M^-1/2 x over 2n unknowns [x | y]. */
-static void stiff_apply(const SimWorld *w, double ks, double ka, const double *x, double *y)
+/* The operator's constants at the current shape, computed once for all
+ * of the power iteration's products (they were recomputed in each, 60
+ * times per chosen step): sm[i] = sqrt(1/m_i); per spring (len, ux, uy);
+ * per triangle the area gradient's halves (gx[3], gy[3]). The same
+ * operations as before on the same values, so the same bits. */
+typedef struct StiffPre {
+    double *sm, *sp, *tg;
+} StiffPre;
+
+static void stiff_pre(const SimWorld *w, double ka, const StiffPre *pre)
 {
-    const int n = w->n_nodes;
-    memset(y, 0, 2 * (size_t)n * sizeof *y);
     const double *px = w->px, *py = w->py;
+    for (int i = 0; i < w->n_nodes; i++)
+        pre->sm[i] = sqrt(w->inv_mass[i]);
     for (int s = 0; s < w->n_springs; s++) {
         int a = w->sa[s], b = w->sb[s];
         double dx = px[b] - px[a], dy = py[b] - py[a];
-        double len = sqrt(dx * dx + dy * dy);
-        if (!(len > 0.0))
+        double len = sqrt(dx * dx + dy * dy), *q = pre->sp + 3 * (size_t)s;
+        q[0] = len;
+        q[1] = len > 0.0 ? dx / len : 0.0;
+        q[2] = len > 0.0 ? dy / len : 0.0;
+    }
+    for (int t = 0; ka > 0.0 && t < w->n_tris; t++) {
+        double xa = px[w->ta[t]], ya = py[w->ta[t]], xb = px[w->tb[t]], yb = py[w->tb[t]];
+        double xc = px[w->tc[t]], yc = py[w->tc[t]], *g = pre->tg + 6 * (size_t)t;
+        g[0] = 0.5 * (yb - yc), g[1] = 0.5 * (yc - ya), g[2] = 0.5 * (ya - yb);
+        g[3] = 0.5 * (xc - xb), g[4] = 0.5 * (xa - xc), g[5] = 0.5 * (xb - xa);
+    }
+}
+
+/* y = M^-1/2 (ks K_s + ka K_a) M^-1/2 x over 2n unknowns [x | y]. */
+static void stiff_apply(const SimWorld *w, double ks, double ka, const StiffPre *pre, const double *x, double *y)
+{
+    const int n = w->n_nodes;
+    memset(y, 0, 2 * (size_t)n * sizeof *y);
+    const double *sm = pre->sm;
+    for (int s = 0; s < w->n_springs; s++) {
+        const double *q = pre->sp + 3 * (size_t)s;
+        if (!(q[0] > 0.0))
             continue;
-        double ux = dx / len, uy = dy / len;
-        double sa = sqrt(w->inv_mass[a]), sb = sqrt(w->inv_mass[b]);
+        int a = w->sa[s], b = w->sb[s];
+        double ux = q[1], uy = q[2];
+        double sa = sm[a], sb = sm[b];
         double d = (x[b] * sb - x[a] * sa) * ux + (x[n + b] * sb - x[n + a] * sa) * uy;
         d *= ks;
         y[b] += sb * d * ux;
@@ -38,32 +67,33 @@ static void stiff_apply(const SimWorld *w, double ks, double ka, const double *x
         y[n + a] -= sa * d * uy;
     }
     if (ka > 0.0) {
-        for (int q = 0; q < w->n_tris; q++) {
-            int id[3] = {w->ta[q], w->tb[q], w->tc[q]};
-            double xa = px[id[0]], ya = py[id[0]], xb = px[id[1]], yb = py[id[1]];
-            double xc = px[id[2]], yc = py[id[2]];
-            double gx[3] = {0.5 * (yb - yc), 0.5 * (yc - ya), 0.5 * (ya - yb)};
-            double gy[3] = {0.5 * (xc - xb), 0.5 * (xa - xc), 0.5 * (xb - xa)};
-            double d = 0.0, sm[3];
-            for (int j = 0; j < 3; j++) {
-                sm[j] = sqrt(w->inv_mass[id[j]]);
-                d += sm[j] * (gx[j] * x[id[j]] + gy[j] * x[n + id[j]]);
-            }
+        for (int t = 0; t < w->n_tris; t++) {
+            int id[3] = {w->ta[t], w->tb[t], w->tc[t]};
+            const double *gx = pre->tg + 6 * (size_t)t, *gy = gx + 3;
+            double d = 0.0;
+            for (int j = 0; j < 3; j++)
+                d += sm[id[j]] * (gx[j] * x[id[j]] + gy[j] * x[n + id[j]]);
             d *= ka;
             for (int j = 0; j < 3; j++) {
-                y[id[j]] += sm[j] * d * gx[j];
-                y[n + id[j]] += sm[j] * d * gy[j];
+                y[id[j]] += sm[id[j]] * d * gx[j];
+                y[n + id[j]] += sm[id[j]] * d * gy[j];
             }
         }
     }
 }
 
 /* Largest eigenvalue of the operator by power iteration from a fixed,
- * rank-independent start vector; uses the world's scratch. */
+ * rank-independent start vector; uses the world's scratch: x, y (2n each),
+ * then the constants (n + 3 per spring + 6 per triangle: 26 per node at
+ * most, of SIM_SCRATCH_PER_NODE). */
 static double power_lambda(const SimWorld *w, double ks, double ka)
 {
     const int n = w->n_nodes;
     double *x = w->scratch, *y = w->scratch + 2 * n;
+    StiffPre pre = {w->scratch + 4 * n, NULL, NULL};
+    pre.sp = pre.sm + n;
+    pre.tg = pre.sp + 3 * (size_t)w->n_springs;
+    stiff_pre(w, ka, &pre);
     uint64_t h = 0x9e3779b97f4a7c15ULL;
     for (int i = 0; i < 2 * n; i++) {
         h ^= h >> 33;
@@ -81,7 +111,7 @@ static double power_lambda(const SimWorld *w, double ks, double ka)
             return 0.0;
         for (int i = 0; i < 2 * n; i++)
             x[i] /= nx;
-        stiff_apply(w, ks, ka, x, y);
+        stiff_apply(w, ks, ka, &pre, x, y);
         double r = 0.0;
         for (int i = 0; i < 2 * n; i++)
             r += x[i] * y[i];
