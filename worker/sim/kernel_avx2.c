@@ -375,8 +375,11 @@ AVX2 void sim_kernel_avx2(const SimWorld *w, unsigned terms, const SimParams *p,
  * friction (ground_contact: the branch is a blend of both outcomes, the
  * lanes that touch taking the scalar code's operations), the drift
  * x += h v. */
-AVX2 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu)
+AVX2 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu, const SimRigid *rigid)
 {
+    const SimRigid rg = rigid ? *rigid : (SimRigid){0};
+    const __m256d rcx = _mm256_set1_pd(rg.cx), rcy = _mm256_set1_pd(rg.cy), rux = _mm256_set1_pd(rg.ux);
+    const __m256d ruy = _mm256_set1_pd(rg.uy), rom = _mm256_set1_pd(rg.om), rf = _mm256_set1_pd(rg.f);
     const int n = w->n_nodes;
     double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy;
     const double *fx = w->fx, *fy = w->fy, *inv_mass = w->inv_mass;
@@ -396,6 +399,13 @@ AVX2 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double
             }
         }
         __m256d y = _mm256_loadu_pd(py + i);
+        if (what & SIM_NODES_RELAX) { /* body_relax */
+            __m256d x = _mm256_loadu_pd(px + i);
+            __m256d gx = _mm256_sub_pd(rux, _mm256_mul_pd(rom, _mm256_sub_pd(y, rcy)));
+            __m256d gy = _mm256_add_pd(ruy, _mm256_mul_pd(rom, _mm256_sub_pd(x, rcx)));
+            u = _mm256_add_pd(gx, _mm256_mul_pd(_mm256_sub_pd(u, gx), rf));
+            v = _mm256_add_pd(gy, _mm256_mul_pd(_mm256_sub_pd(v, gy), rf));
+        }
         if (what & SIM_NODES_GROUND) {
             __m256d y_end = _mm256_add_pd(y, _mm256_mul_pd(vh, v));
             __m256d touch = _mm256_cmp_pd(y_end, zero, _CMP_LT_OQ);
@@ -427,6 +437,8 @@ AVX2 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double
                 v = v * d;
             }
         }
+        if (what & SIM_NODES_RELAX)
+            body_relax(&rg, px[i], py[i], &u, &v);
         if (what & SIM_NODES_GROUND)
             ground_contact(mu, h, py[i] + h * v, &u, &v);
         vx[i] = u;
@@ -436,6 +448,38 @@ AVX2 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double
             py[i] += h * v;
         }
     }
+}
+
+/* body_rigid's moment loop (sim_kernel.inl): the terms of four nodes at
+ * a time, added to L and I one by one in node order. */
+AVX2 void sim_moments_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
+                           const double *vy, double cx, double cy, double ux, double uy, double *L, double *I)
+{
+    const int n = w->n_nodes;
+    const __m256d vcx = _mm256_set1_pd(cx), vcy = _mm256_set1_pd(cy), vux = _mm256_set1_pd(ux);
+    const __m256d vuy = _mm256_set1_pd(uy);
+    double l = 0.0, in = 0.0;
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        __m256d m = _mm256_loadu_pd(w->mass + i);
+        __m256d rx = _mm256_sub_pd(_mm256_loadu_pd(px + i), vcx), ry = _mm256_sub_pd(_mm256_loadu_pd(py + i), vcy);
+        __m256d tl = _mm256_mul_pd(m, _mm256_sub_pd(_mm256_mul_pd(rx, _mm256_sub_pd(_mm256_loadu_pd(vy + i), vuy)),
+                                                    _mm256_mul_pd(ry, _mm256_sub_pd(_mm256_loadu_pd(vx + i), vux))));
+        __m256d ti = _mm256_mul_pd(m, _mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)));
+        double a[4], b[4];
+        _mm256_storeu_pd(a, tl);
+        _mm256_storeu_pd(b, ti);
+        l += a[0], in += b[0];
+        l += a[1], in += b[1];
+        l += a[2], in += b[2];
+        l += a[3], in += b[3];
+    }
+    for (; i < n; i++) {
+        double m = w->mass[i], rx = px[i] - cx, ry = py[i] - cy;
+        l += m * (rx * (vy[i] - uy) - ry * (vx[i] - ux));
+        in += m * (rx * rx + ry * ry);
+    }
+    *L = l, *I = in;
 }
 
 /* osc_rotate_act (step.c) four nodes at a time. */
@@ -522,9 +566,16 @@ void sim_kernel_avx2(const SimWorld *w, unsigned terms, const SimParams *p, doub
     (void)fx, (void)fy; /* never called: sim_world_create sets simd only where this is built */
 }
 
-void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu)
+void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu, const SimRigid *rigid)
 {
-    (void)w, (void)what, (void)h, (void)hg, (void)mu;
+    (void)w, (void)what, (void)h, (void)hg, (void)mu, (void)rigid;
+}
+
+void sim_moments_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
+                      const double *vy, double cx, double cy, double ux, double uy, double *L, double *I)
+{
+    (void)w, (void)px, (void)py, (void)vx, (void)vy, (void)cx, (void)cy, (void)ux, (void)uy;
+    *L = *I = 0.0;
 }
 
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp)

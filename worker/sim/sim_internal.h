@@ -62,13 +62,27 @@ void sim_kernel_avx2(const SimWorld *w, unsigned terms, const SimParams *p, doub
                      const double *px, const double *py, const double *vx, const double *vy, double *fx,
                      double *fy);
 
+/* The body's rigid motion for body damping (sim_kernel.inl): centre of
+ * mass (cx, cy), its velocity (ux, uy), angular velocity om, and the
+ * implicit factor f = 1 / (1 + h c_body). */
+typedef struct SimRigid {
+    double cx, cy, ux, uy, om, f;
+} SimRigid;
+
+/* body_rigid's angular momentum L and moment of inertia I about (cx,
+ * cy), the terms four nodes at a time and summed in node order (the
+ * same bits as the scalar loop). */
+void sim_moments_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
+                      const double *vy, double cx, double cy, double ux, double uy, double *L, double *I);
+
 /* run_euler's pass over the nodes, four at a time (the same bits as
  * step.c's loops): a set of */
 #define SIM_NODES_KICK 1u    /* v += h f / m */
 #define SIM_NODES_VISCOUS 2u /* v = (v + h f / m) / (1 + hg / m) */
 #define SIM_NODES_GROUND 4u  /* ground_contact (sim_kernel.inl) with mu */
 #define SIM_NODES_DRIFT 8u   /* x += h v */
-void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu);
+#define SIM_NODES_RELAX 16u  /* body_relax towards rigid (before the ground) */
+void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu, const SimRigid *rigid);
 
 /* step.c's osc_rotate_act four nodes at a time (the same bits). */
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp);

@@ -170,9 +170,12 @@ SIM_ALWAYS_INLINE void forces(const SimStepCtx *ctx, const double *px, const dou
  * and angular momentum are kept exactly (to rounding); only deformation is
  * damped. The world is taken as one body (the evaluator's worlds hold
  * one; two bodies in one world would have their approach damped).
- * Positions px, py; velocities (vx, vy) in place. */
-SIM_ALWAYS_INLINE void body_damp(const SimWorld *w, double hc, const double *px, const double *py,
-                                 double *vx, double *vy)
+ * Positions px, py; velocities (vx, vy) in place. body_rigid finds the
+ * rigid motion (0: no mass, nothing to do), body_relax moves one node's
+ * velocity towards it; the AVX2 node pass (kernel_avx2.c) relaxes four
+ * nodes at a time with the same operations. */
+SIM_ALWAYS_INLINE int body_rigid(const SimWorld *w, double hc, const double *px, const double *py,
+                                  const double *vx, const double *vy, SimRigid *r)
 {
     const int n = w->n_nodes;
     double M = 0.0, cx = 0.0, cy = 0.0, ux = 0.0, uy = 0.0;
@@ -185,20 +188,38 @@ SIM_ALWAYS_INLINE void body_damp(const SimWorld *w, double hc, const double *px,
         uy += m * vy[i];
     }
     if (!(M > 0.0))
-        return;
+        return 0;
     cx /= M, cy /= M, ux /= M, uy /= M;
     double L = 0.0, I = 0.0;
-    for (int i = 0; i < n; i++) {
-        double m = w->mass[i], rx = px[i] - cx, ry = py[i] - cy;
-        L += m * (rx * (vy[i] - uy) - ry * (vx[i] - ux));
-        I += m * (rx * rx + ry * ry);
+    if (SIM_HAVE_AVX2 && w->simd) {
+        sim_moments_avx2(w, px, py, vx, vy, cx, cy, ux, uy, &L, &I);
+    } else {
+        for (int i = 0; i < n; i++) {
+            double m = w->mass[i], rx = px[i] - cx, ry = py[i] - cy;
+            L += m * (rx * (vy[i] - uy) - ry * (vx[i] - ux));
+            I += m * (rx * rx + ry * ry);
+        }
     }
-    const double om = I > 0.0 ? L / I : 0.0, f = 1.0 / (1.0 + hc);
-    for (int i = 0; i < n; i++) {
-        double gx = ux - om * (py[i] - cy), gy = uy + om * (px[i] - cx);
-        vx[i] = gx + (vx[i] - gx) * f;
-        vy[i] = gy + (vy[i] - gy) * f;
-    }
+    *r = (SimRigid){cx, cy, ux, uy, I > 0.0 ? L / I : 0.0, 1.0 / (1.0 + hc)};
+    return 1;
+}
+
+/* v <- v_r + (v - v_r) f at node i, r from body_rigid. */
+SIM_ALWAYS_INLINE void body_relax(const SimRigid *r, double x, double y, double *u, double *v)
+{
+    double gx = r->ux - r->om * (y - r->cy), gy = r->uy + r->om * (x - r->cx);
+    *u = gx + (*u - gx) * r->f;
+    *v = gy + (*v - gy) * r->f;
+}
+
+SIM_ALWAYS_INLINE void body_damp(const SimWorld *w, double hc, const double *px, const double *py,
+                                 double *vx, double *vy)
+{
+    SimRigid r;
+    if (!body_rigid(w, hc, px, py, vx, vy, &r))
+        return;
+    for (int i = 0; i < w->n_nodes; i++)
+        body_relax(&r, px[i], py[i], &vx[i], &vy[i]);
 }
 
 /* The ground y = 0 is rigid and the contact inelastic, at the velocity

@@ -138,7 +138,7 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
         if (terms & SIM_TERM_VISCOUS) {
             const double hg = h * p->disc_viscosity;
             if (simd)
-                sim_nodes_avx2(w, SIM_NODES_VISCOUS | SIM_NODES_DRIFT, h, hg, 0.0);
+                sim_nodes_avx2(w, SIM_NODES_VISCOUS | SIM_NODES_DRIFT, h, hg, 0.0, NULL);
             else
                 for (int i = 0; i < n; i++) {
                     double im = w->inv_mass[i];
@@ -148,29 +148,31 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
                     px[i] += h * vx[i];
                     py[i] += h * vy[i];
                 }
+        } else if (c_body > 0.0 && simd) {
+            /* the kick, the body's rigid motion (it needs every kicked velocity),
+               then the relaxation, the ground and the drift in one pass (each
+               node's operations in the order of the loops below) */
+            sim_nodes_avx2(w, SIM_NODES_KICK, h, 0.0, mu, NULL);
+            SimRigid rigid;
+            unsigned relax = body_rigid(w, h * c_body, px, py, vx, vy, &rigid) ? SIM_NODES_RELAX : 0u;
+            sim_nodes_avx2(w, relax | ground | SIM_NODES_DRIFT, h, 0.0, mu, &rigid);
         } else if (c_body > 0.0) {
             /* the kick, the body damping (it needs every kicked velocity), then
                the ground and the drift */
-            if (simd)
-                sim_nodes_avx2(w, SIM_NODES_KICK, h, 0.0, mu);
-            else
-                for (int i = 0; i < n; i++) {
-                    double im = w->inv_mass[i];
-                    vx[i] += h * fx[i] * im;
-                    vy[i] += h * fy[i] * im;
-                }
+            for (int i = 0; i < n; i++) {
+                double im = w->inv_mass[i];
+                vx[i] += h * fx[i] * im;
+                vy[i] += h * fy[i] * im;
+            }
             body_damp(w, h * c_body, px, py, vx, vy);
-            if (simd)
-                sim_nodes_avx2(w, ground | SIM_NODES_DRIFT, h, 0.0, mu);
-            else
-                for (int i = 0; i < n; i++) {
-                    if (terms & SIM_TERM_GROUND)
-                        ground_contact(mu, h, py[i] + h * vy[i], &vx[i], &vy[i]);
-                    px[i] += h * vx[i];
-                    py[i] += h * vy[i];
-                }
+            for (int i = 0; i < n; i++) {
+                if (terms & SIM_TERM_GROUND)
+                    ground_contact(mu, h, py[i] + h * vy[i], &vx[i], &vy[i]);
+                px[i] += h * vx[i];
+                py[i] += h * vy[i];
+            }
         } else if (simd) {
-            sim_nodes_avx2(w, SIM_NODES_KICK | ground | SIM_NODES_DRIFT, h, 0.0, mu);
+            sim_nodes_avx2(w, SIM_NODES_KICK | ground | SIM_NODES_DRIFT, h, 0.0, mu, NULL);
         } else if (terms & SIM_TERM_GROUND) {
             for (int i = 0; i < n; i++) {
                 double im = w->inv_mass[i];
