@@ -79,11 +79,12 @@ static void print_result(const EvalResult *r, int scenario, const EvalPlan *plan
     for (int k = 0; k < plan->n_stages; k++) {
         const EvalStage *g = &plan->stage[k];
         printf("stage%d_scene=%s\nstage%d_steps=%d\nstage%d_distance=%.17g\nstage%d_cells=%d\n"
-               "stage%d_added=%d\nstage%d_removed=%d\nstage%d_masses=%d\nstage%d_flags=%u\n",
+               "stage%d_added=%d\nstage%d_removed=%d\nstage%d_masses=%d\nstage%d_flags=%u\n"
+               "stage%d_dx=%.17g\nstage%d_dy=%.17g\n",
                k + 1, eval_stage_scene_name(g->scene), k + 1, g->dev_steps, k + 1,
                r->stage_distance[k], k + 1, (int)r->stage_cells[k], k + 1, (int)r->stage_added[k],
                k + 1, (int)r->stage_removed[k], k + 1, (int)r->stage_masses[k], k + 1,
-               (unsigned)r->stage_flags[k]);
+               (unsigned)r->stage_flags[k], k + 1, r->stage_dx[k], k + 1, r->stage_dy[k]);
     }
 }
 

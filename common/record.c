@@ -258,6 +258,9 @@ const RecordCol record_result_cols[] = {
      "cells dead by apoptosis during each stage's development"},
     {"stage_flags", REC_U32, R(stage_flags), REC_CKPT | REC_STAGES, "EVAL_FLAG_* of each stage"},
     {"stage_masses", REC_I32, R(stage_masses), REC_STAGES, "point masses of each stage's soft body"},
+    {"stage_dx", REC_F64, R(stage_dx), REC_STAGES | REC_BEHAVIOUR,
+     "each stage's centre-of-mass displacement along x after the warm-up (first run), L"},
+    {"stage_dy", REC_F64, R(stage_dy), REC_STAGES | REC_BEHAVIOUR, "the same along y, L"},
 };
 #undef R
 const int record_result_n_cols = (int)(sizeof record_result_cols / sizeof record_result_cols[0]);

@@ -89,6 +89,9 @@ typedef enum RecordType { REC_I32, REC_U32, REC_I64, REC_F64 } RecordType;
 #define REC_CKPT 1u     /* a dataset of the checkpoint (else: the wire only) */
 #define REC_NONNEG 2u   /* on reading: finite and >= 0, else ST_FORMAT */
 #define REC_CHAMPION 4u /* also a scalar (a row, for REC_STAGES) of /champion */
+#define REC_BEHAVIOUR 16u /* [neat] selection = novelty's behaviour: a dataset of /population
+                             in novelty runs only (not REC_CKPT, so other runs' files are as
+                             they were) */
 #define REC_STAGES 8u   /* a per-stage field: an array of RESULT_MAX_STAGES of the type; the
                            wire holds them all, a file a 2-D dataset of rows x the run's
                            stage count (n_stages of record_cols_put / _get) */

@@ -49,6 +49,9 @@ typedef struct EvalResult {
     int32_t stage_removed[RESULT_MAX_STAGES];     /* cells dead by apoptosis during it */
     int32_t stage_masses[RESULT_MAX_STAGES];      /* point masses of its soft body */
     uint32_t stage_flags[RESULT_MAX_STAGES];      /* EVAL_FLAG_* of its body and scene */
+    /* L: its body's centre-of-mass displacement after the warm-up in its first run (the
+       un-nudged one); 0 with no body or a flagged run: [neat] selection = novelty's behaviour */
+    double stage_dx[RESULT_MAX_STAGES], stage_dy[RESULT_MAX_STAGES];
 } EvalResult;
 
 #endif

@@ -42,6 +42,17 @@
 #define SCHEMA_PARETO_GENERATION "pareto/generation"
 #define SCHEMA_PARETO_STAGE_DISTANCE "pareto/stage_distance" /* genomes x stages */
 
+/* [neat] selection = novelty: the archive (master/neat/neat_select.h),
+ * its behaviours (archived x 2 stages: dx, dy of stage 1, dx, dy of stage
+ * 2, ...), who showed each and when, and the dynamic threshold; beside
+ * the result columns of /population, stage_dx and stage_dy. */
+#define SCHEMA_GROUP_NOVELTY "novelty"
+#define SCHEMA_NOVELTY_BEHAVIOUR "behaviour"
+#define SCHEMA_NOVELTY_GENOME_ID "genome_id"
+#define SCHEMA_NOVELTY_GENERATION "generation"
+#define SCHEMA_NOVELTY_THRESHOLD "threshold"
+#define SCHEMA_NOVELTY_STALL "stall"
+
 /* ---- genome tables in /population, /champion, /history/champion -------- */
 /* n genomes: node_offset and conn_offset (n + 1 each), genome_id (n), the
  * node columns (sum of node counts), the connection columns (sum of

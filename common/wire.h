@@ -23,7 +23,7 @@
  * reads past len and allocates only after the counts are checked against
  * len.
  *
- * EvalResult image, version 3 (3: the per-stage fields): "MMRS", u16
+ * EvalResult image, version 4 (3: the per-stage fields; 4: their dx, dy): "MMRS", u16
  * version, u16 0, then the fields of common/result.h in the order of
  * record_result_cols (common/record.h: a field added there travels
  * without another edit), 4 or 8 bytes each (doubles as their bits; a
@@ -40,7 +40,7 @@
 #include "common/status.h"
 
 #define WIRE_GENOME_VERSION 1
-#define WIRE_RESULT_VERSION 3
+#define WIRE_RESULT_VERSION 4
 #define WIRE_MAX_NODES GENOME_MAX_NODES
 #define WIRE_MAX_CONNS GENOME_MAX_CONNS
 /* Room for any result image: each field takes its C size, the frame 16. */

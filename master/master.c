@@ -75,6 +75,7 @@ static void master_free(Master *m)
     free(m->prev_id);
     free(m->prev_cpu);
     master_pareto_free(&m->front);
+    neat_novelty_free(&m->nov);
 }
 
 int master_alloc_pop_arrays(Master *m, Status *st)
@@ -175,11 +176,18 @@ static int sanitize(EvalResult *r)
         r->size_ratio = 0;
         bad = 1;
     }
-    for (int k = 0; k < RESULT_MAX_STAGES; k++)
+    for (int k = 0; k < RESULT_MAX_STAGES; k++) {
         if (!isfinite(r->stage_distance[k]) || r->stage_distance[k] < 0) {
             r->stage_distance[k] = 0;
             bad = 1;
         }
+        double *d[2] = {&r->stage_dx[k], &r->stage_dy[k]};
+        for (int j = 0; j < 2; j++)
+            if (!isfinite(*d[j])) {
+                *d[j] = 0;
+                bad = 1;
+            }
+    }
     if (bad) {
         r->flags |= EVAL_FLAG_NONFINITE;
         r->fitness = 0;
@@ -313,6 +321,7 @@ static int start(Master *m, int *fresh, Status *st)
     if (!rc && *fresh) {
         m->pop = neat_pop_create(r->neat, r->n_inputs, r->n_outputs, r->seed, st);
         rc = m->pop ? master_alloc_pop_arrays(m, st) : (st && st->code ? st->code : ST_INVALID);
+        master_novelty_start(m);
     }
     if (!rc && m->n_workers > 0 && !(m->sched = sched_create(m->n_workers, r->farm->queue_depth, st)))
         rc = ST_NOMEM;

@@ -1,6 +1,6 @@
 /* master_ckpt.c - the master's checkpoint (master_internal.h, DESIGN
- * section 5): the groups /neat, /population, /champion and /history
- * written through common/ckpt, and a resume that checks every dataset
+ * section 5): the groups /neat, /population, /champion and /history (and
+ * /novelty with [neat] selection = novelty) written through common/ckpt, and a resume that checks every dataset
  * before the run continues from it. */
 #include "master_internal.h"
 
@@ -21,11 +21,12 @@ int master_ckpt_write(Master *m, Status *st)
 {
     const MasterRun *r = m->r;
     const int S = r->n_stages;
-    Bundle neat, pop, champ, hist;
+    Bundle neat, pop, champ, hist, nov;
     bundle_init(&neat);
     bundle_init(&pop);
     bundle_init(&champ);
     bundle_init(&hist);
+    bundle_init(&nov);
     const Genome **gs = malloc((size_t)(m->n > m->h.n ? m->n : m->h.n + 1) * sizeof *gs);
     int64_t *species = malloc((size_t)m->n * sizeof *species);
     int rc = 0;
@@ -72,10 +73,14 @@ int master_ckpt_write(Master *m, Status *st)
     meta.scenario = (char *)r->scenario;
     meta.stages = (char *)r->stages;
     meta.generation = m->gen_done;
-    CkptGroup groups[4] = {{SCHEMA_GROUP_NEAT, &neat},
+    if ((rc = master_novelty_put(m, &nov, &pop, st)))
+        goto done;
+    CkptGroup groups[5] = {{SCHEMA_GROUP_NEAT, &neat},
                            {SCHEMA_GROUP_POPULATION, &pop},
                            {SCHEMA_GROUP_CHAMPION, &champ},
-                           {SCHEMA_GROUP_HISTORY, &hist}};
+                           {SCHEMA_GROUP_HISTORY, &hist},
+                           {SCHEMA_GROUP_NOVELTY, &nov}};
+    int n_groups = r->neat->selection == NEAT_SELECT_NOVELTY ? 5 : 4;
     /* No signal handler may interrupt a system call inside HDF5 (EINTR is
      * not retried there): stop requests wait until the file is in place. */
     sigset_t block, old;
@@ -84,7 +89,7 @@ int master_ckpt_write(Master *m, Status *st)
     sigaddset(&block, SIGTERM);
     sigaddset(&block, SIGINT);
     sigprocmask(SIG_BLOCK, &block, &old);
-    rc = ckpt_write(r->out_dir, &meta, groups, 4, st);
+    rc = ckpt_write(r->out_dir, &meta, groups, n_groups, st);
     sigprocmask(SIG_SETMASK, &old, NULL);
     if (!rc)
         m->last_ckpt = m->gen_done;
@@ -97,6 +102,7 @@ done:
     bundle_free(&pop);
     bundle_free(&champ);
     bundle_free(&hist);
+    bundle_free(&nov);
     return rc;
 }
 
@@ -130,8 +136,12 @@ static int load_population(Master *m, const Bundle *nb, const Bundle *pb, int G,
         m->res[i].generation = G - 1;
         m->res[i].n_stages = m->r->n_stages;
     }
-    return record_cols_get(pb, RESULT_COLS, REC_CKPT, m->res, sizeof *m->res, (size_t)m->n,
-                           m->r->n_stages, origin, st);
+    rc = record_cols_get(pb, RESULT_COLS, REC_CKPT, m->res, sizeof *m->res, (size_t)m->n,
+                         m->r->n_stages, origin, st);
+    if (!rc && m->r->neat->selection == NEAT_SELECT_NOVELTY) /* the behaviours */
+        rc = record_cols_get(pb, RESULT_COLS, REC_BEHAVIOUR, m->res, sizeof *m->res, (size_t)m->n,
+                             m->r->n_stages, origin, st);
+    return rc;
 }
 
 /* /champion: the best-ever genome and its scores. */
@@ -198,19 +208,22 @@ static int load_history(Master *m, const Bundle *hb, int G, const char *path, St
  * the order the groups depend on each other. */
 static int load_state(Master *m, CkptFile *f, const CkptMeta *meta, const char *path, Status *st)
 {
-    Bundle nb, pb, cb, hb;
+    Bundle nb, pb, cb, hb, vb;
     bundle_init(&nb);
     bundle_init(&pb);
     bundle_init(&cb);
     bundle_init(&hb);
+    bundle_init(&vb);
     int G = (int)meta->generation;
+    int novelty = m->r->neat->selection == NEAT_SELECT_NOVELTY;
     int rc;
     if ((rc = ckpt_read_group(f, SCHEMA_GROUP_NEAT, &nb, st)) ||
         (rc = ckpt_read_group(f, SCHEMA_GROUP_POPULATION, &pb, st)) ||
         (rc = ckpt_read_group(f, SCHEMA_GROUP_CHAMPION, &cb, st)) ||
         (rc = ckpt_read_group(f, SCHEMA_GROUP_HISTORY, &hb, st)) ||
+        (novelty && (rc = ckpt_read_group(f, SCHEMA_GROUP_NOVELTY, &vb, st))) ||
         (rc = load_population(m, &nb, &pb, G, path, st)) || (rc = load_champion(m, &cb, path, st)) ||
-        (rc = load_history(m, &hb, G, path, st)))
+        (rc = load_history(m, &hb, G, path, st)) || (rc = master_novelty_get(m, &vb, G, path, st)))
         goto done;
     m->gen_done = G;
     m->need_advance = 1;
@@ -220,6 +233,7 @@ done:
     bundle_free(&pb);
     bundle_free(&cb);
     bundle_free(&hb);
+    bundle_free(&vb);
     return rc;
 }
 

@@ -11,6 +11,7 @@
 
 #include "master.h"
 #include "common/record.h"
+#include "master/neat/neat_select.h"
 #include "master/sched.h"
 
 /* ---- history (master_history.c) -------------------------------------- */
@@ -75,6 +76,7 @@ typedef struct Master {
     int write_failed; /* a checkpoint or timings write failed: MASTER_WRITE_FAILED */
     double guard_s; /* wall seconds of the last generation's step guard */
     ParetoSet front; /* [neat] selection = nsga2: the run's Pareto front */
+    NeatNovelty nov; /* [neat] selection = novelty: the archive */
 } Master;
 
 static inline int master_exists(const char *p)
@@ -105,11 +107,23 @@ int master_step_guard(Master *m, Status *st);
  * their count (<= MASTER_MAX_OBJ). Cannot fail. */
 int master_objectives(const Master *m, const EvalResult *r, double *obj);
 /* The score NEAT reads for each genome of m->res ([neat] selection) into
- * score[0..n). 0, ST_NOMEM or ST_CONFIG. */
+ * score[0..n); novelty also archives the generation's most novel
+ * behaviours (so it is called once per generation, before the advance).
+ * 0, ST_NOMEM or ST_CONFIG. */
 int master_select_scores(Master *m, double *score, Status *st);
 /* nsga2: merges the generation just evaluated into m->front (nothing for
  * another selection). 0 or ST_NOMEM. */
 int master_pareto_update(Master *m, Status *st);
+/* novelty: the empty archive of a fresh run (nothing for another
+ * selection). Cannot fail. */
+void master_novelty_start(Master *m);
+/* novelty: /novelty into nb (and the behaviour columns of the population
+ * into pb) / the archive back from nb of the checkpoint at path
+ * (every dataset checked; behaviours of 2 x stages numbers); nothing for
+ * another selection. 0, ST_NOMEM, ST_FORMAT. */
+int master_novelty_put(const Master *m, Bundle *nb, Bundle *pb, Status *st);
+int master_novelty_get(Master *m, const Bundle *nb, int G, const char *path, Status *st);
+
 /* nsga2: /history/pareto into hist / from hb of a checkpoint of G
  * generations (path names the file in messages; every dataset checked);
  * nothing for another selection. 0, ST_NOMEM, ST_FORMAT. */

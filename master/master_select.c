@@ -1,13 +1,22 @@
 /* master_select.c - [neat] selection on the master's side
  * (master_internal.h): the score NEAT reads for each genome of the
- * generation just evaluated, and nsga2's Pareto front of the whole run,
- * kept in /history/pareto.
+ * generation just evaluated, nsga2's Pareto front of the whole run, kept
+ * in /history/pareto, and novelty's archive, kept in /novelty.
  *
  * nsga2's objectives are a genome's stage distances ([eval] stages; a
  * grow stage's, always 0, changes no front and no crowding), with the
  * penalties its fitness has: all 0 when a simulation went non-finite or a
  * spring over-strained (its fitness is 0 and its distances are not to be
- * trusted), each x [dev] cell_limit_penalty over the cell limit. */
+ * trusted), each x [dev] cell_limit_penalty over the cell limit.
+ *
+ * novelty's behaviour is the centre-of-mass displacement (dx, dy) of each
+ * stage; a genome whose run went non-finite or over-strained has none (it
+ * scores 0 and is nobody's neighbour), one over the cell limit has its
+ * novelty x the penalty (the archive takes the novelty itself). The
+ * archive is updated when the scores are taken, just before the advance,
+ * so a checkpoint of G generations holds the archive of generations
+ * 0..G-2 and resuming scores generation G-1 against it as the run that
+ * never stopped did. */
 #include "master_internal.h"
 
 #include <math.h>
@@ -19,13 +28,19 @@
 
 #define GT (&record_genome_names_ckpt)
 
+/* A run whose numbers are not to be trusted (its fitness is 0). */
+static int bad_run(const EvalResult *r)
+{
+    return (r->flags & (EVAL_FLAG_NONFINITE | EVAL_FLAG_STRAIN)) != 0;
+}
+
 int master_objectives(const Master *m, const EvalResult *r, double *obj)
 {
     int n = m->r->n_stages;
     for (int k = 0; k < n; k++)
         obj[k] = r->stage_distance[k];
     double f = 1.0;
-    if (r->flags & (EVAL_FLAG_NONFINITE | EVAL_FLAG_STRAIN))
+    if (bad_run(r))
         f = 0.0;
     else if (r->flags & EVAL_FLAG_CELL_LIMIT)
         f = m->r->cell_limit_penalty;
@@ -46,6 +61,51 @@ static double *all_objectives(const Master *m, int *n_obj)
     return obj;
 }
 
+void master_novelty_start(Master *m)
+{
+    if (m->r->neat->selection == NEAT_SELECT_NOVELTY)
+        neat_novelty_init(&m->nov, 2 * m->r->n_stages, m->r->neat->novelty_threshold);
+}
+
+/* Novelty of the generation against the archive, then the archive's
+ * update with it. */
+static int novelty_scores(Master *m, double *score, Status *st)
+{
+    const NeatParams *p = m->r->neat;
+    const int dim = m->nov.dim, S = dim / 2;
+    double *beh = malloc((size_t)m->n * (size_t)dim * sizeof *beh);
+    unsigned char *valid = malloc((size_t)m->n);
+    int64_t *ids = malloc((size_t)m->n * sizeof *ids);
+    int rc = 0;
+    if (!beh || !valid || !ids) {
+        rc = st_fail(st, ST_NOMEM, "selection: out of memory for novelty");
+        goto out;
+    }
+    for (int i = 0; i < m->n; i++) {
+        const EvalResult *r = &m->res[i];
+        for (int k = 0; k < S; k++) {
+            beh[(size_t)i * (size_t)dim + 2 * (size_t)k] = r->stage_dx[k];
+            beh[(size_t)i * (size_t)dim + 2 * (size_t)k + 1] = r->stage_dy[k];
+        }
+        valid[i] = !bad_run(r);
+        ids[i] = r->genome_id;
+    }
+    if (neat_novelty_score(&m->nov, beh, valid, m->n, p->novelty_k, score) < 0 ||
+        neat_novelty_update(&m->nov, beh, valid, score, ids, neat_pop_generation(m->pop), m->n,
+                            p->novelty_stall, p->novelty_add_max) < 0) {
+        rc = st_fail(st, ST_NOMEM, "selection: out of memory for the novelty archive");
+        goto out;
+    }
+    for (int i = 0; i < m->n; i++)
+        if (m->res[i].flags & EVAL_FLAG_CELL_LIMIT)
+            score[i] *= m->r->cell_limit_penalty;
+out:
+    free(beh);
+    free(valid);
+    free(ids);
+    return rc;
+}
+
 int master_select_scores(Master *m, double *score, Status *st)
 {
     const NeatParams *p = m->r->neat;
@@ -54,6 +114,8 @@ int master_select_scores(Master *m, double *score, Status *st)
             score[i] = m->res[i].fitness;
         return 0;
     }
+    if (p->selection == NEAT_SELECT_NOVELTY)
+        return novelty_scores(m, score, st);
     if (p->selection != NEAT_SELECT_NSGA2)
         return st_fail(st, ST_CONFIG, "[neat] selection: unknown value %d", p->selection);
     int n_obj, rc = 0;
@@ -292,5 +354,78 @@ int master_pareto_get(Master *m, const Bundle *hb, int G, const char *path, Stat
             ps->obj[i * MASTER_MAX_OBJ + k] = v;
         }
     }
+    return 0;
+}
+
+/* ---- novelty's archive in the checkpoint ------------------------------ */
+
+int master_novelty_put(const Master *m, Bundle *nb, Bundle *pb, Status *st)
+{
+    if (m->r->neat->selection != NEAT_SELECT_NOVELTY)
+        return 0;
+    const NeatNovelty *nv = &m->nov;
+    int rc = record_cols_put(pb, record_result_cols, record_result_n_cols, REC_BEHAVIOUR, m->res,
+                             sizeof *m->res, (size_t)m->n, m->r->n_stages, st);
+    if (rc)
+        return rc;
+    if (bundle_put_rows(nb, SCHEMA_NOVELTY_BEHAVIOUR, BUNDLE_F64, nv->point, (size_t)nv->n,
+                        (size_t)nv->dim) ||
+        bundle_put(nb, SCHEMA_NOVELTY_GENOME_ID, BUNDLE_I64, nv->genome_id, (size_t)nv->n) ||
+        bundle_put(nb, SCHEMA_NOVELTY_GENERATION, BUNDLE_I64, nv->generation, (size_t)nv->n) ||
+        bundle_put(nb, SCHEMA_NOVELTY_THRESHOLD, BUNDLE_F64, &nv->threshold, 1) ||
+        bundle_put(nb, SCHEMA_NOVELTY_STALL, BUNDLE_I64, &nv->stall, 1))
+        return st_fail(st, ST_NOMEM, "checkpoint: cannot build /%s", SCHEMA_GROUP_NOVELTY);
+    return 0;
+}
+
+int master_novelty_get(Master *m, const Bundle *nb, int G, const char *path, Status *st)
+{
+    if (m->r->neat->selection != NEAT_SELECT_NOVELTY)
+        return 0;
+    char origin[4400];
+    snprintf(origin, sizeof origin, "%s: /%s", path, SCHEMA_GROUP_NOVELTY);
+    const size_t dim = 2 * (size_t)m->r->n_stages;
+    const BundleArray *b = bundle_get(nb, SCHEMA_NOVELTY_BEHAVIOUR, BUNDLE_F64),
+                      *id = bundle_get(nb, SCHEMA_NOVELTY_GENOME_ID, BUNDLE_I64),
+                      *gen = bundle_get(nb, SCHEMA_NOVELTY_GENERATION, BUNDLE_I64),
+                      *t = bundle_get(nb, SCHEMA_NOVELTY_THRESHOLD, BUNDLE_F64),
+                      *stall = bundle_get(nb, SCHEMA_NOVELTY_STALL, BUNDLE_I64);
+    if (!b || b->cols != dim)
+        return st_fail(st, ST_FORMAT, "%s/%s: expected n x %zu float64 values (archived x 2 stages), "
+                       "found %s", origin, SCHEMA_NOVELTY_BEHAVIOUR, dim, b ? "another shape" : "none");
+    size_t n = b->n / dim;
+    const BundleArray *one[2] = {id, gen};
+    const char *one_name[2] = {SCHEMA_NOVELTY_GENOME_ID, SCHEMA_NOVELTY_GENERATION};
+    for (int k = 0; k < 2; k++)
+        if (!one[k] || one[k]->cols != 0 || one[k]->n != n)
+            return st_fail(st, ST_FORMAT, "%s/%s: expected %zu int64 values, found %s", origin,
+                           one_name[k], n, one[k] ? "another length" : "none");
+    if (!t || t->n != 1 || !isfinite(*(const double *)t->data) || !(*(const double *)t->data > 0))
+        return st_fail(st, ST_FORMAT, "%s/%s: expected 1 finite float64 > 0, found %s", origin,
+                       SCHEMA_NOVELTY_THRESHOLD, t && t->n == 1 ? "another value" : "none");
+    if (!stall || stall->n != 1 || *(const int64_t *)stall->data < 0)
+        return st_fail(st, ST_FORMAT, "%s/%s: expected 1 int64 >= 0, found %s", origin,
+                       SCHEMA_NOVELTY_STALL, stall && stall->n == 1 ? "another value" : "none");
+    NeatNovelty *nv = &m->nov;
+    neat_novelty_init(nv, (int)dim, *(const double *)t->data);
+    nv->stall = *(const int64_t *)stall->data;
+    if (n > (size_t)INT32_MAX || neat_novelty_reserve(nv, (int)n) < 0)
+        return st_fail(st, ST_NOMEM, "%s: out of memory for %zu archived behaviours", origin, n);
+    for (size_t i = 0; i < n; i++) {
+        int64_t g = ((const int64_t *)gen->data)[i];
+        if (g < 0 || g > G - 2)
+            return st_fail(st, ST_FORMAT, "%s/%s[%zu] = %lld: expected 0..%d", origin,
+                           SCHEMA_NOVELTY_GENERATION, i, (long long)g, G - 2);
+        for (size_t k = 0; k < dim; k++)
+            if (!isfinite(((const double *)b->data)[i * dim + k]))
+                return st_fail(st, ST_FORMAT, "%s/%s[%zu][%zu]: not finite", origin,
+                               SCHEMA_NOVELTY_BEHAVIOUR, i, k);
+    }
+    if (n) {
+        memcpy(nv->point, b->data, n * dim * sizeof *nv->point);
+        memcpy(nv->genome_id, id->data, n * sizeof *nv->genome_id);
+        memcpy(nv->generation, gen->data, n * sizeof *nv->generation);
+    }
+    nv->n = (int)n;
     return 0;
 }

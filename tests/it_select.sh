@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # it_select.sh BUILD - `[neat] selection` end to end (configs/tiny.ini):
-# nsga2 runs give identical checkpoints with 1 and 3 ranks and after a
-# stop + --resume or a SIGKILL + --resume; /history/pareto is the run's
+# nsga2 and novelty runs give identical checkpoints with 1 and 3 ranks and
+# after a stop + --resume or a SIGKILL + --resume; /history/pareto is the run's
 # Pareto front (non-dominated, covering every generation's results, its
 # genomes exportable and scoring what it says), of as many objectives as
-# the life has stages; `selection = fitness`
+# the life has stages; /novelty is the archive, its behaviours those the
+# workers measured (and `eval` prints); `selection = fitness`
 # written out is the run without the key, byte for byte; a bad value is
 # one line. Every run is under `timeout`.
 set -u
@@ -29,34 +30,41 @@ evolven() { # ranks, args...
     ASAN_OPTIONS=$mpi_asan timeout -k 5 300 mpirun -n "$n" "$bin" evolve "$cfg" --quiet "$@"
 }
 nsga=(--set neat.selection=nsga2)
+nov=(--set neat.selection=novelty)
 
 evolve1 "${nsga[@]}" --out "$tmp/ref" --generations $G >/dev/null 2>"$tmp/ref.err"
 ref_rc=$?
+evolve1 "${nov[@]}" --out "$tmp/nref" --generations $G >/dev/null 2>"$tmp/nref.err"
+nref_rc=$?
 
-nsga2_reference_run_finishes() {
+reference_runs_finish() {
     [ $ref_rc = 0 ] && [ -f "$tmp/ref/checkpoint.h5" ] || { cat "$tmp/ref.err"; return 1; }
+    [ $nref_rc = 0 ] && [ -f "$tmp/nref/checkpoint.h5" ] || { cat "$tmp/nref.err"; return 1; }
 }
 
-nsga2_ranks_give_identical_checkpoints() {
-    evolven 3 "${nsga[@]}" --out "$tmp/r3" --generations $G >/dev/null 2>"$tmp/r3.err" ||
-        { cat "$tmp/r3.err"; return 1; }
-    cmp "$tmp/ref/checkpoint.h5" "$tmp/r3/checkpoint.h5" && cmp "$tmp/ref/checkpoint.prev.h5" "$tmp/r3/checkpoint.prev.h5"
+ranks_give_identical_checkpoints() { # REF SELECTION
+    local d=$tmp/r3-$2
+    evolven 3 --set neat.selection=$2 --out "$d" --generations $G >/dev/null 2>"$d.err" ||
+        { cat "$d.err"; return 1; }
+    cmp "$tmp/$1/checkpoint.h5" "$d/checkpoint.h5" && cmp "$tmp/$1/checkpoint.prev.h5" "$d/checkpoint.prev.h5"
 }
 
-# Stopped after 3 generations (the front then read back from the file),
-# continued to G: the same file as the run that never stopped.
-nsga2_stop_then_resume_is_identical() {
-    evolve1 "${nsga[@]}" --out "$tmp/st" --generations 3 >/dev/null 2>&1 || return 1
-    evolven 2 "${nsga[@]}" --out "$tmp/st" --generations $G --resume >/dev/null 2>"$tmp/st.err" ||
-        { cat "$tmp/st.err"; return 1; }
-    cmp "$tmp/ref/checkpoint.h5" "$tmp/st/checkpoint.h5"
+# Stopped after 3 generations (the front or the archive then read back
+# from the file), continued to G: the same file as the run that never
+# stopped.
+stop_then_resume_is_identical() { # REF SELECTION
+    local d=$tmp/st-$2
+    evolve1 --set neat.selection=$2 --out "$d" --generations 3 >/dev/null 2>&1 || return 1
+    evolven 2 --set neat.selection=$2 --out "$d" --generations $G --resume >/dev/null 2>"$d.err" ||
+        { cat "$d.err"; return 1; }
+    cmp "$tmp/$1/checkpoint.h5" "$d/checkpoint.h5"
 }
 
 # SIGKILL at a random moment after the first checkpoint, then --resume.
-nsga2_sigkill_then_resume_is_identical() {
-    local d=$tmp/kill i
-    ASAN_OPTIONS=$mpi_asan setsid timeout -k 5 300 mpirun -n 3 "$bin" evolve "$cfg" "${nsga[@]}" --quiet \
-        --out "$d" --generations $G >/dev/null 2>&1 &
+sigkill_then_resume_is_identical() { # REF SELECTION
+    local d=$tmp/kill-$2 i
+    ASAN_OPTIONS=$mpi_asan setsid timeout -k 5 300 mpirun -n 3 "$bin" evolve "$cfg" --set neat.selection=$2 \
+        --quiet --out "$d" --generations $G >/dev/null 2>&1 &
     local pg=$!
     for i in $(seq 600); do
         [ -f "$d/checkpoint.h5" ] && break
@@ -71,8 +79,9 @@ nsga2_sigkill_then_resume_is_identical() {
     done
     pgrep -g "$pg" >/dev/null 2>&1 && { echo "    processes of group $pg still alive after 10 s"; return 1; }
     echo "    killed at generation $("$bin" inspect "$d/checkpoint.h5" | awk '/^generation/ {print $2}') of $G"
-    evolve1 "${nsga[@]}" --out "$d" --generations $G --resume >/dev/null 2>"$d.err" || { cat "$d.err"; return 1; }
-    cmp "$tmp/ref/checkpoint.h5" "$d/checkpoint.h5"
+    evolve1 --set neat.selection=$2 --out "$d" --generations $G --resume >/dev/null 2>"$d.err" ||
+        { cat "$d.err"; return 1; }
+    cmp "$tmp/$1/checkpoint.h5" "$d/checkpoint.h5"
 }
 
 # /history/pareto: mutually non-dominated, no point twice, none at the
@@ -137,6 +146,53 @@ sys.stderr.write('    front of %d genomes over 3 stages\n' % len(front))
 PYEOF
 }
 
+# /novelty: the archive of generations 0..G-2 (a checkpoint holds it as
+# it was before its last generation was scored), grown from empty, its
+# threshold stepped; its entries of generation G-2 are the behaviours
+# (stage_dx, stage_dy) /population of checkpoint.prev.h5 (generation
+# G-1, so the population of G-2) holds for those genomes, bit for bit.
+novelty_archive_is_in_the_checkpoint() {
+    $py - "$tmp/nref/checkpoint.h5" "$tmp/nref/checkpoint.prev.h5" $G <<'PYEOF'
+import sys, h5py, numpy as np
+f, prev, G = h5py.File(sys.argv[1], 'r'), h5py.File(sys.argv[2], 'r'), int(sys.argv[3])
+v = f['novelty']
+beh, ids, gen = v['behaviour'][()], v['genome_id'][()], v['generation'][()]
+S = f['population/stage_distance'].shape[1]
+assert beh.ndim == 2 and beh.shape == (len(ids), 2 * S) and len(gen) == len(ids), beh.shape
+assert len(ids) >= 2 and np.all((gen >= 0) & (gen <= G - 2)) and np.all(np.diff(gen) >= 0)
+assert len(v['threshold']) == 1 and v['threshold'][0] > 0 and len(v['stall']) == 1
+pp = prev['population']
+row = {int(g): i for i, g in enumerate(pp['genome_id'][()])}
+last = np.flatnonzero(gen == G - 2)
+for a in last:
+    i = row[int(ids[a])]
+    want = np.ravel(np.c_[pp['stage_dx'][i], pp['stage_dy'][i]])
+    assert np.array_equal(beh[a], want), (ids[a], beh[a], want)
+assert f['population/stage_dx'].shape == f['population/stage_distance'].shape
+sys.stderr.write('    %d behaviours archived (%d in generation %d), threshold %.3g\n'
+                 % (len(ids), len(last), G - 2, v['threshold'][0]))
+PYEOF
+}
+
+# What a worker measured travels exactly: `eval` of a genome of the last
+# generation prints the stage_dx, stage_dy /population holds for it.
+eval_prints_the_stored_behaviour() {
+    local id
+    id=$($py -c "import h5py; print(int(h5py.File('$tmp/nref/checkpoint.h5', 'r')['population/genome_id'][0]))") || return 1
+    "$bin" export "$tmp/nref/checkpoint.h5" --genome "$id" --out "$tmp/nov.genome" >/dev/null || return 1
+    "$bin" eval "$cfg" --genome "$tmp/nov.genome" >"$tmp/nov.eval" 2>/dev/null || return 1
+    $py - "$tmp/nref/checkpoint.h5" "$tmp/nov.eval" <<'PYEOF'
+import sys, h5py
+p = h5py.File(sys.argv[1], 'r')['population']
+kv = dict(l.split('=', 1) for l in open(sys.argv[2]).read().split() if '=' in l)
+S = p['stage_dx'].shape[1]
+got = [float(kv['stage%d_%s' % (k + 1, c)]) for k in range(S) for c in ('dx', 'dy')]
+want = [float(p['stage_%s' % c][0][k]) for k in range(S) for c in ('dx', 'dy')]
+assert got == want, (got, want)
+assert any(w != 0 for w in want) or p['flags'][0] != 0, 'a clean run that did not move: shows nothing'
+PYEOF
+}
+
 # The key's default written out is the run without it: the same hash, the
 # same bytes, no front; nsga2 is another run identity.
 fitness_default_is_the_run_without_the_key() {
@@ -147,26 +203,38 @@ fitness_default_is_the_run_without_the_key() {
     evolve1 --out "$tmp/f0" --generations 3 >/dev/null 2>&1 &&
         evolve1 --set neat.selection=fitness --out "$tmp/f1" --generations 3 >/dev/null 2>&1 || return 1
     cmp "$tmp/f0/checkpoint.h5" "$tmp/f1/checkpoint.h5" || return 1
-    $py -c "import h5py, sys; sys.exit('pareto' in h5py.File('$tmp/f0/checkpoint.h5', 'r')['history'])" ||
-        { echo "    a fitness run has /history/pareto"; return 1; }
+    $py -c "
+import h5py, sys
+f = h5py.File('$tmp/f0/checkpoint.h5', 'r')
+sys.exit('pareto' in f['history'] or 'novelty' in f or 'stage_dx' in f['population'])" ||
+        { echo "    a fitness run has /history/pareto, /novelty or stage_dx"; return 1; }
     # a fitness run's checkpoint is not resumed as nsga2 (nor the other way)
     cp -r "$tmp/f0" "$tmp/f2"
     it_expect_fail 2 "config hash [0-9a-f]{16}, this run's config hashes to [0-9a-f]{16}" \
         "$bin" evolve "$cfg" --quiet "${nsga[@]}" --out "$tmp/f2" --resume
 }
 
-bad_selection_is_one_line() {
-    it_expect_fail 2 "\[neat\] selection: expected one of fitness\|nsga2, found 'nsga3'" \
+bad_values_are_one_line() {
+    it_expect_fail 2 "\[neat\] selection: expected one of fitness\|nsga2\|novelty, found 'nsga3'" \
         "$bin" evolve "$cfg" --quiet --set neat.selection=nsga3 --out "$tmp/bad" || return 1
+    it_expect_fail 2 "\[neat\] novelty_k: value 0 out of range \[1, 1e\+06\]" \
+        "$bin" evolve "$cfg" --quiet "${nov[@]}" --set neat.novelty_k=0 --out "$tmp/bad" || return 1
+    it_expect_fail 2 "\[neat\] novelty_threshold: expected a number, found 'far'" \
+        "$bin" evolve "$cfg" --quiet "${nov[@]}" --set neat.novelty_threshold=far --out "$tmp/bad" || return 1
     [ ! -e "$tmp/bad/checkpoint.h5" ]
 }
 
-it_check test_select_nsga2_reference_run_finishes nsga2_reference_run_finishes
-it_check test_select_nsga2_ranks_give_identical_checkpoints nsga2_ranks_give_identical_checkpoints
-it_check test_select_nsga2_stop_then_resume_is_identical nsga2_stop_then_resume_is_identical
-it_check test_select_nsga2_sigkill_then_resume_is_identical nsga2_sigkill_then_resume_is_identical
+it_check test_select_reference_runs_finish reference_runs_finish
+it_check test_select_nsga2_ranks_give_identical_checkpoints ranks_give_identical_checkpoints ref nsga2
+it_check test_select_nsga2_stop_then_resume_is_identical stop_then_resume_is_identical ref nsga2
+it_check test_select_nsga2_sigkill_then_resume_is_identical sigkill_then_resume_is_identical ref nsga2
 it_check test_select_pareto_front_is_the_runs_front pareto_front_is_the_runs_front
 it_check test_select_nsga2_three_stages_front nsga2_three_stages_front
+it_check test_select_novelty_ranks_give_identical_checkpoints ranks_give_identical_checkpoints nref novelty
+it_check test_select_novelty_stop_then_resume_is_identical stop_then_resume_is_identical nref novelty
+it_check test_select_novelty_sigkill_then_resume_is_identical sigkill_then_resume_is_identical nref novelty
+it_check test_select_novelty_archive_is_in_the_checkpoint novelty_archive_is_in_the_checkpoint
+it_check test_select_eval_prints_the_stored_behaviour eval_prints_the_stored_behaviour
 it_check test_select_fitness_default_is_the_run_without_the_key fitness_default_is_the_run_without_the_key
-it_check test_select_bad_selection_is_one_line bad_selection_is_one_line
+it_check test_select_bad_values_are_one_line bad_values_are_one_line
 it_summary

@@ -3,7 +3,9 @@
  * known curves, its crowding distances and scores against hand-computed
  * values, and a tiny NEAT that, scored by them, finds a known Pareto front
  * and spreads along it where the scalar sqrt(f1 f2) collapses to one
- * point. */
+ * point; novelty's sparseness and archive against hand-computed values,
+ * and a tiny NEAT that, scored by novelty, covers a behaviour space a
+ * fitness leaves. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -144,15 +146,38 @@ static void test_neat_select_nsga2_crowding_and_score_hand_computed(void **state
  * (maximised) f1 = x (1 - g), f2 = (1 - x^2) (1 - g). With g = 0 the point
  * is on f2 = 1 - f1^2, which no point dominates; with g > 0 the point
  * (x, 1 - x^2) dominates it. The front is that curve for x in (0, 1). */
-static void objectives(const Genome *g, double *f, double *on_front_x)
+
+/* The tiny NEATs' shape: a bias and one input, both 1, two sigmoid outputs
+ * (slope 1), no hidden layer to start; 3..8 species. */
+static NeatParams tiny_params(int population, int selection)
+{
+    Status st;
+    NeatParams p;
+    assert_int_equal(neat_params_default(&p, &st), 0);
+    p.population = population;
+    p.init_hidden = 0;
+    p.hidden_act = p.output_act = ACT_SIGMOID;
+    p.min_species = 3;
+    p.max_species = 8;
+    p.selection = selection;
+    return p;
+}
+
+static void outputs(const Genome *g, double *out)
 {
     Net net;
     memset(&net, 0, sizeof net);
     Status st;
     assert_int_equal(net_build(&net, g, 1.0, 1, &st), 0);
-    double in[2] = {1, 1}, out[2];
+    double in[2] = {1, 1};
     net_eval_batch(&net, 1, in, out);
     net_free(&net);
+}
+
+static void objectives(const Genome *g, double *f, double *on_front_x)
+{
+    double out[2];
+    outputs(g, out);
     double x = out[0], gap = out[1] >= 0.9 ? 0.0 : (0.9 - out[1]) / 0.9;
     f[0] = x * (1 - gap);
     f[1] = (1 - x * x) * (1 - gap);
@@ -169,14 +194,7 @@ static FrontRun evolve_front(int selection)
 {
     enum { N = 60, G = 60 };
     Status st;
-    NeatParams p;
-    assert_int_equal(neat_params_default(&p, &st), 0);
-    p.population = N;
-    p.init_hidden = 0;
-    p.hidden_act = p.output_act = ACT_SIGMOID;
-    p.min_species = 3;
-    p.max_species = 8;
-    p.selection = selection;
+    NeatParams p = tiny_params(N, selection);
     NeatPop *pop = neat_pop_create(&p, 2, 2, 11, &st);
     assert_non_null(pop);
     double f[2 * N], score[N], crowd[N], xs[N];
@@ -222,12 +240,155 @@ static void test_neat_select_nsga2_neat_finds_the_known_front(void **state)
     assert_true(nsga.hi - nsga.lo > 2 * (scalar.hi - scalar.lo));
 }
 
+/* ---- novelty ---------------------------------------------------------- */
+
+/* Points 0, 1, 2, 3, 10 on a line (dim 1), k = 2: hand-computed means of
+ * the two nearest; then an archive point at 9 and an invalid behaviour
+ * (never a neighbour, score 0); the bits do not depend on the order. */
+static void test_neat_select_novelty_sparseness_hand_computed(void **state)
+{
+    (void)state;
+    NeatNovelty nv;
+    neat_novelty_init(&nv, 1, 1.0);
+    const double x[5] = {0, 1, 2, 3, 10};
+    unsigned char ok[6] = {1, 1, 1, 1, 1, 1};
+    double s[6];
+    assert_int_equal(neat_novelty_score(&nv, x, ok, 5, 2, s), 0);
+    const double want[5] = {1.5, 1.0, 1.0, 1.5, 7.5};
+    for (int i = 0; i < 5; i++)
+        assert_true(s[i] == want[i]); /* sums of small integers: exact */
+    /* k above the neighbours there are: their mean */
+    assert_int_equal(neat_novelty_score(&nv, x, ok, 2, 15, s), 0);
+    assert_true(s[0] == 1.0 && s[1] == 1.0);
+    /* an archived 9: 10's neighbours are now 9 and 3 */
+    assert_int_equal(neat_novelty_reserve(&nv, 1), 0);
+    nv.point[0] = 9;
+    nv.genome_id[0] = 77;
+    nv.generation[0] = 0;
+    nv.n = 1;
+    const double y[6] = {0, 1, 2, 3, 10, 500};
+    ok[5] = 0;
+    assert_int_equal(neat_novelty_score(&nv, y, ok, 6, 2, s), 0);
+    assert_true(s[4] == 4.0 && s[5] == 0.0 && s[3] == 1.5);
+    /* 2-D, any order: the same bits for the same point */
+    enum { N = 40 };
+    double p[2 * N], q[2 * N], sp[N], sq[N];
+    unsigned char all[N];
+    for (int i = 0; i < N; i++) {
+        p[2 * i] = sin(1.3 * i) * 7.0;
+        p[2 * i + 1] = cos(0.7 * i) * 3.0 + 0.01 * i;
+        int j = (i * 13 + 5) % N; /* 13 is prime to 40: q is p permuted */
+        q[2 * j] = p[2 * i];
+        q[2 * j + 1] = p[2 * i + 1];
+        all[i] = 1;
+    }
+    NeatNovelty nv2;
+    neat_novelty_init(&nv2, 2, 1.0);
+    assert_int_equal(neat_novelty_score(&nv2, p, all, N, 5, sp), 0);
+    assert_int_equal(neat_novelty_score(&nv2, q, all, N, 5, sq), 0);
+    for (int i = 0; i < N; i++)
+        assert_memory_equal(&sp[i], &sq[(i * 13 + 5) % N], sizeof(double));
+    neat_novelty_free(&nv);
+    neat_novelty_free(&nv2);
+}
+
+/* The archive takes the valid behaviours above the threshold in genome
+ * order, but not twice within the threshold in one generation; more than
+ * add_max at once raise the threshold 20 %, stall generations without one
+ * lower it 5 %. */
+static void test_neat_select_novelty_archive_and_threshold(void **state)
+{
+    (void)state;
+    NeatNovelty nv;
+    neat_novelty_init(&nv, 1, 2.0);
+    const double x[7] = {0, 1, 5, 9, 14, 20, 10.5};
+    unsigned char ok[7] = {1, 1, 1, 1, 0, 1, 1};
+    const double s[7] = {3, 1, 2, 2.5, 9, 6, 4};
+    const int64_t ids[7] = {10, 11, 12, 13, 14, 15, 16};
+    assert_int_equal(neat_novelty_update(&nv, x, ok, s, ids, 4, 7, 3, 2), 0);
+    /* 3 > 2, 2.5 > 2, 6 > 2 (2 is not above, 14 is invalid, 10.5 is within
+     * the threshold 2 of 9, archived before it in this generation) */
+    assert_int_equal(nv.n, 3);
+    assert_true(nv.genome_id[0] == 10 && nv.genome_id[1] == 13 && nv.genome_id[2] == 15);
+    assert_true(nv.point[1] == 9 && nv.generation[2] == 4);
+    assert_true(nv.threshold == 2.0 * NEAT_NOVELTY_RAISE); /* 3 > add_max 2 */
+    assert_true(nv.stall == 0);
+    /* three generations without an addition: lowered once, the count restarts */
+    const double low[6] = {0, 0, 0, 0, 0, 0};
+    double t = nv.threshold;
+    for (int g = 0; g < 3; g++)
+        assert_int_equal(neat_novelty_update(&nv, x, ok, low, ids, 5 + g, 6, 3, 2), 0);
+    assert_int_equal(nv.n, 3);
+    assert_true(nv.threshold == t * NEAT_NOVELTY_LOWER && nv.stall == 0);
+    /* 10.5 again, a generation later: 9 is an older archive point, which
+     * its score already counts, so it joins */
+    assert_int_equal(neat_novelty_update(&nv, x + 6, ok + 6, s + 6, ids + 6, 8, 1, 3, 2), 0);
+    assert_true(nv.n == 4 && nv.genome_id[3] == 16);
+    neat_novelty_free(&nv);
+}
+
+/* A tiny NEAT whose behaviour is its two sigmoid outputs (o1, o2) in the
+ * unit square: scored by novelty, its genomes visit far more of the
+ * square's 10 x 10 cells over the run than when scored by a fitness that
+ * pulls toward one corner (o1 o2). */
+static int cells_visited(int selection)
+{
+    enum { N = 40, G = 40, K = 10 };
+    Status st;
+    NeatParams p = tiny_params(N, selection);
+    p.novelty_threshold = 0.05;
+    NeatPop *pop = neat_pop_create(&p, 2, 2, 5, &st);
+    assert_non_null(pop);
+    NeatNovelty nv;
+    neat_novelty_init(&nv, 2, p.novelty_threshold);
+    unsigned char seen[K * K] = {0}, ok[N];
+    double beh[2 * N], score[N];
+    int64_t ids[N];
+    for (int gen = 0; gen < G; gen++) {
+        for (int i = 0; i < N; i++) {
+            outputs(neat_pop_genome(pop, i), beh + 2 * i);
+            int cx = (int)(beh[2 * i] * K), cy = (int)(beh[2 * i + 1] * K);
+            seen[(cy < K ? cy : K - 1) * K + (cx < K ? cx : K - 1)] = 1;
+            ok[i] = 1;
+            ids[i] = neat_pop_genome(pop, i)->id;
+        }
+        if (selection == NEAT_SELECT_NOVELTY) {
+            assert_int_equal(neat_novelty_score(&nv, beh, ok, N, p.novelty_k, score), 0);
+            assert_int_equal(neat_novelty_update(&nv, beh, ok, score, ids, gen, N, p.novelty_stall,
+                                                 p.novelty_add_max), 0);
+        } else {
+            for (int i = 0; i < N; i++)
+                score[i] = beh[2 * i] * beh[2 * i + 1];
+        }
+        assert_int_equal(neat_pop_advance(pop, score, &st), 0);
+    }
+    int n = 0;
+    for (int c = 0; c < K * K; c++)
+        n += seen[c];
+    neat_novelty_free(&nv);
+    neat_pop_destroy(pop);
+    return n;
+}
+
+static void test_neat_select_novelty_neat_explores_the_behaviour_space(void **state)
+{
+    (void)state;
+    int novel = cells_visited(NEAT_SELECT_NOVELTY), fit = cells_visited(NEAT_SELECT_FITNESS);
+    print_message("cells of the unit square visited: novelty %d, fitness o1 o2 %d (of 100)\n", novel,
+                  fit);
+    assert_true(novel >= 90); /* nearly all of the reachable square */
+    assert_true(novel >= fit + 20);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_neat_select_nsga2_fronts_are_the_known_curves),
         cmocka_unit_test(test_neat_select_nsga2_crowding_and_score_hand_computed),
         cmocka_unit_test(test_neat_select_nsga2_neat_finds_the_known_front),
+        cmocka_unit_test(test_neat_select_novelty_sparseness_hand_computed),
+        cmocka_unit_test(test_neat_select_novelty_archive_and_threshold),
+        cmocka_unit_test(test_neat_select_novelty_neat_explores_the_behaviour_space),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -24,6 +24,8 @@ GROUP_HISTORY_CHAMPION = "history/champion"
 GROUP_HISTORY_PARETO = "history/pareto"
 PARETO_GENERATION = "pareto/generation"
 PARETO_STAGE_DISTANCE = "pareto/stage_distance"
+GROUP_NOVELTY = "novelty"
+NOVELTY_BEHAVIOUR = "behaviour"
 HISTORY_GENERATION = "generation"
 GENOME_TABLES = (
     "node_offset",

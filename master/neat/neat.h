@@ -50,11 +50,12 @@ typedef enum NeatCompatNorm {
 } NeatCompatNorm;
 
 /* What NEAT's reproduction reads as each genome's fitness
- * (master/neat/neat_select.h computes the other). */
+ * (master/neat/neat_select.h computes the other two). */
 typedef enum NeatSelection {
     NEAT_SELECT_FITNESS = 0, /* the evaluation's fitness (the paper's sqrt(dL dA)) */
     NEAT_SELECT_NSGA2 = 1,   /* rank by Pareto front and crowding over the stage distances
                                 (Deb et al. 2002) */
+    NEAT_SELECT_NOVELTY = 2  /* novelty of the behaviour (Lehman & Stanley 2011) */
 } NeatSelection;
 
 /* The [neat] section (master/neat/neat_config.c holds the table: units,
@@ -122,6 +123,10 @@ typedef struct NeatParams {
     /* selection */
     int selection;               /* NeatSelection; not fitness: stagnation (dropoff_age) is not
                                     applied, the score being relative to its generation */
+    int novelty_k;               /* nearest neighbours of the sparseness */
+    double novelty_threshold;    /* L: initial archive threshold rho_min */
+    int novelty_stall;           /* generations without an addition before rho_min x 0.95 */
+    int novelty_add_max;         /* more additions than this in a generation: rho_min x 1.2 */
 } NeatParams;
 
 extern const CfgKey neat_cfg_keys[];

@@ -155,13 +155,33 @@ const CfgKey neat_cfg_keys[] = {
     {"kill_worst_every", CFG_INT, "generations", "15", 0, 1e7, NULL, F(kill_worst_every), 0,
      "every N generations the species with the lowest best fitness (not young, not the best) "
      "is removed (0: never). paper: not stated; authors' MultiNEAT KillWorstSpeciesEach 15"},
-    {"selection", CFG_ENUM, "", "fitness", 0, 0, "fitness|nsga2", F(selection),
+    {"selection", CFG_ENUM, "", "fitness", 0, 0, "fitness|nsga2|novelty", F(selection),
      CFG_IDENTITY_UNLESS_DEFAULT,
      "what reproduction reads as a genome's fitness: fitness (the evaluation's, the paper's "
      "sqrt(dL dA)); nsga2 (Deb et al. 2002: Pareto front, then crowding, over the stage "
-     "distances, as a rank score in (0, 1]; /history/pareto holds the front). Not fitness: "
-     "species stagnation (dropoff_age) is not applied. paper: fitness (sqrt(dL dA)); a "
-     "multi-objective algorithm is what it expected to be advantageous"},
+     "distances, as a rank score in (0, 1]; /history/pareto holds the front); novelty (Lehman & "
+     "Stanley 2011: the sparseness of each stage's final centre-of-mass displacement (dx, dy) "
+     "against the generation and an archive, /novelty). Not fitness: species stagnation "
+     "(dropoff_age) is not applied. paper: fitness (sqrt(dL dA)); it expected a multi-objective "
+     "algorithm to do better and names novelty search as future work"},
+    {"novelty_k", CFG_INT, "genomes", "15", 1, 1e6, NULL, F(novelty_k), CFG_IDENTITY_UNLESS_DEFAULT,
+     "selection = novelty: a behaviour's novelty is its mean distance to this many nearest "
+     "neighbours among the generation and the archive. paper: not stated; Lehman & Stanley "
+     "2011: 15"},
+    {"novelty_threshold", CFG_DOUBLE, "L", "1.0", 1e-9, 1e9, NULL, F(novelty_threshold),
+     CFG_IDENTITY_UNLESS_DEFAULT,
+     "selection = novelty: initial archive threshold rho_min (a behaviour more novel than it "
+     "joins the archive; behaviours are the centre-of-mass displacements dx, dy of each stage). "
+     "paper: not stated; 1 L = one cell diameter, adjusted by novelty_stall and novelty_add_max"},
+    {"novelty_stall", CFG_INT, "generations", "8", 0, 1e7, NULL, F(novelty_stall),
+     CFG_IDENTITY_UNLESS_DEFAULT,
+     "selection = novelty: after this many generations in a row without an addition rho_min is "
+     "lowered 5 % (0: never). paper: not stated; Lehman & Stanley 2011 lowered it after 2,500 "
+     "evaluations without one (8 generations of 300)"},
+    {"novelty_add_max", CFG_INT, "genomes", "4", 0, 1e6, NULL, F(novelty_add_max),
+     CFG_IDENTITY_UNLESS_DEFAULT,
+     "selection = novelty: more additions than this in one generation raise rho_min 20 %. "
+     "paper: not stated; Lehman & Stanley 2011: more than 4"},
 };
 #undef F
 #undef ACTS

@@ -174,9 +174,10 @@ static void judge_species(Repro *r)
         } else {
             q->stagnation++;
         }
-        /* a score relative to its generation (nsga2's ranks) has no
-           history to improve on: its best would end every species but
-           the best one dropoff_age generations after it peaked */
+        /* a score relative to its generation (nsga2's ranks, novelty
+           against a growing archive) has no history to improve on: its
+           best would end every species but the best one dropoff_age
+           generations after it peaked */
         s[k].alive = k == kb || p->dropoff_age == 0 || q->stagnation <= p->dropoff_age ||
                      p->selection != NEAT_SELECT_FITNESS;
     }

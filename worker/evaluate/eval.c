@@ -606,6 +606,9 @@ static void summarize(const EvalSetup *s, const EvalPlan *plan, const EvalStageR
         out->stage_removed[k] = r->died - (k ? rec[k - 1].died : 0);
         out->stage_masses[k] = r->masses;
         out->stage_flags[k] = r->flags;
+        int moved = r->body == EVAL_BODY_RUN && !r->run.flags;
+        out->stage_dx[k] = moved ? r->run.dx : 0.0;
+        out->stage_dy[k] = moved ? r->run.dy : 0.0;
     }
     out->cells_larva = first->cells;
     out->cells_adult = last->cells;
