@@ -1056,6 +1056,13 @@ static void test_sim_simd_kernel_bit_identical(void **state)
                                     SIM_TERM_SPRING | SIM_TERM_DRAG | SIM_TERM_COLLIDE, SIM_TERMS_WATER,
                                     SIM_TERMS_LAND, SIM_TERMS_DISC, SIM_TERMS_UPHILL, SIM_TERMS_SHORE};
     SimIntegrator ints[] = {SIM_INT_SYMPLECTIC_EULER, SIM_INT_RK4, SIM_INT_BACKWARD_EULER};
+    static const struct {
+        unsigned (*step)(SimWorld *, const SimParams *, SimIntegrator, double, int);
+        const char *what;
+    } scene_steps[] = {{sim_water_step, "water steps"},
+                       {sim_land_step, "land steps"},
+                       {sim_uphill_step, "uphill steps"},
+                       {sim_shore_step, "shore steps"}};
     int quick = sanitized();
     for (size_t z = 0; z < sizeof sizes / sizeof sizes[0]; z++) {
         int rows = sizes[z][0], cols = sizes[z][1];
@@ -1073,22 +1080,12 @@ static void test_sim_simd_kernel_bit_identical(void **state)
                     SimParams p = P;
                     p.c_body = cb ? 2.0 : 0.0;
                     int steps = ints[ii] == SIM_INT_BACKWARD_EULER ? 20 : (quick ? 100 : 400);
-                    simd_body(s, v, rows, cols, seed);
-                    sim_water_step(s, &p, ints[ii], 0.005, steps);
-                    sim_water_step(v, &p, ints[ii], 0.005, steps);
-                    simd_check(s, v, "water steps");
-                    simd_body(s, v, rows, cols, seed);
-                    sim_land_step(s, &p, ints[ii], 0.005, steps);
-                    sim_land_step(v, &p, ints[ii], 0.005, steps);
-                    simd_check(s, v, "land steps");
-                    simd_body(s, v, rows, cols, seed);
-                    sim_uphill_step(s, &p, ints[ii], 0.005, steps);
-                    sim_uphill_step(v, &p, ints[ii], 0.005, steps);
-                    simd_check(s, v, "uphill steps");
-                    simd_body(s, v, rows, cols, seed);
-                    sim_shore_step(s, &p, ints[ii], 0.005, steps);
-                    sim_shore_step(v, &p, ints[ii], 0.005, steps);
-                    simd_check(s, v, "shore steps");
+                    for (size_t k = 0; k < sizeof scene_steps / sizeof scene_steps[0]; k++) {
+                        simd_body(s, v, rows, cols, seed);
+                        scene_steps[k].step(s, &p, ints[ii], 0.005, steps);
+                        scene_steps[k].step(v, &p, ints[ii], 0.005, steps);
+                        simd_check(s, v, scene_steps[k].what);
+                    }
                 }
             simd_body(s, v, rows, cols, seed);
             sim_disc_step(s, &P, 200);
