@@ -691,6 +691,104 @@ static void test_evaluate_three_stages_resume_exactly(void **state)
     genome_free(&g);
 }
 
+/* The generalist (configs/study-generalist.ini): one body, developed once
+ * for the full 1200 steps, then scored in water and on land with no
+ * development between (water:1200, land:0). Its body in the second scene
+ * is bit for bit its body in the first (the restore before a stage of 0
+ * steps gives back the state the first body was built from), so each
+ * scene scores exactly what the specialist of that environment scores for
+ * the same genome, and the fitness is the geometric mean of the two. */
+typedef struct Bodies {
+    int n;
+    BodyMesh *mesh[2];
+    DevCell cells[2][BODY_MAX_NODES];
+    int n_cells[2], step[2], scene[2];
+} Bodies;
+
+static int bodies_stage(void *u, const EvalSetup *es, Net *net, int k, const EvalStage *g,
+                        const EvalStageRecord *r, Status *st)
+{
+    (void)net, (void)k, (void)st;
+    Bodies *b = u;
+    assert_true(b->n < 2);
+    assert_int_equal(r->body, EVAL_BODY_RUN);
+    memcpy(b->mesh[b->n], es->mesh, sizeof *es->mesh);
+    b->n_cells[b->n] = r->cells;
+    assert_true(r->cells <= BODY_MAX_NODES);
+    memcpy(b->cells[b->n], es->cells, (size_t)r->cells * sizeof es->cells[0]);
+    b->step[b->n] = r->step;
+    b->scene[b->n] = g->scene;
+    b->n++;
+    return 0;
+}
+
+static void test_evaluate_generalist_one_body_both_scenes(void **state)
+{
+    (void)state;
+    Fix f;
+    fix_default(&f);
+    Genome g;
+    make_patterned(&g, 9);
+    const int life = f.dev.larva_steps + f.dev.adult_steps;
+    char text[64];
+    snprintf(text, sizeof text, "water:%d, land:0", life);
+    set_stages(&f, text);
+    Status st;
+    st_clear(&st);
+    /* steps of 0 are accepted, and the list is not taken for a scenario */
+    assert_int_equal(eval_params_resolve(&f.eval, &f.dev, NULL, "x.ini", &st), 0);
+    assert_int_equal(f.eval.scenario, EVAL_STAGES);
+    assert_string_equal(f.eval.stages, text);
+    EvalPlan plan = plan_of(&f);
+    assert_int_equal(plan.n_stages, 2);
+    assert_int_equal(plan.life_steps, life);
+    assert_int_equal(plan.specialist, 0);
+    Bodies *b = calloc(1, sizeof *b);
+    assert_non_null(b);
+    b->mesh[0] = malloc(sizeof *b->mesh[0]);
+    b->mesh[1] = malloc(sizeof *b->mesh[1]);
+    assert_true(b->mesh[0] && b->mesh[1]);
+    EvalSetup *s = setup_of(&f);
+    EvalObserver obs = {b, NULL, NULL, 0, NULL, bodies_stage};
+    EvalResult r;
+    assert_int_equal(eval_genome_plan(s, &plan, &obs, &g, 0, &r, &st), 0);
+    eval_setup_destroy(s);
+    assert_int_equal(b->n, 2);
+    assert_int_equal(b->scene[0], SIM_SCENE_WATER);
+    assert_int_equal(b->scene[1], SIM_SCENE_LAND);
+    assert_int_equal(b->step[0], life);
+    assert_int_equal(b->step[1], life);
+    if (b->mesh[0]->n_nodes < 3 || !(r.d1 > 0.0) || !(r.d2 > 0.0))
+        fail_msg("genome 9 no longer makes a body that moves in both scenes: the test shows nothing");
+    /* the same body, bit for bit: the embryo's cells and the soft body built from them */
+    assert_int_equal(b->n_cells[0], b->n_cells[1]);
+    assert_memory_equal(b->cells[0], b->cells[1], (size_t)b->n_cells[0] * sizeof b->cells[0][0]);
+    assert_memory_equal(b->mesh[0], b->mesh[1], sizeof *b->mesh[0]);
+    /* each scene scores what its specialist scores (bits), fitness sqrt(dw dl) */
+    EvalResult spec[2];
+    const int scen[2] = {EVAL_WATER, EVAL_LAND};
+    for (int k = 0; k < 2; k++) {
+        f.eval.scenario = scen[k];
+        f.eval.stages[0] = '\0';
+        f.eval.specialist_stage = EVAL_STAGE_ADULT;
+        s = setup_of(&f);
+        evaluate(s, &g, &spec[k]);
+        eval_setup_destroy(s);
+    }
+    assert_true(r.d1 == spec[0].d1 && r.d2 == spec[1].d1);
+    assert_true(r.stage_distance[0] == r.d1 && r.stage_distance[1] == r.d2);
+    assert_int_equal(r.cells_larva, r.cells_adult);
+    assert_int_equal(r.cells_adult, spec[1].cells_adult);
+    assert_int_equal(r.cells_added, 0);
+    assert_int_equal(r.cells_removed, 0);
+    assert_int_equal(r.flags, 0);
+    assert_true(r.fitness == sqrt(r.d1 * r.d2));
+    free(b->mesh[0]);
+    free(b->mesh[1]);
+    free(b);
+    genome_free(&g);
+}
+
 /* A stage run several times (the room a robust score needs): unnudged
  * runs are the same run, so the median is that distance, and the
  * simulated time adds up; nudged runs are reproducible. */
@@ -738,6 +836,7 @@ int main(void)
         cmocka_unit_test(test_evaluate_stages_parse_and_refuse),
         cmocka_unit_test(test_evaluate_stages_equal_their_scenarios),
         cmocka_unit_test(test_evaluate_three_stages_resume_exactly),
+        cmocka_unit_test(test_evaluate_generalist_one_body_both_scenes),
         cmocka_unit_test(test_evaluate_cell_cap_penalty),
         cmocka_unit_test(test_evaluate_both_orders_match_specialists),
         cmocka_unit_test(test_evaluate_single_cell_is_invalid),
