@@ -1,7 +1,8 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* app.h - config loading: the entry point's view of the whole
  * configuration, one struct per module, one CfgSection per module table.
- * This is the one place that knows every module (DESIGN section 2: only
- * the entry point knows both master/ and worker/). The subcommands
+ * This is the one place that knows every module (only the entry
+ * point knows both master/ and worker/: tools/check-layers.sh). The subcommands
  * (app/cmd.h) and the benchmarks (bench/) load their config through it;
  * it is the only app/ header bench/ may include (`make check-layers`).
  *

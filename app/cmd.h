@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd.h - the subcommands of `metamorph`, one file each (app/cmd_NAME.c),
  * dispatched by app/main.c. Only app/ includes this header. */
 #ifndef MM_APP_CMD_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_config.c - `metamorph config [FILE] (--dump | --markdown | --hash)`. */
 #include <stdio.h>
 #include <string.h>

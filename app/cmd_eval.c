@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_eval.c - `metamorph eval CONFIG (--genome FILE | --random SEED
  * [--mutations K]) [--generation G] [--write-genome FILE]`: the whole life
  * of one genome, printed as key=value lines (doubles in %.17g, so two runs

@@ -1,7 +1,9 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_evolve.c - `metamorph evolve CONFIG --out DIR [--resume]
  * [--generations N] [--seed S] [--quiet] [--set k=v]`: the glue between
  * the master (master/, NEAT + farm + checkpoints) and the evaluation
- * (worker/evaluate), the one place that knows both (DESIGN section 2).
+ * (worker/evaluate), the one place that knows both (master/ and worker/ never
+ * include each other: tools/check-layers.sh).
  *
  * Rank 0 is the master; ranks 1..N-1 serve evaluations; with one rank the
  * master evaluates in-process. Exit status: 0 finished, 2 bad config /

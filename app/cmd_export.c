@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_export.c - `metamorph export CHECKPOINT [--genome best|ID] --out
  * FILE.genome`: one genome of a checkpoint as a genome file
  * (common/genome_file.h). best = the best-ever champion (/champion); an ID

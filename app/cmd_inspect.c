@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_inspect.c - `metamorph inspect FILE.h5`: what a checkpoint holds
  * (format, generation, config hash, life cycle, best fitness and the
  * champion's distance per stage, the last generation's best per stage,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_cmd.c - `metamorph render (CHECKPOINT [--genome best|ID] |
  * --genome-file F [--config FILE]) --out DIR [options]`: loads the genome
  * and the config it was evolved under, and draws its life

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_render_none.c - `metamorph render` in a build without pictures
  * (`make NO_RENDER=1`, or no cairo found): the Makefile builds this file
  * instead of app/cmd_render.c and leaves the render layer out, so nothing

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* main.c - `metamorph SUBCOMMAND ...`: dispatch, --version, help, and the
  * --set overrides every subcommand accepts. */
 #include <stdio.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench.h - the benchmarks, `metamorph bench NAME [options]`: one file
  * each (bench/bench_NAME.c), registered in app/main.c's dispatch table.
  * The arrows (`make check-layers`): bench/ uses the core (common, worker,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_calibrate.c - `metamorph bench calibrate [CONFIG] [--csv FILE]`:
  * the physical benchmarks the [sim] constants the paper leaves open were
  * chosen on (each key's doc names its benchmark), at the config's values

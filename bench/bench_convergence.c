@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_convergence.c - `metamorph bench convergence CHECKPOINT [--top K]
  * [--csv FILE] [--nudges N] [--nudge EPS]`: do the scores of the genomes
  * evolution keeps converge with the step?

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_develop.c - `metamorph bench develop [CONFIG] [--csv FILE]
  * [--reps N] [--screen N]`: the cost of 1200 development steps
  * (dev.larva_steps + dev.adult_steps) by final cell count, split into

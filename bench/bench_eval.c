@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_eval.c - `metamorph bench eval [CONFIG] [--genomes N] [--mutations K]
  * [--repeat R] [--csv FILE] [--robust N]`.
  *

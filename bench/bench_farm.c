@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_farm.c - `metamorph bench farm`: worker efficiency of the task
  * farm, busy / (workers x wall), and the master's time per generation.
  *

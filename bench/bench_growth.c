@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_growth.c - `metamorph bench growth [CONFIG] [--genomes N]
  * [--mutations K] [--checkpoint FILE [--top K]] [--csv FILE]`: how far can
  * development grow a body?

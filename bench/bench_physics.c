@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_physics.c - `metamorph bench physics [--csv FILE] [--repeats N]`:
  * cost of one locomotion step per scene and body size (16, 64, 144, 256
  * masses on jittered triangular lattices with random oscillators), with

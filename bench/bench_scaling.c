@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_scaling.c - `metamorph bench scaling [CONFIG] [--csv FILE]
  * [--scene water|land] [--png FILE] [--all FILE]`: does a bigger body go
  * further?

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_util.h - helpers the benchmarks share (their clocks and medians
  * are common/clock.h and common/stats.h, which the evaluator and the
  * renderer use too; their flags: common/args.h). */

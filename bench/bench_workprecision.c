@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_workprecision.c - `metamorph bench workprecision [--scene water|land|uphill|shore]
  * [--csv FILE] [--png FILE] [--bodies N] [--side S] [--integrator NAME]`: error
  * against run time. --integrator runs only that integrator's rows (same

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_xor.c - `metamorph bench xor`: NEAT on XOR (Stanley & Miikkulainen
  * 2002, section 4.1): two inputs plus bias, one output, fitness
  * (4 - sum of absolute errors)^2 (clamped at 0: a signed-sigmoid output can

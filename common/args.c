@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* args.c - table-driven command-line parsing (args.h). */
 #include "common/args.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* args.h - the one command-line parser of every subcommand and benchmark:
  * a table of flags (ArgOpt, as CfgKey drives the config) and the
  * positional arguments, parsed in one pass.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bundle.h - a set of named flat arrays: how a module hands its whole
  * state to the checkpoint writer (each array becomes one HDF5 dataset,
  * readable with h5dump and h5py) and gets it back on resume.

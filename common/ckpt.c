@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* ckpt.c - sealed, byte-reproducible HDF5 checkpoints (see ckpt.h). */
 #include "ckpt.h"
 

@@ -1,5 +1,6 @@
-/* ckpt.h - HDF5 checkpoint files (DESIGN section 5; README "evolve" has
- * the schema).
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* ckpt.h - HDF5 checkpoint files (docs/evolve.md has the
+ * layout).
  *
  * A checkpoint is one HDF5 file (serial HDF5, master only) holding root
  * attributes (CkptMeta) and groups of 1-D datasets, each group given as a

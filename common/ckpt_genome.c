@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* ckpt_genome.c - one genome of a checkpoint, by id or the best-ever
  * (ckpt.h: ckpt_find_genome), for export, render and the benchmarks. */
 #include "ckpt.h"

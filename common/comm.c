@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* comm.c - every MPI call of the program lives here (see comm.h). */
 #include "comm.h"
 

@@ -1,5 +1,6 @@
-/* comm.h - the one module that calls MPI (DESIGN section 2, STYLE "one
- * file alone calls MPI").
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* comm.h - the one module that calls MPI (no other file
+ * calls MPI).
  *
  * Point-to-point messages are byte buffers with a tag. Sends never block:
  * comm_send copies the bytes and starts an MPI_Isend; the copy is released
@@ -10,7 +11,7 @@
  *
  * Waiting never busy-spins: comm_wait polls with MPI_Iprobe and sleeps
  * poll_us microseconds between probes, so an oversubscribed master or
- * worker leaves its core to the ranks doing work (HPC-NOTES).
+ * worker leaves its core to the ranks doing work (docs/evolve.md, "The farm").
  *
  * Without an MPI launcher in the environment (no OMPI_COMM_WORLD_SIZE,
  * PMIX_RANK or PMI_SIZE) comm_init does not start MPI at all: the process

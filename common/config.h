@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* config.h - table-driven INI configuration (libinih underneath).
  *
  * Each module owns one table of CfgKey rows and one parameter struct with

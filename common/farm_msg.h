@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* farm_msg.h - the task message of the master/worker protocol: one
  * genome, the generation it belongs to and what to do with it (its kind).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* genome.h - the one genome representation, shared by NEAT (master/neat),
  * the GRN phenotype (common/net), the wire codec (common/wire), checkpoints
  * and development.

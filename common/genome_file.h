@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* genome_file.h - one genome as a small text file (`metamorph eval
  * --genome FILE` reads it; `evolve` and `export` write it).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* log.h - leveled log to stderr with a rank prefix under MPI.
  *
  * Lines look like "metamorph: warn: text" with one rank, and

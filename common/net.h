@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* net.h - the feed-forward phenotype of a Genome (the GRN of development,
  * and NEAT's test networks).
  *

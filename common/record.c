@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* record.c - genome tables and column tables (record.h). */
 #include "common/record.h"
 

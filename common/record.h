@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* record.h - the record layer: how genomes, evaluation results and history
  * rows become named flat arrays (common/bundle.h, so HDF5 datasets through
  * common/ckpt) and back, with the checks an untrusted file needs. Every

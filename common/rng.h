@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* rng.h - the one random generator: xoshiro256** (Blackman & Vigna 2018),
  * seeded through splitmix64.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* schema.h - every name a checkpoint file holds, in one place (README
  * "evolve" shows the layout): the root attributes, the groups, the genome
  * tables' datasets and the NEAT state's. The per-genome result columns of

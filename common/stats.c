@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* stats.c - order statistics (stats.h). */
 #include "common/stats.h"
 

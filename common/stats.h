@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* stats.h - the small order statistics the benchmarks, the evaluator's
  * repeated runs and the renderer share. */
 #ifndef MM_STATS_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* status.h - the one error type for everything that can fail from outside
  * (files, configs, checkpoints, MPI, command lines).
  *

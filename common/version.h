@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* version.h - the program's version and the git revision it was built
  * from (checkpoints record the revision; a resume from another one warns). */
 #ifndef MM_VERSION_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* wire.h - flat little-endian byte images of a Genome and of an
  * EvalResult: what travels over MPI (as MPI_BYTE) and into genome files.
  *

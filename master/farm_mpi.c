@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* farm_mpi.c - see farm_mpi.h. */
 #include "farm_mpi.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* farm_mpi.h - the scheduler's transport over MPI (common/comm): a task
  * goes out as a farm_msg (generation + genome wire image) to rank
  * worker + 1; a result comes back as a wire_result image. Used by the

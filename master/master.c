@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* master.c - the evolution loop of rank 0 (see master.h): farm config,
  * stop requests, the master's state, one generation (advance, evaluate,
  * record, checkpoint, report) and the loop. The history is in

@@ -1,5 +1,6 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* master.h - rank 0 of `metamorph evolve`: NEAT, the farm, checkpoints,
- * history, progress (DESIGN sections 1, 4, 5, 6; README "evolve").
+ * history, progress (docs/evolve.md).
  *
  * One generation: hand every genome of the NEAT population to the
  * workers (master/sched) or, with no workers, to the in-process evaluate

@@ -1,5 +1,6 @@
-/* master_ckpt.c - the master's checkpoint (master_internal.h, DESIGN
- * section 5): the groups /neat, /population, /champion and /history (and
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* master_ckpt.c - the master's checkpoint (master_internal.h;
+ * docs/evolve.md has the layout): the groups /neat, /population, /champion and /history (and
  * /novelty with [neat] selection = novelty) written through common/ckpt, and a resume that checks every dataset
  * before the run continues from it. */
 #include "master_internal.h"

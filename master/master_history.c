@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* master_history.c - the run's history (master_internal.h): one row per
  * generation (the best genome's numbers, population means, species
  * count) and each generation's champion, and the best-ever champion. */

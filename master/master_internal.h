@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* master_internal.h - what the files of the master loop share and nobody
  * else uses: the master's state. master.c is the loop (one generation:
  * advance, evaluate, record, checkpoint, report), master_history.c the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* master_select.c - [neat] selection on the master's side
  * (master_internal.h): the score NEAT reads for each genome of the
  * generation just evaluated, nsga2's Pareto front of the whole run, kept

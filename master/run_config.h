@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* run_config.h - the [run] section: what a run is (seed, length) and how
  * it is kept (checkpoint interval, verbosity). */
 #ifndef MM_RUN_CONFIG_H

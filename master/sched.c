@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* sched.c - self-scheduling farm of one generation (see sched.h). */
 #include "sched.h"
 

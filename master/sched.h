@@ -1,5 +1,6 @@
-/* sched.h - the self-scheduling task farm of one generation (DESIGN
- * section 6).
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* sched.h - the self-scheduling task farm of one generation
+ * (docs/evolve.md, "The farm").
  *
  * The scheduler knows tasks (index 0..n-1, a genome id, an expected
  * cost), workers (0..n_workers-1) and a transport given as two functions;

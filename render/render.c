@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render.c - cairo drawing of development strips, gait snapshots and
  * frames from plain arrays (see render.h). */
 #include "render/render.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render.h - cairo pictures of one genome's life, drawn from plain arrays
  * (so the drawing code does not depend on how develop/body/sim store their
  * state; app/cmd_render.c fills these structs from them).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_life.c - draw one genome's life as an observer of the
  * evaluator's run (render_life.h). */
 #include "render/render_life.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_life.h - one genome's life, drawn: the evaluator's own run of it
  * (eval_genome_plan, worker/evaluate) with this module as its observer
  * (EvalObserver): the cells at chosen development steps, each scored

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_load.c - genome + context for `metamorph render` (render_load.h). */
 #include "render/render_load.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_load.h - the genome `metamorph render` draws, with the context it
  * was evaluated in: from a checkpoint (the best-ever champion, or a genome
  * id searched in /population and then /history/champion) or from a genome

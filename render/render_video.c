@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_video.c - larva.mp4, adult.mp4 and gait.gif through ffmpeg
  * (render_video.h). */
 #include "render/render_video.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render_video.h - the gaits as videos: ffmpeg (a Debian dependency,
  * `make deps`) encodes the numbered frames render_life wrote into
  *

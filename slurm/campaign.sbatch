@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # campaign.sbatch - one task of a campaign job array: one evolution run
 # (scenario x seed) in CAMPAIGN/<scenario>/seed-<n>/. Submitted by
 # slurm/submit, which sets the array, --ntasks, --time and

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # local-cluster.sh - a real one-node Slurm (slurmctld + slurmd) on this
 # machine, everything (config, state, spool, logs, pids) under one folder.
 # For tests of slurm/ and for developers who want to try a campaign
-# without a cluster (HPC-NOTES, "A real Slurm on one machine").
+# without a cluster (docs/slurm.md, "A local cluster").
 #
 #   slurm/local-cluster.sh start DIR   write DIR/slurm.conf, start both
 #                                      daemons, wait until the node is idle
@@ -202,7 +203,7 @@ start_daemons() { # DIR PORT
         [ $rc = 2 ] || echo "local-cluster: slurmd is not listening on port $((port + 1)) (see $dir/log/slurmd.log)" >&2
         return $rc
     }
-    # sinfo shows idle within ~2 s (HPC-NOTES); allow 30 s on a busy machine.
+    # sinfo shows idle within ~2 s on an idle machine; allow 30 s on a busy one.
     for _ in $(seq 1 60); do
         state=$(sinfo -h -N -o '%T' 2>/dev/null | head -1)
         case "$state" in

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # summary.sbatch - the job slurm/submit queues after a campaign's array
 # (--dependency=afterok: it starts only when every run succeeded).
 # Writes CAMPAIGN/summary.txt (one line per run: scenario, seed, state,

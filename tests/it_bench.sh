@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_bench.sh BUILD - the benchmarks that judge the model: bench convergence
 # (re-scoring a checkpoint's best genomes at finer steps) and bench scaling
 # (best distance against body size). They are not timed here: only their

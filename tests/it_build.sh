@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_build.sh BUILD - building the way a cluster user does (README
 # "Building on a cluster"): no root, no apt, dependencies where modules put
 # them.
@@ -261,7 +262,7 @@ install_layout() {
     for f in bin/metamorph share/metamorph/slurm/submit share/metamorph/slurm/status \
         share/metamorph/slurm/campaign.sbatch share/metamorph/slurm/summary.sbatch \
         share/metamorph/slurm/local-cluster.sh share/metamorph/tools/figures.py \
-        share/metamorph/tools/mpi-env.sh share/metamorph/tools/run-demo.sh; do
+        share/metamorph/tools/mpi-env.sh share/metamorph/tools/mpirun share/metamorph/tools/run-demo.sh; do
         [ -x "$prefix/$f" ] || { echo "    $prefix/$f missing or not executable"; return 1; }
     done
     for f in tiny demo paper-water2land paper-land2water; do

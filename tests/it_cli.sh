@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_cli.sh BUILD - the entry point and config from the command line.
 set -u
 build=${1:-build}

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_eval.sh BUILD - `metamorph eval` from the command line: the key=value
 # output, determinism across processes, genome files (write, read back,
 # malformed), both scenario orders, bad flags (one line, exit 2), and a

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_evolve.sh BUILD - `metamorph evolve` end to end (configs/tiny.ini):
 # identical checkpoints with 1, 2, 3 and 5 ranks; SIGKILL at a random
 # moment + --resume == the uninterrupted run; signals give exit 99 and a

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_figures.sh BUILD - tools/figures.py on a synthetic campaign with known
 # values (tests/make_synthetic_history.py): known means, known bootstrap
 # interval bounds, fixed-seed reproducibility, one-line refusals.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_full_disk.sh BUILD - write errors during `metamorph evolve`
 # (configs/tiny.ini): a resumed run on a small tmpfs with 20 kB left, whose
 # next checkpoint does not fit (serial, and under mpirun with two

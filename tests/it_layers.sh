@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_layers.sh [BUILD] - tools/check-layers.sh: the repository keeps the
 # include arrows, and each forbidden arrow, planted in a copy of the
 # sources, is reported as one line naming the file and the include.

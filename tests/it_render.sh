@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_render.sh BUILD - `metamorph render` from the command line: pictures
 # of the expected sizes from a genome file and from a real checkpoint (when
 # evolve is built), the videos through the real ffmpeg (frames, size,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_select.sh BUILD - `[neat] selection` end to end (configs/tiny.ini):
 # nsga2 and novelty runs give identical checkpoints with 1 and 3 ranks and
 # after a stop + --resume or a SIGKILL + --resume; /history/pareto is the run's

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_slurm.sh BUILD - slurm/ against a real Slurm on this machine.
 #
 # Starts slurmctld + slurmd under a temporary folder (slurm/local-cluster.sh,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # it_stages.sh BUILD - life cycles of any length end to end: the paper's
 # scenario and its [eval] stages list write byte-identical checkpoints; a
 # short evolve of each shipped life-cycle config (paper-water2land,

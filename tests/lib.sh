@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # tests/lib.sh - helpers for integration scripts (tests/it_*.sh).
 # Source it, call `it_check NAME COMMAND...` (passes when the command
 # exits 0) for each test, or `it_skip NAME REASON` for one that cannot run

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: GPL-3.0-or-later
 """make_synthetic_history.py CAMPAIGN_DIR - writes a campaign of checkpoint
 files holding only what tools/figures.py reads (root attributes and
 /history), with values whose means and bootstrap intervals are known:

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Runs every test of the suite against one build folder:
 #   tests/run.sh BUILD_DIR
 # 1. each cmocka program BUILD_DIR/tests/test_* (under timeout);

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # slurm-standin.sh - a stand-in for `metamorph evolve` with the same
 # command line and the same contract on signals, used by tests/it_slurm.sh
 # only while the real evolve is not built (and with MM_IT_SLURM_STANDIN=1):

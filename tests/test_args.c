@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_args.c - the one command-line parser (common/args.h): values land
  * where the table says, defaults stay when a flag is absent, and every bad
  * input (a number with junk after it, out of range, a missing value, an

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_body.c - embryo -> soft body on hand-made embryos: outline, S0 and
  * rest lengths, protrusion cuts, largest piece, period/phase scaling, the
  * invalid bodies. Cells are unit-diameter discs on a triangular lattice

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_ckpt.c - HDF5 checkpoints: round trip of every array type, byte-
  * identical files for identical data, the seal catches truncation and any
  * flipped byte, foreign HDF5 files are refused, atomic rotation, a write

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_config.c - the table-driven config: types, bounds, the one-line
  * errors, --set overrides, dumps, the identity hash, the shipped configs
  * and the README's generated parameter reference. */

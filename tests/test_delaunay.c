@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_delaunay.c - the CGAL shim (worker/delaunay.h): degenerate inputs,
  * planar bounds, Euler's formula and the empty-circle property. */
 #include <setjmp.h>

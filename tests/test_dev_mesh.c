@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_dev_mesh.c - mesh upkeep (worker/develop/dev_mesh.h) against CGAL:
  * whenever the kept mesh follows moved centres (within their budgets, or
  * checked and mended by flips, hull ears, a centre taken out and in) and

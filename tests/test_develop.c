@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_develop.c - development rules one at a time with hand-built GRNs
  * (closed-form expectations), then the invariants on random genomes: one
  * piece after every step, neighbour sets equal to re-triangulating every

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_evaluate.c - the whole life of a genome: determinism, the cell-cap
  * penalty, both scenario orders against the specialists (which also shows
  * that resuming development at step 600 gives the adult of an

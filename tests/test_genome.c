@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_genome.c - the shared genome: construction, sorted innovations,
  * copy, and the cycle checks NEAT and crossover rely on. */
 #include <setjmp.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_genome_file.c - the genome text format: exact round trip, and one
  * clear line (file:line: expected ..., found ...) for each malformed input. */
 #include <setjmp.h>

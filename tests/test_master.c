@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_master.c - the master loop in serial mode with synthetic
  * evaluations: untrusted numbers (NaN, inf, negative) become fitness 0
  * with the NONFINITE flag and the run goes on; history and champion

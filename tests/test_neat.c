@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_neat.c - the NEAT engine: innovation reuse, crossover alignment
  * and cycle repair, no cycles over 10^5 random operators, compatibility on
  * hand-computed cases, species bounds, constant size, elitism, stagnation,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_neat_select.c - the scores [neat] selection gives NEAT
  * (master/neat/neat_select.h): NSGA-II's fronts on points on and under
  * known curves, its crowding distances and scores against hand-computed

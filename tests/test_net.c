@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_net.c - the feed-forward GRN phenotype: closed forms, the
  * equivalence with MultiNEAT-style repeated synchronous propagation, batch
  * = single, refusal of cycles and broken links. */

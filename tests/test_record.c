@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_record.c - the record layer (common/record.h): genome tables round
  * trip under both name sets, every reader's check refuses what
  * genome_validate refuses (a cycle, a node id twice: the checks the old

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_render.c - the pictures have the sizes render.h promises and their
  * colours mean what the paper's captions say. */
 #include <setjmp.h>

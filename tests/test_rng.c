@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_rng.c - xoshiro256** and splitmix64 against the published
  * reference outputs, and the stream derivation's independence. */
 #include <math.h>

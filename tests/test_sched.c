@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_sched.c - the task farm with a fake transport: results late, out
  * of order, stale, unknown, duplicated; biggest expected cost first; at
  * least one task queued ahead per worker. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_sim.c - the soft-body simulator against closed forms and
  * invariants: damped oscillator and observed order, stability limit,
  * momentum, energy, terminal velocity, Coulomb stopping distance, an
@@ -810,7 +811,7 @@ static void test_sim_w_max_within_gershgorin(void **state)
     print_message("256 masses: w_max %.2f rad/s, Gershgorin %.2f, sqrt(k/m) %.2f\n", wm, g,
                   sqrt(P.k_spring));
     assert_true(wm <= g);
-    /* NUMERICS-NOTES: springs + area give 3.1-4.5 sqrt(k/m), collisions add to it */
+    /* lattice bodies: springs + area give 3.1-4.5 sqrt(k/m), collisions add to it */
     assert_true(wm > 2.4 * sqrt(P.k_spring) && wm < 5.0 * sqrt(P.k_spring));
 }
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_wire.c - the genome and result codecs: exact round trips, and
  * refusal of every truncation, every single-byte change, absurd counts and
  * well-checksummed but malformed images. */

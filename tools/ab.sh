@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # ab.sh [OPTIONS] REV -- COMMAND... - is the working tree faster than REV?
 #
 # Builds REV (any git revision) in a scratch folder of its own (git

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # callgrind-step.sh [BUILD_DIR] - instructions per locomotion step, counted
 #
 # Counts (valgrind --tool=callgrind) the instructions of one whole run

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # check-layers.sh [ROOT] - the include arrows between metamorph's layers
 # (`make check-layers`, part of `make test`; needs only bash, grep, sed).
 #
@@ -7,7 +8,7 @@
 # names ("worker/sim/sim.h" -> worker; a bare "dev.h" is its own folder's)
 # and must point to a folder its own may use:
 #   common  -> common                      (knows no other layer)
-#   worker  -> common, worker              (never master: DESIGN section 2)
+#   worker  -> common, worker              (never master)
 #   master  -> common, master              (never worker)
 #   render  -> common, worker, render      (never app or bench)
 #   bench   -> common, worker, master, bench, and of app/ only app/app.h

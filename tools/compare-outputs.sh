@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # compare-outputs.sh OLD_BIN NEW_BIN [DIR] - does a change alter any output?
 #
 # Runs two builds of metamorph on the same inputs and compares what they

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: GPL-3.0-or-later
 """figures.py - the paper's campaign plots (Figs. 6-9, the size ratio) and a
 table of final statistics, from the /history datasets of a campaign's
 checkpoints alone.

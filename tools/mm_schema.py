@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 """mm_schema.py - the checkpoint's names for figures.py, mirrored from
 common/schema.h and the column tables of common/record.c.
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-3.0-or-later
 """Plot `metamorph bench scaling --csv FILE`: best distance against body size.
 
 usage: plot_scaling.py CSV PNG

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: GPL-3.0-or-later
 """Work-precision diagram from `metamorph bench workprecision --csv`.
 
 usage: plot_workprecision.py CSV PNG

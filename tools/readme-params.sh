@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Replaces the README's parameter reference (between the params markers)
 # with the output of `metamorph config --markdown`.
 #   tools/readme-params.sh BUILD/metamorph [README.md]

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # run-demo.sh BIN OUTDIR - `make run`: evolve configs/demo.ini under mpirun
 # on the local cores, then render the champion (when `metamorph render` is
 # built: pictures, frames, larva.mp4, adult.mp4, gait.gif) and say where

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # study.sh OUT [--seeds A-B] [--ranks N] [--generations G] [--bin BIN] [--set K=V]...
 #
 # The reduced replicate study: both scenarios (configs/study-water2land.ini,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // delaunay.cpp - the project's only C++ file: CGAL's Delaunay_triangulation_2
 // behind the extern "C" API of worker/delaunay.h.
 //

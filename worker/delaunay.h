@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* delaunay.h - Delaunay triangulation of cell centres (CGAL behind an
  * extern "C" API; worker/delaunay.cpp is the project's only C++ file).
  *

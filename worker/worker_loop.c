@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* worker_loop.c - see worker_loop.h. */
 #include "worker_loop.h"
 

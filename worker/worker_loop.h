@@ -1,6 +1,7 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* worker_loop.h - ranks 1..N-1 of `metamorph evolve`: receive a task
  * (generation, genome), evaluate it, send the result back, until the
- * master says STOP (DESIGN sections 1 and 6).
+ * master says STOP (docs/evolve.md, "The farm").
  *
  * The result carries the task's genome id and generation whatever the
  * evaluate function wrote there. Waiting is MPI_Iprobe + nanosleep

@@ -1,6 +1,6 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat.h - the NEAT engine's face (Stanley & Miikkulainen 2002, as the
- * MultiNEAT library the paper used behaves; DESIGN section 3 "Evolution",
- * /work/shared/NEAT-NOTES.md).
+ * MultiNEAT library the paper used behaves; docs/neat.md).
  *
  * A NeatPop owns a population of Genomes (common/genome.h), its species,
  * the run's innovation database and its counters. The master creates it

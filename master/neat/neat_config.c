@@ -1,6 +1,7 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_config.c - the [neat] table. Defaults are the paper's values where
  * it states them, else the authors' known MultiNEAT values
- * (NEAT-NOTES.md), else MultiNEAT's example configuration; each doc says
+ * (the paper's reference for them), else MultiNEAT's example configuration; each doc says
  * which. configs/xor.ini holds NEAT 2002's XOR settings. */
 #include <stddef.h>
 #include <string.h>

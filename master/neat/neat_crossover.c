@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_crossover.c - innovation-aligned crossover and distance. */
 #include "neat_crossover.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_crossover.h - crossover aligned by innovation number, and the
  * compatibility distance (both walk two innovation-sorted gene lists). */
 #ifndef MM_NEAT_CROSSOVER_H

@@ -1,5 +1,6 @@
-/* neat_genome.c - initial topology and mutations (NEAT-NOTES.md: how
- * MultiNEAT behaves; NEAT 2002 behaviours behind config keys). */
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* neat_genome.c - initial topology and mutations (as MultiNEAT
+ * behaves; NEAT 2002's behaviours behind config keys: docs/neat.md). */
 #include "neat_genome.h"
 
 #include <string.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_genome.h - NEAT's operators on one genome: the initial topology and
  * the four mutations. Every draw comes from the Rng passed in; every
  * structural change takes its numbers from the innovation db passed in.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_innov.c - innovation records with an open-addressing hash index.
  * Split records of one pair are found by probing on: every record with
  * the same (kind, a, b) key sits on the probe sequence of that key, in

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_innov.h - the run's innovation database (MultiNEAT's
  * InnovationsForever: never cleared within a run, saved in checkpoints;
  * with [neat] innovations_forever off it is cleared every generation, as

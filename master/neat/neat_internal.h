@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_internal.h - the NeatPop layout shared by the engine's files
  * (population, species, reproduction, serialisation). Not for callers:
  * they see neat.h only. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_io.c - the whole NEAT state as named flat arrays (common/bundle.h)
  * and back, with every consistency check an untrusted file needs.
  *

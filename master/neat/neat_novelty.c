@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_novelty.c - novelty search's sparseness and archive
  * (neat_select.h; Lehman & Stanley 2011). Brute-force k nearest
  * neighbours: a generation of n behaviours against an archive of a costs

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_nsga2.c - non-dominated sorting, crowding distance and the rank
  * score NEAT reads with [neat] selection = nsga2 (neat_select.h). Every
  * sort has a total order (ties by index), so the results are the same bits

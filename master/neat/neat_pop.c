@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_pop.c - the population: creation (the paper's initial topology),
  * accessors, one generation's advance, and random genomes for tests. */
 #include <math.h>

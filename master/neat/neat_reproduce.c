@@ -1,5 +1,6 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_reproduce.c - one generation of NEAT reproduction (MultiNEAT's
- * order, NEAT-NOTES.md): species statistics and stagnation, kill-worst,
+ * order, docs/neat.md): species statistics and stagnation, kill-worst,
  * fitness sharing with the young-age boost and old-age penalty, offspring
  * per species, champions copied, parents from the top of each species,
  * crossover (rarely across species) and mutation, no clones. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_select.h - the scores [neat] selection gives NEAT in place of the
  * evaluation's fitness (neat.h NeatSelection): each a pure function of the
  * generation's results (and, for novelty, of an archive the caller keeps

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* neat_species.c - speciation by compatibility distance with a dynamic
  * threshold (MultiNEAT: +change above MaxSpecies, -change below
  * MinSpecies, never below the floor). */

@@ -1,4 +1,5 @@
-/* body.h - embryo -> soft body (DESIGN section 3, "Embryo -> soft body").
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* body.h - embryo -> soft body (docs/physics.md, "Soft body").
  *
  * Input: the live cells of an embryo at the end of a developmental stage
  * (centres, and each cell's period and phase outputs). Output: a BodyMesh,

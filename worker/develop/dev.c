@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev.c - development (see dev.h for the rules). One step:
  *   1. every update_every steps: GRN update (one batch), deaths, births;
  *      then a full triangulation and the one-piece rule;

@@ -1,5 +1,6 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev.h - development: one cell grows into an embryo under a GRN
- * (Joachimczak, Suzuki & Arita 2015, "Developmental model"; DESIGN s.3).
+ * (Joachimczak, Suzuki & Arita 2015, "Developmental model"; docs/development.md).
  *
  * A DevEmbryo owns every array it needs, sized once at dev_create for
  * params->max_cells live cells (256 in the paper); nothing is allocated

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev_config.c - the [dev] section: the paper's developmental constants
  * and the few rules it leaves open. */
 #include <stddef.h>

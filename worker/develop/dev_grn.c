@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev_grn.c - the GRN (one network shared by all cells, dev.h): its
  * inputs per cell (bias, time, position relative to the first cell, the
  * neighbours' mean morphogens), one batch evaluation per update, and the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev_internal.h - what the files of development share and nobody else
  * uses: the embryo itself. dev.c is its lifecycle (create, run, save,
  * restore, read-out), dev_links.c its links and the one-piece rule,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev_links.c - neighbours of the cells: links = the Delaunay edges no
  * longer than link_factor diameters, their adjacency, and the one-piece
  * rule (the paper: "disjoint structures are prevented"): a death that

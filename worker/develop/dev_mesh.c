@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev_mesh.c - mesh upkeep (see dev_mesh.h): one triangulation with its
  * adjacency kept for the whole development; the certificate that it is
  * the Delaunay triangulation of the current centres, with per-centre

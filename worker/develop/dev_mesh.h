@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* dev_mesh.h - mesh upkeep: one Delaunay triangulation of the cell
  * centres kept for the whole development, equal at every step to the one
  * CGAL would return for the current centres, without calling CGAL.

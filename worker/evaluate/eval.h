@@ -1,4 +1,5 @@
-/* eval.h - the whole life of one genome (DESIGN sections 1 and 3; the
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* eval.h - the whole life of one genome (the
  * paper's "Evolution of metamorphic animats"), run as a plan of stages
  * (EvalPlan below) that an observer may watch (render/ is one):
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* backward_euler.c - the implicit integrator (SIM_INT_BACKWARD_EULER):
  * Newton on the backward-Euler residual, matrix-free CG, line search and
  * recursive step halving, around the same force kernel (sim_kernel.inl)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* collide.c - collisions: the candidate list of (outline node, outline
  * edge) pairs with a skin, and the penalty forces of the pairs in contact
  * (sim_internal.h). */

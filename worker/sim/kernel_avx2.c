@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* kernel_avx2.c - the force kernel's springs and pressure four at a time
  * (AVX2), for the CPUs that have it; sim_kernel.inl's scalar loops are
  * the path for every other machine and the definition of the result.

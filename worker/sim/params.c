@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* params.c - the [sim] config table: every physical constant of the
  * locomotion and development physics, with unit, default and reason.
  *

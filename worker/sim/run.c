@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* run.c - a locomotion run (warm-up + evaluation, distance, flags,
  * recording), energy for tests, and lattice bodies for tests/benches. */
 #include "sim_internal.h"

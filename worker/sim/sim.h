@@ -1,8 +1,8 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* sim.h - the soft-body simulator: point masses, damped Hooke springs,
  * triangle pressure, outline edges, per-node oscillators; the water, land
  * and disc (development) scenes; three integrators; step choice from the
- * body's highest frequency; invalid-run flags (DESIGN section 3,
- * "Locomotion"; NUMERICS-NOTES).
+ * body's highest frequency; invalid-run flags (docs/physics.md).
  *
  * Units (the paper states none; see the [sim] config table):
  *   length  L  = one cell diameter (rest lengths are about 1),

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* sim_internal.h - what the sim module's files share and nobody else
  * uses. */
 #ifndef MM_SIM_INTERNAL_H

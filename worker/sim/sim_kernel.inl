@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* sim_kernel.inl - the force kernel, included by the files that step
  * (step.c: the explicit integrators and the scene steps; backward_euler.c)
  * and by nothing else. Like Box2D's contact_solver_wide.inl, the hot loop

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* stability.c - the body's highest frequency and the step it allows.
  *
  * Linearised about the current shape, the springs' material stiffness is
@@ -226,7 +227,8 @@ static double critical_dt(const SimWorld *w, const SimParams *p, SimScene scene,
         return h1 < h2 ? h1 : h2;
     }
     /* Semi-implicit Euler on x'' = -w^2 x - cr x': stable iff h^2 w^2 + 2 h cr < 4,
-       i.e. h < (sqrt(cr^2 + 4 w^2) - cr) / w^2 (NUMERICS-NOTES). */
+       i.e. h < (sqrt(cr^2 + 4 w^2) - cr) / w^2 (the
+       eigenvalues of the one-step map of the damped oscillator). */
     if (!(wm > 0.0))
         return cr > 0.0 ? 2.0 / cr : INFINITY;
     return (sqrt(cr * cr + 4.0 * wm * wm) - cr) / (wm * wm);

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* step.c - the explicit integrators (semi-implicit Euler, RK4) around
  * the force kernel (sim_kernel.inl), the state checks, the oscillators,
  * and the public steps: the general step and the specialised scene steps.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* world.c - SimWorld: allocation once, setters that copy (no allocation),
  * geometry helpers. */
 #include "sim_internal.h"
