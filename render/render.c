@@ -30,6 +30,7 @@ void render_options_default(RenderOptions *o)
 {
     o->panel_px = 200;
     o->label_px = 24;
+    o->legend_px = 40;
     o->cell_radius = 0.5;
     o->larva_steps = 600;
     o->n_stage_ends = 0;
@@ -48,11 +49,12 @@ void render_view_apply(const RenderView *v, double wx, double wy, double *px, do
 
 void render_stage_rgb(int k, double rgb[3])
 {
+    /* no red and no blue: those mean actuation in every picture of render */
     static const double pal[8][3] = {
-        {0.20, 0.40, 0.90}, /* made in the larval stage: blue */
-        {0.90, 0.20, 0.15}, /* made during metamorphosis: red */
-        {0.20, 0.65, 0.30}, {0.95, 0.60, 0.10}, {0.55, 0.30, 0.75},
-        {0.55, 0.35, 0.20}, {0.10, 0.65, 0.65}, {0.45, 0.45, 0.45}};
+        {0.95, 0.65, 0.10}, /* made in the larval stage: amber */
+        {0.20, 0.62, 0.30}, /* made during metamorphosis: green */
+        {0.55, 0.30, 0.75}, {0.55, 0.35, 0.20}, {0.90, 0.45, 0.70},
+        {0.55, 0.60, 0.15}, {0.10, 0.60, 0.60}, {0.45, 0.45, 0.45}};
     k = k < 0 ? 0 : k > 7 ? 7 : k;
     rgb[0] = pal[k][0], rgb[1] = pal[k][1], rgb[2] = pal[k][2];
 }
@@ -192,13 +194,17 @@ static void text_centred(cairo_t *cr, const char *s, double x, double y, double 
     cairo_show_text(cr, s);
 }
 
-static void text_left(cairo_t *cr, const char *s, double x, double y, double size)
+/* Draws s with its baseline starting at (x, y); returns the x after it. */
+static double text_left(cairo_t *cr, const char *s, double x, double y, double size)
 {
+    cairo_text_extents_t e;
     cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
     cairo_set_font_size(cr, size);
+    cairo_text_extents(cr, s, &e);
     cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
     cairo_move_to(cr, x, y);
     cairo_show_text(cr, s);
+    return x + e.x_advance;
 }
 
 static void draw_cells(cairo_t *cr, const RenderCells *c, const RenderView *v,
@@ -281,27 +287,177 @@ static void draw_body(cairo_t *cr, const RenderBody *b, const RenderView *v,
     }
 }
 
-/* An arrow of length len px centred at (x, y) pointing along (dx, dy)
- * given in world axes (y up). Nothing for a zero or non-finite direction. */
+/* An arrow of length len px from (x, y) along (dx, dy) given in world
+ * axes (y up), dark on a white halo so it shows on any colour. Nothing
+ * for a zero or non-finite direction or a length under half a pixel. */
 static void draw_arrow(cairo_t *cr, double x, double y, double dx, double dy, double len)
 {
     double n = hypot(dx, dy);
-    if (!(n > 0.0) || !isfinite(n))
+    if (!(n > 0.0) || !isfinite(n) || !(len >= 0.5) || !isfinite(len))
         return;
     double ux = dx / n, uy = -dy / n; /* picture axes */
-    double x0 = x - 0.5 * len * ux, y0 = y - 0.5 * len * uy;
-    double x1 = x + 0.5 * len * ux, y1 = y + 0.5 * len * uy;
-    double h = 0.3 * len;
-    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-    cairo_set_line_width(cr, 2.0);
-    cairo_move_to(cr, x0, y0);
-    cairo_line_to(cr, x1 - 0.6 * h * ux, y1 - 0.6 * h * uy);
+    double x1 = x + len * ux, y1 = y + len * uy;
+    double h = 0.3 * len < 9.0 ? 0.3 * len : 9.0; /* head: 30 %, at most 9 px */
+    if (h < 3.0)
+        h = 3.0;
+    for (int pass = 0; pass < 2; pass++) { /* halo, then the arrow */
+        if (pass == 0)
+            cairo_set_source_rgb(cr, 1.0, 1.0, 1.0);
+        else
+            cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+        cairo_set_line_width(cr, pass == 0 ? 4.0 : 2.0);
+        cairo_move_to(cr, x, y);
+        cairo_line_to(cr, x1 - 0.6 * h * ux, y1 - 0.6 * h * uy);
+        cairo_stroke(cr);
+        cairo_move_to(cr, x1, y1);
+        cairo_line_to(cr, x1 - h * ux + 0.5 * h * uy, y1 - h * uy - 0.5 * h * ux);
+        cairo_line_to(cr, x1 - h * ux - 0.5 * h * uy, y1 - h * uy + 0.5 * h * ux);
+        cairo_close_path(cr);
+        if (pass == 0) {
+            cairo_set_line_width(cr, 2.0);
+            cairo_stroke_preserve(cr);
+        }
+        cairo_fill(cr);
+    }
+}
+
+double render_motion_arrow(const RenderMotion *m)
+{
+    double d = hypot(m->disp_x, m->disp_y);
+    if (!isfinite(d))
+        return 0.0;
+    if (m->period > 0.0 && m->eval_time > 0.0 && isfinite(m->period) && isfinite(m->eval_time))
+        return d * m->period / m->eval_time;
+    return d;
+}
+
+/* Mean of a body's finite nodes (all masses are equal: the centre of
+ * mass); 0 when it has none. */
+static int body_com(const RenderBody *b, double *x, double *y)
+{
+    double sx = 0.0, sy = 0.0;
+    int n = 0;
+    for (int i = 0; i < b->n_nodes; i++)
+        if (isfinite(b->x[i]) && isfinite(b->y[i]))
+            sx += b->x[i], sy += b->y[i], n++;
+    if (!n)
+        return 0;
+    *x = sx / n, *y = sy / n;
+    return 1;
+}
+
+/* The world grid's spacing: 1 L (2 cell radii), or 2, 5, 10, ... L when
+ * lines 1 L apart would be closer than 8 px. */
+static double grid_step(const RenderOptions *o, double scale)
+{
+    static const double mult[] = {1, 2, 5, 10, 20, 50, 100};
+    double L = 2.0 * o->cell_radius;
+    for (int i = 0; i < 7; i++)
+        if (mult[i] * L * scale >= 8.0)
+            return mult[i] * L;
+    return 100.0 * L;
+}
+
+/* Faint lines at world x (and, in water, y) = multiples of the grid step
+ * over the rectangle (x, y, w, h): fixed in the world, so a body that
+ * moves passes them. On land only above the ground. */
+static void draw_grid(cairo_t *cr, const RenderOptions *o, const RenderView *v, double x,
+                      double y, double w, double h)
+{
+    double g = grid_step(o, v->scale);
+    double wx0 = v->cx + (x - v->px) / v->scale, wx1 = v->cx + (x + w - v->px) / v->scale;
+    double ybot = y + h;
+    if (o->land) {
+        double gx, gy;
+        render_view_apply(v, v->cx, o->ground_y, &gx, &gy);
+        if (gy < ybot)
+            ybot = gy;
+    }
+    cairo_set_source_rgba(cr, 0.2, 0.25, 0.3, 0.18);
+    cairo_set_line_width(cr, 1.0);
+    for (double k = ceil(wx0 / g); k * g <= wx1; k++) {
+        double px, py;
+        render_view_apply(v, k * g, 0.0, &px, &py);
+        cairo_move_to(cr, floor(px) + 0.5, y);
+        cairo_line_to(cr, floor(px) + 0.5, ybot);
+    }
+    if (!o->land) {
+        double wy0 = v->cy - (y + h - v->py) / v->scale, wy1 = v->cy - (y - v->py) / v->scale;
+        for (double k = ceil(wy0 / g); k * g <= wy1; k++) {
+            double px, py;
+            render_view_apply(v, 0.0, k * g, &px, &py);
+            cairo_move_to(cr, x, floor(py) + 0.5);
+            cairo_line_to(cr, x + w, floor(py) + 0.5);
+        }
+    }
     cairo_stroke(cr);
-    cairo_move_to(cr, x1, y1);
-    cairo_line_to(cr, x1 - h * ux + 0.5 * h * uy, y1 - h * uy - 0.5 * h * ux);
-    cairo_line_to(cr, x1 - h * ux - 0.5 * h * uy, y1 - h * uy + 0.5 * h * ux);
-    cairo_close_path(cr);
-    cairo_fill(cr);
+}
+
+/* The centre of mass's path through n world points: a thin dark line,
+ * a dot at the last point; a cross at the first when cross is set. */
+static void draw_trail(cairo_t *cr, const RenderView *v, const double *x, const double *y, int n,
+                       int cross)
+{
+    int first = -1, last = -1;
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_set_line_width(cr, 1.5);
+    for (int i = 0; i < n; i++) {
+        double px, py;
+        if (!isfinite(x[i]) || !isfinite(y[i]))
+            continue;
+        render_view_apply(v, x[i], y[i], &px, &py);
+        if (first < 0)
+            cairo_move_to(cr, px, py), first = i;
+        else
+            cairo_line_to(cr, px, py);
+        last = i;
+    }
+    cairo_stroke(cr);
+    if (first < 0)
+        return;
+    double px, py;
+    if (cross) {
+        render_view_apply(v, x[first], y[first], &px, &py);
+        cairo_set_source_rgb(cr, 1.0, 1.0, 1.0);
+        cairo_set_line_width(cr, 3.5);
+        for (int pass = 0; pass < 2; pass++) {
+            cairo_move_to(cr, px - 4, py - 4), cairo_line_to(cr, px + 4, py + 4);
+            cairo_move_to(cr, px - 4, py + 4), cairo_line_to(cr, px + 4, py - 4);
+            cairo_stroke(cr);
+            cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+            cairo_set_line_width(cr, 1.5);
+        }
+    }
+    render_view_apply(v, x[last], y[last], &px, &py);
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, px, py, 3.0, 0.0, RENDER_TAU);
+    cairo_set_source_rgb(cr, 1.0, 1.0, 1.0);
+    cairo_fill_preserve(cr);
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_set_line_width(cr, 1.2);
+    cairo_stroke(cr);
+}
+
+/* The actuation colour bar, w x h px at (x, y): blue (contracted, -full)
+ * through white (rest) to red (expanded, +full), render_strain_rgb's
+ * piecewise-linear map exactly. */
+static void draw_colour_bar(cairo_t *cr, double x, double y, double w, double h, double full)
+{
+    double lo[3], mid[3], hi[3];
+    render_strain_rgb(-full, full, lo);
+    render_strain_rgb(0.0, full, mid);
+    render_strain_rgb(full, full, hi);
+    cairo_pattern_t *p = cairo_pattern_create_linear(x, 0.0, x + w, 0.0);
+    cairo_pattern_add_color_stop_rgb(p, 0.0, lo[0], lo[1], lo[2]);
+    cairo_pattern_add_color_stop_rgb(p, 0.5, mid[0], mid[1], mid[2]);
+    cairo_pattern_add_color_stop_rgb(p, 1.0, hi[0], hi[1], hi[2]);
+    cairo_rectangle(cr, x, y, w, h);
+    cairo_set_source(cr, p);
+    cairo_fill_preserve(cr);
+    cairo_pattern_destroy(p);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    cairo_set_line_width(cr, 1.0);
+    cairo_stroke(cr);
 }
 
 /* Background of a locomotion panel: water blue-grey; land pale (the
@@ -417,7 +573,7 @@ static int dev_has_bodies(const RenderDevStrip *s)
 void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h)
 {
     *w = s->n_frames * o->panel_px;
-    *h = o->label_px + o->panel_px * (dev_has_bodies(s) ? 2 : 1);
+    *h = o->label_px + o->panel_px * (dev_has_bodies(s) ? 2 : 1) + o->legend_px;
 }
 
 /* The last frame with step <= step, or -1. */
@@ -471,6 +627,57 @@ RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int 
     return v;
 }
 
+/* The strip's legend band at picture row y: each stage's cell colour and
+ * the steps it covers, a scale bar, what the lower row and the dashed
+ * line are. */
+static void dev_legend(cairo_t *cr, const RenderDevStrip *s, const RenderOptions *o, double y)
+{
+    if (o->legend_px < 16)
+        return;
+    double fs = 0.275 * o->legend_px, y1 = y + 0.35 * o->legend_px, y2 = y + 0.8 * o->legend_px;
+    int two = o->n_stage_ends <= 2; /* the paper's larva and metamorphosis */
+    int n = o->n_stage_ends > 0 ? (o->n_stage_ends < 8 ? o->n_stage_ends : 8) : 2;
+    double x = 8.0;
+    for (int k = 0; k < n; k++) {
+        int a = k == 0 ? 0 : (o->n_stage_ends > 0 ? o->stage_end[k - 1] : o->larva_steps);
+        int b = o->n_stage_ends > 0 ? o->stage_end[k] : (k == 0 ? o->larva_steps : -1);
+        char t[96];
+        const char *what = !two ? NULL : k == 0 ? "larval stage" : "metamorphosis";
+        if (what && b > 0)
+            snprintf(t, sizeof t, "%s, steps %d-%d", what, a, b - 1);
+        else if (what)
+            snprintf(t, sizeof t, "%s, steps %d-", what, a);
+        else
+            snprintf(t, sizeof t, "stage %d, steps %d-%d", k + 1, a, b - 1);
+        double rgb[3];
+        render_stage_rgb(k, rgb);
+        cairo_new_sub_path(cr);
+        cairo_arc(cr, x + 0.3 * fs, y1 - 0.35 * fs, 0.4 * fs, 0.0, RENDER_TAU);
+        set_rgb(cr, rgb);
+        cairo_fill_preserve(cr);
+        cairo_set_source_rgb(cr, 0.1, 0.1, 0.15);
+        cairo_set_line_width(cr, 0.5);
+        cairo_stroke(cr);
+        x = text_left(cr, t, x + fs, y1, fs) + 1.2 * fs;
+    }
+    /* a scale bar of 1, 2, 5, 10 ... L, at least 20 px */
+    double sc = dev_scale(s, o), L = 2.0 * o->cell_radius, bar = L;
+    static const double mult[] = {1, 2, 5, 10, 20, 50};
+    for (int i = 0; i < 6 && bar * sc < 20.0; i++)
+        bar = mult[i] * L;
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_set_line_width(cr, 2.0);
+    cairo_move_to(cr, 8.0, y2 - 0.3 * fs), cairo_line_to(cr, 8.0 + bar * sc, y2 - 0.3 * fs);
+    cairo_stroke(cr);
+    char t[320];
+    snprintf(t, sizeof t, "%g L (L = cell diameter). Colour: the stage a cell was born in%s%s", bar / L,
+             dev_has_bodies(s) ? "; lower row: the soft body built at the end of the stage "
+                                 "(protrusions one cell thick cut), at rest"
+                               : "",
+             n > 1 ? "; dashed line: the next stage begins" : "");
+    text_left(cr, t, 8.0 + bar * sc + 0.6 * fs, y2, fs);
+}
+
 static void dev_draw(cairo_t *cr, const void *p)
 {
     const DrawCtx *c = p;
@@ -478,7 +685,7 @@ static void dev_draw(cairo_t *cr, const void *p)
     const RenderOptions *o = c->o;
     for (int i = 0; i < s->n_frames; i++) {
         char label[64];
-        snprintf(label, sizeof label, "t = %d", s->frames[i].step);
+        snprintf(label, sizeof label, "step %d", s->frames[i].step);
         text_centred(cr, label, (i + 0.5) * o->panel_px, 0.5 * o->label_px, 0.55 * o->label_px);
         RenderView v = render_dev_view(s, o, i, 0);
         cairo_save(cr);
@@ -509,10 +716,11 @@ static void dev_draw(cairo_t *cr, const void *p)
         cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
         cairo_set_line_width(cr, 1.5);
         cairo_move_to(cr, x, 0);
-        cairo_line_to(cr, x, c->h);
+        cairo_line_to(cr, x, c->h - o->legend_px);
         cairo_stroke(cr);
         cairo_set_dash(cr, NULL, 0, 0.0);
     }
+    dev_legend(cr, s, o, c->h - o->legend_px);
 }
 
 int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char *png_path,
@@ -531,22 +739,64 @@ int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char
 void render_gait_size(const RenderGait *g, const RenderOptions *o, int *w, int *h)
 {
     *w = g->n_snaps * o->panel_px;
-    *h = o->label_px + o->panel_px;
+    *h = o->label_px + o->panel_px + o->legend_px;
 }
 
 RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i)
 {
     RenderView v;
-    v.scale = render_fit_scale(g->snaps, g->n_snaps, o->cell_radius, o->panel_px);
+    Box all = {0};
+    for (int k = 0; k < g->n_snaps; k++) {
+        Box b = body_box(&g->snaps[k]);
+        if (b.any) {
+            box_add(&all, b.x0, b.y0);
+            box_add(&all, b.x1, b.y1);
+        }
+    }
+    v.scale = scale_for(box_extent(&all, o->cell_radius), o->cell_radius, o->panel_px);
     v.px = (i + 0.5) * o->panel_px;
     v.py = o->label_px + 0.5 * o->panel_px;
-    Box b = {0};
-    if (i >= 0 && i < g->n_snaps)
-        b = body_box(&g->snaps[i]);
-    box_centre(&b, &v);
+    box_centre(&all, &v);
     if (o->land) /* ground at 90 % of the panel height, the same in every panel */
         v.cy = o->ground_y + 0.4 * o->panel_px / v.scale;
     return v;
+}
+
+double render_gait_arrow_px(const RenderGait *g, const RenderOptions *o)
+{
+    return render_motion_arrow(&g->motion) * render_gait_view(g, o, 0).scale;
+}
+
+/* The gait picture's legend band at picture row y: the colour bar, the
+ * arrow's numbers, the trail's marks, the grid's spacing. */
+static void gait_legend(cairo_t *cr, const RenderGait *g, const RenderOptions *o, double y)
+{
+    if (o->legend_px < 16)
+        return;
+    double fs = 0.275 * o->legend_px, y1 = y + 0.35 * o->legend_px, y2 = y + 0.8 * o->legend_px;
+    double bw = 6.0 * o->legend_px > 240.0 ? 240.0 : 6.0 * o->legend_px;
+    draw_colour_bar(cr, 8.0, y1 - 0.8 * fs, bw, 0.9 * fs, o->strain_full);
+    char t[256];
+    snprintf(t, sizeof t,
+             "a triangle's actuated rest-length change: blue contracted (-%.0f %% and below), "
+             "white at rest, red expanded (+%.0f %%)",
+             100.0 * o->strain_full, 100.0 * o->strain_full);
+    text_left(cr, t, 8.0 + bw + 0.6 * fs, y1, fs);
+    const RenderMotion *m = &g->motion;
+    double L = 2.0 * o->cell_radius, d = hypot(m->disp_x, m->disp_y) / L;
+    double step = grid_step(o, render_gait_view(g, o, 0).scale) / L;
+    if (m->period > 0.0 && m->eval_time > 0.0)
+        snprintf(t, sizeof t,
+                 "arrow: mean centre-of-mass displacement per motion cycle (T = %.2f s), %.2f L; "
+                 "the run: %.2f L in %.1f s.  x: centre of mass at the cycle's start, dot: now; "
+                 "grid %g L (L = cell diameter)",
+                 m->period, render_motion_arrow(m) / L, d, m->eval_time, step);
+    else
+        snprintf(t, sizeof t,
+                 "arrow: centre-of-mass displacement, %.2f L.  x: centre of mass at the first "
+                 "snapshot, dot: now; grid %g L (L = cell diameter)",
+                 d, step);
+    text_left(cr, t, 8.0, y2, fs);
 }
 
 static void gait_draw(cairo_t *cr, const void *p)
@@ -554,6 +804,11 @@ static void gait_draw(cairo_t *cr, const void *p)
     const DrawCtx *c = p;
     const RenderGait *g = c->item;
     const RenderOptions *o = c->o;
+    double comx[RENDER_MAX_PANELS], comy[RENDER_MAX_PANELS];
+    for (int i = 0; i < g->n_snaps; i++)
+        if (!body_com(&g->snaps[i], &comx[i], &comy[i]))
+            comx[i] = comy[i] = NAN;
+    double len = render_gait_arrow_px(g, o);
     for (int i = 0; i < g->n_snaps; i++) {
         double x0 = i * o->panel_px, y0 = o->label_px;
         RenderView v = render_gait_view(g, o, i);
@@ -567,9 +822,16 @@ static void gait_draw(cairo_t *cr, const void *p)
         cairo_rectangle(cr, x0, y0, o->panel_px, o->panel_px);
         cairo_clip(cr);
         draw_scene_bg(cr, o, &v, x0, y0, o->panel_px, o->panel_px);
+        draw_grid(cr, o, &v, x0, y0, o->panel_px, o->panel_px);
         draw_body(cr, &g->snaps[i], &v, o);
-        draw_arrow(cr, x0 + 0.5 * o->panel_px, y0 + 0.1 * o->panel_px, g->dir_x, g->dir_y,
-                   0.25 * o->panel_px);
+        /* where the centre of mass was at the cycle's start, its path since,
+           and the arrow of the mean advance per cycle from that start */
+        draw_trail(cr, &v, comx, comy, i + 1, 1);
+        if (isfinite(comx[0])) {
+            double ax, ay;
+            render_view_apply(&v, comx[0], comy[0], &ax, &ay);
+            draw_arrow(cr, ax, ay, g->motion.disp_x, g->motion.disp_y, len);
+        }
         if (i == 0 && g->title)
             text_left(cr, g->title, x0 + 4, y0 + o->panel_px - 6, 0.07 * o->panel_px);
         cairo_restore(cr);
@@ -580,6 +842,7 @@ static void gait_draw(cairo_t *cr, const void *p)
         cairo_line_to(cr, x0, y0 + o->panel_px);
         cairo_stroke(cr);
     }
+    gait_legend(cr, g, o, o->label_px + o->panel_px);
 }
 
 int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_path,
@@ -596,33 +859,55 @@ int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_pat
 
 /* ---- single frames ----------------------------------------------------- */
 typedef struct FrameCtx {
-    const RenderBody *b;
+    const RenderFrame *f;
     const RenderOptions *o;
     const RenderView *v;
     int w, h;
-    double dx, dy;
-    const char *label;
 } FrameCtx;
 
 static void frame_draw(cairo_t *cr, const void *p)
 {
     const FrameCtx *c = p;
-    draw_scene_bg(cr, c->o, c->v, 0, 0, c->w, c->h);
-    draw_body(cr, c->b, c->v, c->o);
-    double len = 0.08 * (c->w < c->h ? c->w : c->h);
-    draw_arrow(cr, c->w - 1.2 * len, 1.2 * len, c->dx, c->dy, len);
-    if (c->label)
-        text_left(cr, c->label, 8, 20, 14);
+    const RenderFrame *f = c->f;
+    const RenderOptions *o = c->o;
+    draw_scene_bg(cr, o, c->v, 0, 0, c->w, c->h);
+    draw_grid(cr, o, c->v, 0, 0, c->w, c->h);
+    draw_body(cr, f->body, c->v, o);
+    if (f->n_trail > 0)
+        draw_trail(cr, c->v, f->trail_x, f->trail_y, f->n_trail, 0);
+    double cx, cy;
+    if (body_com(f->body, &cx, &cy)) {
+        double ax, ay;
+        render_view_apply(c->v, cx, cy, &ax, &ay);
+        draw_arrow(cr, ax, ay, f->motion.disp_x, f->motion.disp_y,
+                   render_motion_arrow(&f->motion) * c->v->scale);
+    }
+    double fs = c->h >= 150 ? 12.0 : 0.08 * c->h;
+    if (f->label)
+        text_left(cr, f->label, 8, 1.6 * fs, fs);
+    double L = 2.0 * o->cell_radius;
+    char t[160];
+    snprintf(t, sizeof t, "arrow: %.2f L per cycle (run: %.2f L in %.1f s); grid %g L",
+             render_motion_arrow(&f->motion) / L, hypot(f->motion.disp_x, f->motion.disp_y) / L,
+             f->motion.eval_time, grid_step(o, c->v->scale) / L);
+    text_left(cr, t, 8, 3.0 * fs, 0.85 * fs);
+    if (c->w >= 200) { /* the colour bar, bottom right */
+        double bw = 0.35 * c->w, bx = c->w - bw - 8, by = c->h - 1.4 * fs;
+        draw_colour_bar(cr, bx, by, bw, 0.6 * fs, o->strain_full);
+        text_left(cr, "contracted", bx, by - 0.3 * fs, 0.75 * fs);
+        cairo_text_extents_t e;
+        cairo_text_extents(cr, "expanded", &e);
+        text_left(cr, "expanded", bx + bw - e.x_advance, by - 0.3 * fs, 0.75 * fs);
+    }
 }
 
-int render_body_frame(const RenderBody *b, const RenderOptions *o, const RenderView *v, int w,
-                      int h, double dir_x, double dir_y, const char *label,
-                      const char *png_path, Status *st)
+int render_body_frame(const RenderFrame *f, const RenderOptions *o, const RenderView *v, int w,
+                      int h, const char *png_path, Status *st)
 {
     if (w < RENDER_PANEL_MIN || h < RENDER_PANEL_MIN || w > RENDER_PANEL_MAX ||
         h > RENDER_PANEL_MAX)
         return st_fail(st, ST_INVALID, "render: frame %dx%d px outside [%d, %d]", w, h,
                        RENDER_PANEL_MIN, RENDER_PANEL_MAX);
-    FrameCtx c = {b, o, v, w, h, dir_x, dir_y, label};
+    FrameCtx c = {f, o, v, w, h};
     return write_png(frame_draw, &c, w, h, png_path, st);
 }

@@ -1,21 +1,39 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* render.h - cairo pictures of one genome's life, drawn from plain arrays
  * (so the drawing code does not depend on how develop/body/sim store their
- * state; app/cmd_render.c fills these structs from them).
+ * state; app/cmd_render.c fills these structs from them). docs/pictures.md
+ * is the user's reference of every picture and what its colours mean.
+ *
+ * One colour meaning per picture family (the whole family: strip, gait
+ * pictures, frames, videos):
+ *   red - white - blue   actuation only: a triangle expanded (red),
+ *                        contracted (blue), at rest (white), with a
+ *                        colour bar in the legend (paper Figs. 2/3);
+ *   amber, green, ...    the stage a cell was born in (amber: larval
+ *                        stage, green: metamorphosis; render_stage_rgb);
+ *                        the paper's Figs. 4/5 used blue and red, which
+ *                        here mean actuation;
+ *   pale blue / brown    the scene: water / the ground (and air above it).
  *
  *   development strip (paper Figs. 4/5): the embryo's cells at chosen
- *     development steps, cells born in the larval stage blue and cells born
- *     during metamorphosis red (a longer life: one colour per stage), a
- *     dashed line between stages, and beneath the last panel of each
- *     scored stage the soft-body preview built from it;
+ *     development steps (labels "step N"), coloured by the stage they were
+ *     born in, a dashed line between stages, beneath the last panel of
+ *     each scored stage the soft-body preview built from it, and a legend
+ *     band (the stage colours, a scale bar in L = cell diameters);
  *   gait snapshots (paper Figs. 2/3): the soft body at moments spread over
- *     one motion cycle, each triangle red when expanded, blue when
- *     contracted, white at rest, an arrow for the direction of motion;
- *   single frames of the same body (for numbered frames / a video).
+ *     one motion cycle (labels "t = X s"), every panel in one fixed world
+ *     frame (a grid every 1 L, so motion shows as a shift between panels),
+ *     the centre of mass's trail from the cycle's start (a cross), an
+ *     arrow whose length is the mean displacement per motion cycle at the
+ *     panels' scale, and a legend band (colour bar, the arrow's numbers);
+ *   single frames of the same body (numbered frames / the videos): the
+ *     camera follows the body at one scale over a world grid every 1 L, the
+ *     centre of mass's trail since the run's start, the same arrow.
  *
- * Units: positions are world units (the simulation's length unit), y up;
- * pictures are pixels, y down. Every picture is written as PNG (cairo image
- * surface, ARGB32) and, when svg_path is non-NULL, as SVG (same layout).
+ * Units: positions are world units (the simulation's length unit; L, the
+ * cell diameter, is 2 cell_radius of them), y up; pictures are pixels, y
+ * down. Every picture is written as PNG (cairo image surface, ARGB32) and,
+ * when svg_path is non-NULL, as SVG (same layout).
  *
  * Failure contract: functions that write files return 0 or an ST_IO /
  * ST_INVALID code with one line in st (which file, what went wrong); no
@@ -55,10 +73,12 @@ typedef struct RenderBody {
 typedef struct RenderOptions {
     int panel_px;        /* side of one square panel, px (default 200) */
     int label_px;        /* height of the label band above panels (24) */
+    int legend_px;       /* height of the legend band under the strip's and
+                            the gait picture's panels (40; 0: no legend) */
     double cell_radius;  /* cell disc radius, world units (0.5) */
     int larva_steps;     /* cells with birth_step < larva_steps are larval
-                            (blue), others were made during metamorphosis
-                            (red) (600, paper); used when n_stage_ends is 0 */
+                            (amber), others were made during metamorphosis
+                            (green) (600, paper); used when n_stage_ends is 0 */
     int n_stage_ends;    /* a life of stages (0: larva_steps alone): a cell born before
                             stage_end[0] has stage 0's colour, before stage_end[1]
                             stage 1's, ... (render_stage_rgb); the strip's dashed lines
@@ -83,11 +103,12 @@ typedef struct RenderView {
 /* Picture pixel of world point (wx, wy) under view v. Cannot fail. */
 void render_view_apply(const RenderView *v, double wx, double wy, double *px, double *py);
 
-/* Colour of a cell born at birth_step: blue when larval (birth_step <
- * larva_steps), red otherwise. rgb in [0, 1]. Cannot fail. */
+/* Colour of a cell born at birth_step: amber when larval (birth_step <
+ * larva_steps), green otherwise. rgb in [0, 1]. Cannot fail. */
 void render_cell_rgb(int32_t birth_step, int larva_steps, double rgb[3]);
-/* Colour of a cell born in stage k (0: blue, 1: red as above, then green,
- * orange, purple, brown, teal, grey). Cannot fail. */
+/* Colour of a cell born in stage k (0: amber, 1: green as above, then
+ * purple, brown, pink, olive, teal, grey: never red or blue, which mean
+ * actuation). Cannot fail. */
 void render_stage_rgb(int k, double rgb[3]);
 /* Colour of a region with relative area change strain: white at 0, red
  * at +full and above, blue at -full and below, linear in between.
@@ -96,7 +117,7 @@ void render_strain_rgb(double strain, double full, double rgb[3]);
 
 /* ---- development strip ------------------------------------------------ */
 typedef struct RenderDevFrame {
-    int step; /* development step shown by the label "t = step" */
+    int step; /* development step shown by the label "step N" */
     RenderCells cells;
 } RenderDevFrame;
 
@@ -112,8 +133,8 @@ typedef struct RenderDevStrip {
     int body_step[RENDER_MAX_BODIES];          /* the end of the body's stage */
 } RenderDevStrip;
 
-/* Picture size: width = n_frames * panel_px, height = label_px + panel_px,
- * plus panel_px when any body is given. Cannot fail. */
+/* Picture size: width = n_frames * panel_px, height = label_px + panel_px
+ * + legend_px, plus panel_px when any body is given. Cannot fail. */
 void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h);
 /* The view of frame i (row 0) or of the body row under it (row 1). Every
  * panel shares one scale, so growth is visible; each is centred on its own
@@ -124,28 +145,58 @@ int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char
                      const char *svg_path, Status *st);
 
 /* ---- gait snapshots --------------------------------------------------- */
+/* How far the body went, for the arrow. */
+typedef struct RenderMotion {
+    double disp_x, disp_y; /* centre-of-mass displacement over the evaluation,
+                              world units (0, 0 or non-finite: no arrow) */
+    double eval_time;      /* s the displacement took (the evaluation after warm-up) */
+    double period;         /* s, one motion cycle */
+} RenderMotion;
+
+/* The arrow's length in world units: the mean displacement per motion
+ * cycle, |disp| period / eval_time; |disp| itself when period or
+ * eval_time is not positive; 0 for a non-finite displacement. Cannot fail. */
+double render_motion_arrow(const RenderMotion *m);
+
 typedef struct RenderGait {
     int n_snaps;
     const RenderBody *snaps; /* the body at n_snaps moments */
     const double *times;     /* per snapshot, seconds, for labels (NULL: none) */
-    double dir_x, dir_y;     /* direction of motion (any length; 0,0: no arrow) */
+    RenderMotion motion;     /* the arrow */
     const char *title;       /* e.g. "larva (water)"; NULL: none */
 } RenderGait;
 
-/* Picture size: width = n_snaps * panel_px, height = label_px + panel_px. */
+/* Picture size: width = n_snaps * panel_px, height = label_px + panel_px
+ * + legend_px. */
 void render_gait_size(const RenderGait *g, const RenderOptions *o, int *w, int *h);
-/* The view of snapshot i: shared scale, centred on that snapshot's centre
- * of nodes (x; and y in water; on land the ground stays at one height). */
+/* The view of snapshot i: one world frame for every panel (scale and
+ * centre fit the bounding box of all snapshots; on land the ground stays
+ * at 90 % of the panel height), so motion during the cycle is a shift
+ * between panels; only the panel centre (px) differs. Cannot fail. */
 RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i);
+/* The arrow's length in picture pixels: render_motion_arrow at the
+ * panels' scale (drawn from the cycle's starting centre of mass, clipped
+ * at the panel's edge). Cannot fail. */
+double render_gait_arrow_px(const RenderGait *g, const RenderOptions *o);
 int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_path,
                 const char *svg_path, Status *st);
 
-/* One picture of one body, w x h px, drawn under view v (for video frames:
- * the caller keeps v.scale fixed and moves v.cx/cy with the body). label
- * may be NULL. PNG only. */
-int render_body_frame(const RenderBody *b, const RenderOptions *o, const RenderView *v, int w,
-                      int h, double dir_x, double dir_y, const char *label,
-                      const char *png_path, Status *st);
+/* One numbered frame (a video frame): the body, the arrow, the centre of
+ * mass's trail so far (world units; may be 0 points) and a label (NULL:
+ * none). Arrays borrowed. */
+typedef struct RenderFrame {
+    const RenderBody *body;
+    RenderMotion motion;
+    int n_trail;
+    const double *trail_x, *trail_y;
+    const char *label;
+} RenderFrame;
+
+/* One picture of one frame, w x h px, drawn under view v (for video
+ * frames: the caller keeps v.scale fixed and moves v.cx/cy with the body;
+ * the world grid and the trail show the motion). PNG only. */
+int render_body_frame(const RenderFrame *f, const RenderOptions *o, const RenderView *v, int w,
+                      int h, const char *png_path, Status *st);
 
 /* The scale (px per world unit) that fits the bounding box of all bodies'
  * nodes (with a cell radius of margin) into a square of side px. Returns a

@@ -116,6 +116,7 @@ typedef struct Ctx {
     RenderSummary *sum;
     RenderOptions opt;
     long long genome_id;
+    double eval_time; /* s, the stage's evaluation after warm-up (the arrow's run) */
     /* the development strip: frames[0..n_frames) with their cells in fx, fy, fb
        (cap cells each), and each scene's body at rest */
     RenderDevFrame frames[RENDER_MAX_TIMES];
@@ -179,9 +180,10 @@ static int draw_stage(Ctx *c, const SimWorld *w, const Rec *r, int stage, SimSce
     }
     char title[64], png[RENDER_PATH_MAX], svg[RENDER_PATH_MAX], file[64];
     snprintf(title, sizeof title, "%s (%s)", name, env);
-    /* direction of motion: land distance is along the ground only */
-    double dir_x = rr->dx, dir_y = o.land ? 0.0 : rr->dy;
-    RenderGait g = {ns, snaps, times, dir_x, dir_y, title};
+    /* the arrow: land distance is along the ground only; its length is the
+       mean advance per motion cycle of the drawn run */
+    RenderMotion mo = {rr->dx, o.land ? 0.0 : rr->dy, c->eval_time, info->period};
+    RenderGait g = {ns, snaps, times, mo, title};
     snprintf(file, sizeof file, "%s_gait.png", name);
     int rc = path_join(png, c->job->out_dir, file, st);
     snprintf(file, sizeof file, "%s_gait.svg", name);
@@ -215,27 +217,38 @@ static int draw_stage(Ctx *c, const SimWorld *w, const Rec *r, int stage, SimSce
     v.scale = 0.6 * render_fit_scale(&first, 1, o.cell_radius, fh);
     v.px = 0.5 * fw, v.py = 0.5 * fh;
     double *val = c->strain[0];
-    for (int i = 0; i < held; i += stride) {
+    /* the centre of mass of every recorded frame so far: the frames' trail */
+    double *tx = malloc((size_t)held * sizeof *tx), *ty = malloc((size_t)held * sizeof *ty);
+    if (!tx || !ty) {
+        free(tx), free(ty);
+        return st_fail(st, ST_NOMEM, "render: out of memory for a trail of %d frames", held);
+    }
+    for (int i = 0; i < held && !rc; i++) {
         int k = rec_slot(r, i);
         const double *x = r->x + (size_t)k * r->n, *y = r->y + (size_t)k * r->n;
         double cx = 0.0, cy = 0.0;
         for (int j = 0; j < r->n; j++)
             cx += x[j], cy += y[j];
-        v.cx = r->n ? cx / r->n : 0.0;
-        v.cy = o.land ? 0.35 * fh / v.scale : (r->n ? cy / r->n : 0.0);
+        tx[i] = r->n ? cx / r->n : 0.0;
+        ty[i] = r->n ? cy / r->n : 0.0;
+        if (i % stride)
+            continue;
+        v.cx = tx[i];
+        v.cy = o.land ? 0.35 * fh / v.scale : ty[i];
         tri_values(w, r->a + (size_t)k * r->n, val);
         RenderBody b = {r->n, x, y, w->n_tris, c->tri, val, w->n_edges, c->edge, NULL};
         char label[96];
         snprintf(label, sizeof label, "%s (%s)  t = %.2f s", name, env, r->t[k]);
         snprintf(file, sizeof file, "frames/%s_%04d.png", name, info->frames);
         rc = path_join(png, c->job->out_dir, file, st);
+        RenderFrame fr = {&b, mo, i + 1, tx, ty, label};
         if (!rc)
-            rc = render_body_frame(&b, &o, &v, fw, fh, dir_x, dir_y, label, png, st);
-        if (rc)
-            return rc;
-        info->frames++;
+            rc = render_body_frame(&fr, &o, &v, fw, fh, png, st);
+        if (!rc)
+            info->frames++;
     }
-    return 0;
+    free(tx), free(ty);
+    return rc;
 }
 
 /* ---- the observer of the evaluator's run (worker/evaluate: EvalObserver) */
@@ -291,6 +304,7 @@ static int obs_stage_done(void *user, const EvalSetup *s, Net *net, int k, const
     if (rc)
         return rc;
     SimParams sp = *s->sim;
+    c->eval_time = sp.eval_time;
     double T = motion_period(s->world, &sp);
     info->period = T;
     double every = T / (c->job->n_snaps * SUB);
@@ -534,7 +548,7 @@ int render_life(const RenderLifeParams *lp, const Genome *g, const RenderJob *jo
     c->opt.cell_radius = dp->radius;
     c->opt.larva_steps = L;
     /* cells coloured by the stage they were born in: a scenario's larva
-       (blue) and metamorphosis (red); a stages list's own stages */
+       (amber) and metamorphosis (green); a stages list's own stages */
     for (int k = 0, end = 0; k < plan.n_stages && k < 8; k++) {
         end += scenario ? (k ? A : L) : plan.stage[k].dev_steps;
         c->opt.stage_end[c->opt.n_stage_ends++] = end;

@@ -45,8 +45,8 @@ genome_file_pictures() {
     "$bin" render --genome-file "$genome" --out "$out" --panel 100 --frames 3 --no-video \
         >"$tmp/stdout" 2>"$tmp/stderr" || { cat "$tmp/stderr"; return 1; }
     local f want
-    for f in development.png:800x224 development.svg: larva_gait.png:600x124 larva_gait.svg: \
-        adult_gait.png:600x124 adult_gait.svg: render.txt:; do
+    for f in development.png:800x264 development.svg: larva_gait.png:600x164 larva_gait.svg: \
+        adult_gait.png:600x164 adult_gait.svg: render.txt:; do
         want=${f#*:}
         f=${f%%:*}
         [ -s "$out/$f" ] || { echo "    $f missing or empty"; return 1; }

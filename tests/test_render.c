@@ -82,13 +82,27 @@ static Px pixel(cairo_surface_t *s, double x, double y)
     return p;
 }
 
-/* "Red" / "blue" / "white" with margins far from the other colours: the
- * drawn colours are (0.9,0.2,0.15)/(0.2,0.4,0.9) for cells and pure
- * red/blue/white for saturated strains; 60/255 of slack absorbs
- * antialiasing and outline bleed at the sampled pixel. */
+/* "Red" / "blue" / "white" (actuation: pure red/blue/white for saturated
+ * strains) and "amber" / "green" (cells born in the larval stage,
+ * (0.95,0.65,0.10), and in metamorphosis, (0.20,0.62,0.30)), each class
+ * far from the others; 40-60/255 of slack absorbs antialiasing and
+ * outline bleed at the sampled pixel. "Dark": the arrow, outlines, text. */
 static int is_red(Px p) { return p.r > 200 && p.g < 90 && p.b < 90; }
 static int is_blue(Px p) { return p.b > 200 && p.r < 90 && p.g < 130; }
 static int is_white(Px p) { return p.r > 245 && p.g > 245 && p.b > 245; }
+static int is_amber(Px p) { return p.r > 200 && p.g > 120 && p.g < 200 && p.b < 80; }
+static int is_green(Px p) { return p.g > 120 && p.r < 100 && p.b < 120; }
+static int is_dark(Px p) { return p.r < 60 && p.g < 60 && p.b < 60; }
+
+/* Pixels of one colour class inside a rectangle. */
+static int count_px(cairo_surface_t *s, int x0, int y0, int w, int h, int (*is)(Px))
+{
+    int n = 0;
+    for (int y = y0; y < y0 + h; y++)
+        for (int x = x0; x < x0 + w; x++)
+            n += is(pixel(s, x + 0.5, y + 0.5));
+    return n;
+}
 
 /* Two cells side by side: one from the larval stage, one born at 630. */
 static const double cx2[] = {0.0, 1.0};
@@ -122,7 +136,7 @@ static void test_render_dev_strip_has_expected_size(void **state)
     int w, h;
     render_dev_size(&s, &o, &w, &h);
     assert_int_equal(w, 3 * 200);      /* three panels of the default 200 px */
-    assert_int_equal(h, 24 + 2 * 200); /* label band, cells row, body row */
+    assert_int_equal(h, 24 + 2 * 200 + 40); /* label band, cells row, body row, legend */
     cairo_surface_t *img = load_png(png, w, h);
     cairo_surface_destroy(img);
     assert_true(file_size(svg) > 200);
@@ -136,10 +150,13 @@ static void test_render_dev_strip_has_expected_size(void **state)
     /* without bodies there is no body row */
     RenderDevStrip s2 = {3, f, 0, {NULL}, {0}};
     render_dev_size(&s2, &o, &w, &h);
+    assert_int_equal(h, 24 + 200 + 40);
+    o.legend_px = 0; /* and without a legend, no legend band */
+    render_dev_size(&s2, &o, &w, &h);
     assert_int_equal(h, 24 + 200);
 }
 
-static void test_render_cell_born_after_600_is_red(void **state)
+static void test_render_cell_born_after_600_has_the_metamorphosis_colour(void **state)
 {
     (void)state;
     RenderOptions o;
@@ -160,19 +177,28 @@ static void test_render_cell_born_after_600_is_red(void **state)
     Px larval = pixel(img, px, py);
     render_view_apply(&v, cx2[1], cy2[1], &px, &py);
     Px adult = pixel(img, px, py);
-    assert_true(is_blue(larval));
-    assert_true(is_red(adult));
+    assert_true(is_amber(larval));
+    assert_true(is_green(adult));
     /* a point a full diameter away from both cells is background */
     render_view_apply(&v, 0.5, 0.9, &px, &py);
     assert_true(is_white(pixel(img, px, py)));
+    /* the legend band names both colours: swatches of each */
+    assert_true(count_px(img, 0, h - 40, w, 40, is_amber) > 0);
+    assert_true(count_px(img, 0, h - 40, w, 40, is_green) > 0);
     cairo_surface_destroy(img);
 
     /* the rule itself: born before larva_steps is larval */
     double rgb[3];
     render_cell_rgb(599, 600, rgb);
-    assert_true(rgb[2] > rgb[0]);
+    assert_true(rgb[0] > rgb[1] && rgb[1] > rgb[2]); /* amber */
     render_cell_rgb(600, 600, rgb);
-    assert_true(rgb[0] > rgb[2]);
+    assert_true(rgb[1] > rgb[0] && rgb[1] > rgb[2]); /* green */
+    /* no stage colour is actuation's red or blue */
+    for (int k = 0; k < 8; k++) {
+        render_stage_rgb(k, rgb);
+        Px p = {(int)(255 * rgb[0]), (int)(255 * rgb[1]), (int)(255 * rgb[2])};
+        assert_false(is_red(p) || is_blue(p));
+    }
 }
 
 static void test_render_gait_colours_expanded_red_contracted_blue_rest_white(void **state)
@@ -188,7 +214,7 @@ static void test_render_gait_colours_expanded_red_contracted_blue_rest_white(voi
         {4, bx, by, 2, btri, strain_rest, 4, bedge, NULL},
     };
     const double times[] = {0.0, 0.5, 1.0};
-    RenderGait g = {3, snaps, times, 1.0, 0.0, "larva (water)"};
+    RenderGait g = {3, snaps, times, {1.0, 0.0, 0.0, 0.0}, "larva (water)"};
     char png[512], svg[512];
     path_in(png, sizeof png, "gait.png");
     path_in(svg, sizeof svg, "gait.svg");
@@ -198,7 +224,7 @@ static void test_render_gait_colours_expanded_red_contracted_blue_rest_white(voi
     int w, h;
     render_gait_size(&g, &o, &w, &h);
     assert_int_equal(w, 3 * 200);
-    assert_int_equal(h, 24 + 200);
+    assert_int_equal(h, 24 + 200 + 40); /* labels, panels, legend */
     assert_true(file_size(svg) > 200);
     cairo_surface_t *img = load_png(png, w, h);
     /* centroids of the two triangles of each snapshot */
@@ -217,6 +243,12 @@ static void test_render_gait_colours_expanded_red_contracted_blue_rest_white(voi
         render_view_apply(&v2, -0.3, -0.3, &px, &py);
         assert_false(is_white(pixel(img, px, py)));
     }
+    /* the legend's colour bar: blue at its left end, red at its right */
+    assert_true(count_px(img, 0, 24 + 200, 60, 40, is_blue) > 0);
+    assert_true(count_px(img, 0, 24 + 200, 300, 40, is_red) > 0);
+    /* every panel is one world frame: the same point, one panel apart */
+    RenderView a = render_gait_view(&g, &o, 0), b = render_gait_view(&g, &o, 2);
+    assert_true(a.scale == b.scale && a.cx == b.cx && a.cy == b.cy && b.px - a.px == 400.0);
     cairo_surface_destroy(img);
 
     /* half strain is half way from white */
@@ -225,6 +257,59 @@ static void test_render_gait_colours_expanded_red_contracted_blue_rest_white(voi
     assert_true(fabs(rgb[0] - 1.0) < 1e-12 && fabs(rgb[1] - 0.5) < 1e-12); /* exact linear blend */
     render_strain_rgb(-0.15, 0.3, rgb);
     assert_true(fabs(rgb[2] - 1.0) < 1e-12 && fabs(rgb[0] - 0.5) < 1e-12);
+}
+
+/* The arrow is the mean displacement per motion cycle at the panels'
+ * scale, drawn from the centre of mass at the cycle's start: its length
+ * follows the displacement (the function and the pixels both). */
+static void test_render_gait_arrow_length_follows_the_displacement(void **state)
+{
+    (void)state;
+    RenderOptions o;
+    render_options_default(&o);
+    /* the rule: 3.4 L in 10 s at a 2 s cycle is 0.68 L per cycle */
+    RenderMotion m = {3.4, 0.0, 10.0, 2.0};
+    assert_true(fabs(render_motion_arrow(&m) - 0.68) < 1e-12); /* a product and a quotient */
+    m.disp_x = 2.0 * 3.4;
+    assert_true(fabs(render_motion_arrow(&m) - 1.36) < 1e-12);
+    m.disp_x = 3.0, m.disp_y = 4.0, m.period = 0.0; /* no cycle: the whole displacement */
+    assert_true(fabs(render_motion_arrow(&m) - 5.0) < 1e-12);
+    m.disp_x = NAN;
+    assert_true(render_motion_arrow(&m) == 0.0);
+
+    /* the pixels: one snapshot of the 2 x 2 square (no outline, at rest),
+       centre of mass (1, 1) at the panel centre, arrow to +x */
+    const double rest[2] = {0.0, 0.0};
+    RenderBody body = {4, bx, by, 2, btri, rest, 0, NULL, NULL};
+    const double disp[3] = {1.0, 2.0, 3.0};
+    double len[3];
+    for (int k = 0; k < 3; k++) {
+        RenderGait g = {1, &body, NULL, {disp[k], 0.0, 2.0, 1.0}, NULL};
+        len[k] = render_gait_arrow_px(&g, &o);
+        RenderView v = render_gait_view(&g, &o, 0);
+        assert_true(fabs(len[k] - disp[k] * 0.5 * v.scale) < 1e-9);
+        char png[512];
+        path_in(png, sizeof png, "arrow.png");
+        Status st;
+        st_clear(&st);
+        assert_int_equal(render_gait(&g, &o, png, NULL, &st), 0);
+        int w, h;
+        render_gait_size(&g, &o, &w, &h);
+        cairo_surface_t *img = load_png(png, w, h);
+        double cx, cy;
+        render_view_apply(&v, 1.0, 1.0, &cx, &cy);
+        /* the rightmost dark pixel on the arrow's row past the centre-of-mass
+           marks (a 4 px cross, a 3 px dot) is the arrow's tip: within 3 px
+           (antialiasing of the head's point) */
+        int tip = -1;
+        for (int x = (int)cx + 8; x < w; x++)
+            if (is_dark(pixel(img, x + 0.5, cy)))
+                tip = x;
+        if (!(fabs(tip + 0.5 - (cx + len[k])) <= 3.0))
+            fail_msg("displacement %g: arrow tip at %d px, expected %.1f", disp[k], tip, cx + len[k]);
+        cairo_surface_destroy(img);
+    }
+    assert_true(fabs(len[1] - 2.0 * len[0]) < 1e-9 && fabs(len[2] - 3.0 * len[0]) < 1e-9);
 }
 
 static void test_render_nonfinite_nodes_are_skipped(void **state)
@@ -236,7 +321,7 @@ static void test_render_nonfinite_nodes_are_skipped(void **state)
     double y[4] = {0.0, 0.0, INFINITY, 2.0};
     const double strain[2] = {0.3, 0.3};
     RenderBody b = {4, x, y, 2, btri, strain, 4, bedge, NULL};
-    RenderGait g = {1, &b, NULL, NAN, 0.0, NULL};
+    RenderGait g = {1, &b, NULL, {NAN, 0.0, 10.0, 1.0}, NULL};
     char png[512];
     path_in(png, sizeof png, "nan.png");
     Status st;
@@ -450,15 +535,6 @@ static void fixed_genome(Genome *g, uint64_t seed)
             assert_true(genome_add_conn(g, innov++, i, 6 + o, rng_range(&r, -2.0, 2.0), 1) >= 0);
 }
 
-/* Pixels of one colour class inside a rectangle. */
-static int count_px(cairo_surface_t *s, int x0, int y0, int w, int h, int (*is)(Px))
-{
-    int n = 0;
-    for (int y = y0; y < y0 + h; y++)
-        for (int x = x0; x < x0 + w; x++)
-            n += is(pixel(s, x + 0.5, y + 0.5));
-    return n;
-}
 
 /* One render of a known genome checked against the evaluator's own run,
  * property by property (distances, cells, the files and their pixels); 87
@@ -517,21 +593,25 @@ static void test_render_life_draws_the_evaluated_individual(void **state)
     assert_int_equal(sum->cells_created, er.cells_created);
 
     char p[4200];
-    /* development strip: 8 panels (steps 150 .. 1200), cells row + body row */
+    /* development strip: 8 panels (steps 150 .. 1200), cells row + body row
+       + legend */
     snprintf(p, sizeof p, "%s/development.png", job.out_dir);
-    cairo_surface_t *dev = load_png(p, 8 * 120, 24 + 2 * 120);
-    /* step 150 is larval: blue cells, no red at all; step 1200 has the cells
-       added after step 600, drawn red */
-    assert_int_equal(count_px(dev, 0, 24, 120, 120, is_red), 0);
-    assert_true(count_px(dev, 0, 24, 120, 120, is_blue) > 20);
-    assert_true(count_px(dev, 7 * 120, 24, 120, 120, is_red) > 20);
+    cairo_surface_t *dev = load_png(p, 8 * 120, 24 + 2 * 120 + 40);
+    /* step 150 is larval: amber cells, no green at all; step 1200 has the
+       cells added after step 600, drawn green */
+    assert_int_equal(count_px(dev, 0, 24, 120, 120, is_green), 0);
+    assert_true(count_px(dev, 0, 24, 120, 120, is_amber) > 20);
+    assert_true(count_px(dev, 7 * 120, 24, 120, 120, is_green) > 20);
+    /* red and blue mean actuation: none anywhere in the strip */
+    assert_int_equal(count_px(dev, 0, 0, 8 * 120, 24 + 2 * 120 + 40, is_red), 0);
+    assert_int_equal(count_px(dev, 0, 0, 8 * 120, 24 + 2 * 120 + 40, is_blue), 0);
     cairo_surface_destroy(dev);
     snprintf(p, sizeof p, "%s/development.svg", job.out_dir);
     assert_true(file_size(p) > 1000);
     const char *names[2] = {"larva", "adult"};
     for (int k = 0; k < 2; k++) {
         snprintf(p, sizeof p, "%s/%s_gait.png", job.out_dir, names[k]);
-        cairo_surface_t *gs = load_png(p, 6 * 120, 24 + 120);
+        cairo_surface_t *gs = load_png(p, 6 * 120, 24 + 120 + 40);
         /* an actuated body shows expanded and contracted regions */
         assert_true(count_px(gs, 0, 24, 6 * 120, 120, is_red) > 0);
         assert_true(count_px(gs, 0, 24, 6 * 120, 120, is_blue) > 0);
@@ -555,8 +635,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_render_dev_strip_has_expected_size),
-        cmocka_unit_test(test_render_cell_born_after_600_is_red),
+        cmocka_unit_test(test_render_cell_born_after_600_has_the_metamorphosis_colour),
         cmocka_unit_test(test_render_gait_colours_expanded_red_contracted_blue_rest_white),
+        cmocka_unit_test(test_render_gait_arrow_length_follows_the_displacement),
         cmocka_unit_test(test_render_nonfinite_nodes_are_skipped),
         cmocka_unit_test(test_render_unwritable_path_fails_with_one_line),
         cmocka_unit_test(test_render_load_checkpoint_finds_best_and_ids),
