@@ -161,7 +161,38 @@ f.attrs['scenario']='land2water'; f.attrs['stages']='land:600, water:600'; f.cre
         $PY "$top/tools/figures.py" "$c" --out "$tmp/o4" || return 1
 }
 
+# Fig. 7's legend names each stage's environment, and the lines' colours
+# are never actuation's red or blue (docs/pictures.md), one per line.
+legend_and_colours() {
+    PYTHONPATH=$top/tools $PY - <<'PYEOF'
+import sys
+sys.dont_write_bytecode = True
+import figures as F
+from matplotlib.colors import to_rgb
+w2l = [("water", 600), ("land", 600)]
+got = [F.stage_label("water -> land (n=5)", k, [0, 1], w2l) for k in (0, 1)]
+want = ["water -> land (n=5): larva in water", "water -> land (n=5): adult on land"]
+cyc = [("water", 600), ("land", 600), ("water", 600)]
+got.append(F.stage_label("w-l-w (n=2)", 1, [0, 1, 2], cyc))
+want.append("w-l-w (n=2): stage 2 on land")
+grow = [("grow", 300), ("shore", 600), ("uphill", 600)]
+got += [F.stage_label("g (n=1)", k, [1, 2], grow) for k in (1, 2)]
+want += ["g (n=1): larva on the shore", "g (n=1): adult uphill"]
+bad = [f"{g!r} != {w!r}" for g, w in zip(got, want) if g != w]
+lines = ["water2land", "land2water", "water600-land600-water600", "a", "b", "c", "d", "e"]
+cols = [to_rgb(F.line_colour(i, s)) for i, s in enumerate(lines)]
+for s, (r, g, b) in zip(lines, cols):
+    if (r > 0.7 and g < 0.35 and b < 0.35) or (b > 0.7 and r < 0.35 and g < 0.5):
+        bad.append(f"{s}: colour {(r, g, b)} is red or blue")
+if len(set(cols)) != len(cols):
+    bad.append(f"colours repeat: {cols}")
+print("\n".join("    " + x for x in bad))
+sys.exit(1 if bad else 0)
+PYEOF
+}
+
 it_check figures_writes_every_figure_and_table figures_runs
+it_check figures_fig7_legend_names_the_environment_and_colours_are_not_actuation legend_and_colours
 it_check figures_means_are_the_known_means check_py means
 it_check figures_two_run_ci_is_exactly_the_two_values check_py ci_exact
 it_check figures_twenty_run_ci_matches_normal_bounds check_py ci_normal

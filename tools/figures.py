@@ -16,11 +16,17 @@ that generation, and the band is the 95 % percentile bootstrap interval of
 that mean (N resamples of the runs with replacement, numpy Generator PCG64
 seeded with S: the same files give the same numbers).
 
+Every plot: x = generation (numbered from 0), the line = the mean over
+runs, the shaded band = its 95 % bootstrap interval (named in the legend),
+one colour per line (water2land purple, land2water orange, others green,
+brown, ...: never red or blue, which mean actuation in render's pictures),
+distances in L (cell diameters); docs/pictures.md describes each figure.
+
 Writes into DIR:
   fig6_fitness.png           best fitness (paper Fig. 6)
   fig7_distances.png         best individual's distance in each stage: larva
-                             dashed, adult solid, stages between dash-dotted
-                             (Fig. 7)
+                             dashed, adult solid, stages between dash-dotted;
+                             the legend names each stage's environment (Fig. 7)
   fig8_cells_removed.png     cells removed at each stage transition: the
                              metamorphosis of a two-stage life (Fig. 8)
   fig9_cells_added.png       cells added at each stage transition (Fig. 9)
@@ -80,7 +86,30 @@ assert {m for m, _ in METRICS} <= set(S.HISTORY_COLUMNS), "figures.py: a metric 
 assert set(REQUIRED) <= set(S.HISTORY_COLUMNS), "figures.py: a required column not in mm_schema"
 assert set(STAGE_METRICS) <= set(S.HISTORY_STAGE_COLUMNS), "figures.py: a stage metric not in mm_schema"
 SCENARIO_LABEL = {"water2land": "water -> land", "land2water": "land -> water"}
-SCENARIO_COLOUR = {"water2land": "tab:blue", "land2water": "tab:red"}
+# One colour per line (scenario or stages list) in every figure here; never
+# red or blue, which mean actuation in render's pictures (docs/pictures.md).
+SCENARIO_COLOUR = {"water2land": "tab:purple", "land2water": "tab:orange"}
+LINE_COLOURS = ["tab:green", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray"]
+GEN_AXIS = "generation (numbered from 0)"
+BAND_NOTE = "band: 95 % bootstrap CI of the mean over runs"
+
+
+def line_colour(i, scenario):
+    """The colour of line i (scenario): its own for the two scenarios, else
+    the i-th of LINE_COLOURS."""
+    return SCENARIO_COLOUR.get(scenario, LINE_COLOURS[i % len(LINE_COLOURS)])
+
+
+def stage_label(line_label, k, scored, stages):
+    """Fig. 7's legend entry of scored stage k (index into stages) of a line
+    whose scored stages are `scored`: which stage and its environment, e.g.
+    "water -> land (n=5): larva in water"."""
+    scene = stages[k][0]
+    where = {"water": "in water", "land": "on land", "uphill": "uphill",
+             "shore": "on the shore"}.get(scene, f"({scene})")
+    if len(scored) == 2:
+        return f"{line_label}: {'larva' if k == scored[0] else 'adult'} {where}"
+    return f"{line_label}: stage {k + 1} {where}"
 
 
 class FigError(Exception):
@@ -258,6 +287,15 @@ def stage_style(k, n):
     return "-." if k % 2 else ":"
 
 
+def band_legend(ax, extra=None):
+    """The legend, with one grey entry saying what the shaded bands are."""
+    from matplotlib.patches import Patch
+    handles, labels = ax.get_legend_handles_labels()
+    handles.append(Patch(facecolor="0.6", alpha=0.35, linewidth=0))
+    labels.append(BAND_NOTE)
+    ax.legend(handles, labels, fontsize=7, title=extra, title_fontsize=7)
+
+
 def plot_metric(ax, gens, stats, colour, label, dashed=False, style=None):
     n, mean, lo, hi = stats
     ax.fill_between(gens, lo, hi, color=colour, alpha=0.25, linewidth=0)
@@ -302,20 +340,21 @@ def main(argv):
         return f"{name} (n={table[s]['n_runs']})"
 
     def colour_of(i, s):
-        return SCENARIO_COLOUR.get(s, f"C{i}")
+        return line_colour(i, s)
 
-    single = [("best_fitness", "fig6_fitness.png", "fitness of the best individual", "fitness"),
+    single = [("best_fitness", "fig6_fitness.png", "fitness of the best individual",
+               "fitness = sqrt(d1 d2) (L = cell diameters)"),
               ("best_size_ratio", "size_ratio.png", "adult / larva size (best individual)",
-               "adult cells / larva cells")]
+               "adult cells / larva cells (ratio)")]
     for m, name, title, ylabel in single:
         fig, ax = plt.subplots(figsize=(6, 4))
         for i, s in enumerate(sorted(table)):
             if (s, m) in stats:
                 plot_metric(ax, table[s]["gens"], stats[(s, m)], colour_of(i, s), label_of(s))
-        ax.set_xlabel("generation")
+        ax.set_xlabel(GEN_AXIS)
         ax.set_ylabel(ylabel)
-        ax.set_title(title + "; mean, 95 % bootstrap CI", fontsize=9)
-        ax.legend(fontsize=8)
+        ax.set_title(title + "; line: mean over runs", fontsize=9)
+        band_legend(ax)
         save(fig, name)
 
     # Figs. 8 and 9: cells removed / added at each stage transition k -> k + 1
@@ -335,11 +374,11 @@ def main(argv):
                 lab = label_of(s) if n_st == 2 else f"{label_of(s)} stage {k} -> {k + 1}"
                 plot_metric(ax, table[s]["gens"], stats[key], colour_of(i, s), lab,
                             style=stage_style(k - 1, n_st - 1) if n_st > 2 else "-")
-        ax.set_xlabel("generation")
-        ax.set_ylabel("cells")
+        ax.set_xlabel(GEN_AXIS)
+        ax.set_ylabel("cells (count)")
         ax.set_title((title.replace("during metamorphosis", "at each stage transition") if many else title)
-                     + " (best individual); mean, 95 % CI", fontsize=9)
-        ax.legend(fontsize=8)
+                     + " (best individual); line: mean over runs", fontsize=9)
+        band_legend(ax)
         save(fig, name)
 
     # Fig. 7: the best individual's distance in each scored stage
@@ -353,16 +392,12 @@ def main(argv):
             if key not in stats:
                 continue
             n_sc = len(scored)
-            if n_sc == 2:
-                lab = f"{label_of(s)} {'larva' if j == 0 else 'adult'}"
-            else:
-                lab = f"{label_of(s)} stage {k + 1} ({st[k][0]})"
+            lab = stage_label(label_of(s), k, scored, st)
             plot_metric(ax, table[s]["gens"], stats[key], c, lab, style=stage_style(j, n_sc))
-    ax.set_xlabel("generation")
-    ax.set_ylabel("distance")
-    ax.set_title("best individual's distances: larva dashed, adult solid, between dash-dotted; "
-                 "95 % CI", fontsize=9)
-    ax.legend(fontsize=8)
+    ax.set_xlabel(GEN_AXIS)
+    ax.set_ylabel("distance (L = cell diameters)")
+    ax.set_title("best individual's distance in each stage; line: mean over runs", fontsize=9)
+    band_legend(ax, "colour: scenario; larva dashed, adult solid, between dash-dotted")
     save(fig, "fig7_distances.png")
 
     series = os.path.join(args.out, "series.csv")
