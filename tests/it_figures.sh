@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # it_figures.sh BUILD - tools/figures.py on a synthetic campaign with known
 # values (tests/make_synthetic_history.py): known means, known bootstrap
-# interval bounds, fixed-seed reproducibility, one-line refusals.
+# interval bounds, the --compare table's, fixed-seed reproducibility,
+# one-line refusals.
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 top=$(cd "$here/.." && pwd)
@@ -115,6 +116,52 @@ same_seed_same_numbers() {
     fi
 }
 
+# --compare on the synthetic campaign: one row per line and scored stage
+# at the last generation, the 20-run line's mean exactly its base and the
+# two-run lines' intervals exactly [LO, HI]; without --compare no
+# comparison is written.
+compare_has_known_values() {
+    [ ! -e "$out/compare_distances.csv" ] || { echo "    a comparison without --compare"; return 1; }
+    $PY "$top/tools/figures.py" "$camp" --out "$tmp/cmp" --compare >/dev/null 2>"$tmp/cmp.err" ||
+        { cat "$tmp/cmp.err"; return 1; }
+    cmp -s "$out/series.csv" "$tmp/cmp/series.csv" || { echo "    --compare changed series.csv"; return 1; }
+    for f in compare_distances.png compare_distances.csv compare_distances.md; do
+        [ -s "$tmp/cmp/$f" ] || { echo "    $f missing"; return 1; }
+    done
+    PYTHONPATH=$here $PY - "$tmp/cmp" <<'PYEOF'
+import csv, sys
+import make_synthetic_history as syn
+rows = list(csv.DictReader(open(f"{sys.argv[1]}/compare_distances.csv")))
+g = syn.G - 1
+want = [("water2land", "water", "larva", 1), ("water2land", "land", "adult", 2),
+        ("land2water", "land", "larva", 1), ("land2water", "water", "adult", 2),
+        (syn.CYCLE, "water (stage 1)", "larva", 1), (syn.CYCLE, "land", "stage 2", 2),
+        (syn.CYCLE, "water (stage 3)", "adult", 3)]
+bad = []
+got = [(r["method"], r["environment"], r["stage"]) for r in rows]
+if got != [w[:3] for w in want]:
+    bad.append(f"rows {got}")
+for r, (line, _env, _st, k) in zip(rows, want):
+    m = f"best_stage_distance_{k}"
+    mean, lo, hi = float(r["mean"]), float(r["ci_lo"]), float(r["ci_hi"])
+    if int(r["generation"]) != g:
+        bad.append(f"{line} {k}: generation {r['generation']}, want {g}")
+    if line == "water2land":
+        if int(r["n_runs"]) != syn.N_W2L or mean != syn.base(m, g) or not lo < mean < hi:
+            bad.append(f"{line} stage {k}: {r}, want mean {syn.base(m, g)}")
+    else:
+        a, b = syn.lo_hi(m, g)
+        if int(r["n_runs"]) != 2 or mean != (a + b) / 2 or (lo, hi) != (a, b):
+            bad.append(f"{line} stage {k}: {r}, want mean {(a + b) / 2} CI [{a}, {b}]")
+md = open(f"{sys.argv[1]}/compare_distances.md").read()
+if "| metamorph water -> land | water | larva | 39 | 20 | 87 |" not in md:
+    bad.append("compare_distances.md lacks the water2land larva row")
+for x in bad[:10]:
+    print("    " + x)
+sys.exit(1 if bad else 0)
+PYEOF
+}
+
 refuses_missing_dir() {
     it_expect_fail 2 "no-such-campaign: not a directory" \
         $PY "$top/tools/figures.py" "$tmp/no-such-campaign" --out "$tmp/o1" || return 1
@@ -198,6 +245,7 @@ it_check figures_two_run_ci_is_exactly_the_two_values check_py ci_exact
 it_check figures_twenty_run_ci_matches_normal_bounds check_py ci_normal
 it_check figures_final_table_has_known_values check_py final
 it_check figures_fixed_seed_reproduces_and_seed_matters same_seed_same_numbers
+it_check figures_compare_has_known_values compare_has_known_values
 it_check figures_refuses_missing_dir refuses_missing_dir
 it_check figures_refuses_foreign_file refuses_foreign_file
 it_check figures_refuses_old_version refuses_old_version

@@ -4,13 +4,15 @@
 table of final statistics, from the /history datasets of a campaign's
 checkpoints alone.
 
-    /usr/bin/python3 tools/figures.py CAMPAIGN_DIR --out DIR [--boot N] [--seed S]
+    /usr/bin/python3 tools/figures.py CAMPAIGN_DIR --out DIR [--boot N] [--seed S] [--compare]
 
 CAMPAIGN_DIR holds CAMPAIGN/<scenario>/seed-<n>/checkpoint.h5 (any
 checkpoint.h5 below it is found); each file's root attributes `scenario`
 and `stages` say which line it belongs to: its scenario (water2land,
 land2water, ...), or for a life cycle given as a stages list the list
-(water:600, land:600, water:600 is the line water600-land600-water600).
+(water:600, land:600, water:600 is the line water600-land600-water600);
+a run whose [neat] selection is not the fitness (config_resolved) is a
+line of its own, the key with -SELECTION (water2land-nsga2).
 Per line and generation, the value is the mean over the runs that reached
 that generation, and the band is the 95 % percentile bootstrap interval of
 that mean (N resamples of the runs with replacement, numpy Generator PCG64
@@ -36,6 +38,13 @@ Writes into DIR:
                              per-stage metric as NAME_K, stage K = 1..)
   final_stats.csv / .md      per scenario and metric at the last
                              generation all runs reached: mean and CI
+With --compare also (the cost of malleability, docs/baselines.md):
+  compare_distances.png      per environment (water, land), each method's
+                             best individual's distance at the last
+                             generation all its runs reached: mean over
+                             runs, 95 % bootstrap CI, every run a dot
+  compare_distances.csv/.md  the same numbers: method, label, environment,
+                             stage, generation, n_runs, mean, ci_lo, ci_hi
 
 Needs only Debian's python3-h5py, python3-numpy, python3-matplotlib.
 A missing, foreign or truncated file stops with one line on stderr and
@@ -150,11 +159,24 @@ def parse_stages(path, text):
     return out
 
 
-def line_key(scenario, stages):
-    """The line a run belongs to: its scenario, or its stages list."""
-    if scenario != "stages":
-        return scenario
-    return "-".join(f"{scene}{steps}" for scene, steps in stages)
+def line_key(scenario, stages, selection="fitness"):
+    """The line a run belongs to: its scenario, or its stages list; and its
+    selection when that is not the fitness (water2land-nsga2)."""
+    key = scenario if scenario != "stages" else "-".join(f"{scene}{steps}" for scene, steps in stages)
+    return key if selection == "fitness" else f"{key}-{selection}"
+
+
+def selection_of(resolved):
+    """[neat] selection of a resolved config text (the key is left out at its
+    default, fitness)."""
+    section = ""
+    for line in resolved.splitlines():
+        line = line.split(";", 1)[0].strip()
+        if line.startswith("["):
+            section = line
+        elif section == "[neat]" and line.partition("=")[0].strip() == "selection":
+            return line.partition("=")[2].strip() or "fitness"
+    return "fitness"
 
 
 def read_history(path):
@@ -179,6 +201,8 @@ def read_history(path):
         if S.ATTR_STAGES not in f.attrs:
             raise FigError(f"{path}: root attribute {S.ATTR_STAGES} is missing")
         stages = parse_stages(path, attr_str(f.attrs[S.ATTR_STAGES]))
+        selection = (selection_of(attr_str(f.attrs[S.ATTR_CONFIG_RESOLVED]))
+                     if S.ATTR_CONFIG_RESOLVED in f.attrs else "fitness")
         if S.GROUP_HISTORY not in f:
             raise FigError(f"{path}: group /{S.GROUP_HISTORY} is missing")
         h = f[S.GROUP_HISTORY]
@@ -212,7 +236,7 @@ def read_history(path):
         g = data[GEN]
         if np.any(np.diff(g) <= 0):
             raise FigError(f"{path}: /history/generation is not strictly increasing")
-    return line_key(scenario, stages), stages, data
+    return line_key(scenario, stages, selection), stages, selection, data
 
 
 def bootstrap_ci(values, n_boot, rng, level=0.95):
@@ -250,8 +274,10 @@ def collect(campaign):
     import numpy as np
     runs = {}
     stages_of = {}
+    selection_of_line = {}
     for path in find_checkpoints(campaign):
-        key, stages, data = read_history(path)
+        key, stages, selection, data = read_history(path)
+        selection_of_line[key] = selection
         if key in stages_of and stages_of[key] != stages:
             raise FigError(f"{path}: stages {stages} differ from another {key} run's {stages_of[key]}")
         stages_of[key] = stages
@@ -273,7 +299,7 @@ def collect(campaign):
         # last generation every run reached
         common = min(d[GEN][-1] for _, d in lst)
         table[scenario] = {"gens": gens, "values": per, "n_runs": len(lst), "final_gen": common,
-                           "stages": stages_of[scenario]}
+                           "stages": stages_of[scenario], "selection": selection_of_line[scenario]}
     return table
 
 
@@ -308,6 +334,8 @@ def main(argv):
     ap.add_argument("--out", required=True, help="output directory (created)")
     ap.add_argument("--boot", type=int, default=2000, help="bootstrap resamples (default 2000)")
     ap.add_argument("--seed", type=int, default=12345, help="bootstrap seed (default 12345)")
+    ap.add_argument("--compare", action="store_true",
+                    help="also the methods' distances per environment (compare_distances.*)")
     args = ap.parse_args(argv)
     if args.boot < 10:
         raise FigError(f"--boot {args.boot}: need at least 10 resamples")
@@ -336,8 +364,7 @@ def main(argv):
         written.append(p)
 
     def label_of(s):
-        name = SCENARIO_LABEL.get(s) or " -> ".join(scene for scene, _ in table[s]["stages"])
-        return f"{name} (n={table[s]['n_runs']})"
+        return f"{line_name(table, s)} (n={table[s]['n_runs']})"
 
     def colour_of(i, s):
         return line_colour(i, s)
@@ -424,11 +451,150 @@ def main(argv):
         for r in rows:
             f.write(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]:.4g} | [{r[5]:.4g}, {r[6]:.4g}] |\n")
     written += [csv, md]
+    if args.compare:
+        written += write_comparison(table, args.out, args.boot, rng, plt)
     for p in written:
         print(p)
     for line in step_guard_lines(table):
         print(line)
     return 0
+
+
+def line_name(table, s):
+    """A line's name in legends: its scenario's (water -> land, water
+    specialist), a generalist's, or its stages' scenes; with the selection
+    when it is not the fitness."""
+    t = table[s]
+    sel = t["selection"]
+    base = s if sel == "fitness" else s.rsplit("-", 1)[0]
+    scored = [scene for scene, _ in t["stages"] if scene != "grow"]
+    name = SCENARIO_LABEL.get(base) or SPECIALIST_LABEL.get(base)
+    if not name and is_generalist(t["stages"]):
+        name = "generalist (" + ", ".join(scored) + ")"
+    name = name or " -> ".join(scene for scene, _ in t["stages"])
+    return name if sel == "fitness" else f"{name} ({sel})"
+
+
+# ---- the comparison of methods (--compare; docs/baselines.md) -------------
+
+# the study's methods in the order the figure and the table show them; any
+# other line follows in key order
+METHOD_ORDER = ["water2land", "land2water", "water2land-nsga2", "land2water-nsga2", "water", "land"]
+SPECIALIST_LABEL = {"water": "water specialist", "land": "land specialist"}
+
+
+def is_generalist(stages):
+    """One body developed once and scored in several scenes: every stage after
+    the first develops 0 steps, two or more are scored."""
+    return (len([1 for scene, _ in stages if scene != "grow"]) >= 2 and
+            all(steps == 0 for _, steps in stages[1:]))
+
+
+def method_label(table, s):
+    """line_name, a life cycle of several developments called a metamorph."""
+    t = table[s]
+    base = s if t["selection"] == "fitness" else s.rsplit("-", 1)[0]
+    plain = base in SPECIALIST_LABEL or is_generalist(t["stages"])
+    return line_name(table, s) if plain else "metamorph " + line_name(table, s)
+
+
+def method_order(table):
+    known = [s for s in METHOD_ORDER if s in table]
+    gen = sorted(s for s in table if s not in known and is_generalist(table[s]["stages"]))
+    return known + gen + sorted(s for s in table if s not in known and s not in gen)
+
+
+def comparison_rows(table, n_boot, rng):
+    """One row per method and scored stage: the environment, the stage's role,
+    the last generation every run of the method reached, the runs' values of
+    the best individual's distance there, and the bootstrap mean and CI."""
+    import numpy as np
+    rows = []
+    for s in method_order(table):
+        t = table[s]
+        scored = [k for k, (scene, _) in enumerate(t["stages"]) if scene != "grow"]
+        scenes = [t["stages"][k][0] for k in scored]
+        gen = t["final_gen"]
+        i = int(np.searchsorted(t["gens"], gen))
+        for j, k in enumerate(scored):
+            m = f"best_stage_distance_{k + 1}"
+            if m not in t["values"]:
+                continue
+            scene = scenes[j]
+            env = scene if scenes.count(scene) == 1 else f"{scene} (stage {k + 1})"
+            if len(scored) == 1:
+                role = "specialist"
+            elif is_generalist(t["stages"]):
+                role = "generalist"
+            else:
+                role = "larva" if j == 0 else "adult" if j == len(scored) - 1 else f"stage {k + 1}"
+            runs = t["values"][m][i]
+            runs = runs[~np.isnan(runs)]
+            n, mean, lo, hi = bootstrap_ci(runs[None, :], n_boot, rng)
+            rows.append({"method": s, "label": method_label(table, s), "environment": env,
+                         "stage": role, "generation": int(gen), "n_runs": int(n[0]),
+                         "mean": mean[0], "ci_lo": lo[0], "ci_hi": hi[0], "runs": runs})
+    return rows
+
+
+def write_comparison(table, out, n_boot, rng, plt):
+    """compare_distances.png / .csv / .md (module docstring); returns their paths."""
+    import numpy as np
+    rows = comparison_rows(table, n_boot, rng)
+    if not rows:
+        raise FigError("--compare: no run has a scored stage's distance (/history/best_stage_distance)")
+    csv = os.path.join(out, "compare_distances.csv")
+    import csv as csvmod
+    with open(csv, "w", newline="") as f:
+        w = csvmod.writer(f, lineterminator="\n")  # a label may hold a comma: quoted
+        w.writerow(["method", "label", "environment", "stage", "generation", "n_runs", "mean",
+                    "ci_lo", "ci_hi"])
+        for r in rows:
+            w.writerow([r["method"], r["label"], r["environment"], r["stage"], r["generation"],
+                        r["n_runs"], f"{r['mean']:.17g}", f"{r['ci_lo']:.17g}", f"{r['ci_hi']:.17g}"])
+    md = os.path.join(out, "compare_distances.md")
+    with open(md, "w") as f:
+        f.write("| method | environment | stage | generation | runs | distance (mean) | 95 % CI |\n"
+                "|---|---|---|---|---|---|---|\n")
+        for r in rows:
+            f.write(f"| {r['label']} | {r['environment']} | {r['stage']} | {r['generation']} | "
+                    f"{r['n_runs']} | {r['mean']:.4g} | [{r['ci_lo']:.4g}, {r['ci_hi']:.4g}] |\n")
+    envs = []
+    for r in rows:
+        if r["environment"] not in envs:
+            envs.append(r["environment"])
+    methods = method_order(table)
+    # the two scenarios their own colours, the others LINE_COLOURS in turn (never red or blue)
+    others = [s for s in methods if s not in SCENARIO_COLOUR]
+    colour = {s: line_colour(others.index(s) if s in others else 0, s) for s in methods}
+    fig, ax = plt.subplots(figsize=(max(6.5, 2.2 * len(envs)), 4.8))
+    handles = {}
+    for e, env in enumerate(envs):
+        here = [r for s in methods for r in rows if r["method"] == s and r["environment"] == env]
+        width = 0.8 / len(here)
+        for j, r in enumerate(here):
+            x = e - 0.4 + width * (j + 0.5)
+            bar = ax.bar(x, r["mean"], width * 0.9, color=colour[r["method"]], alpha=0.75,
+                         yerr=[[r["mean"] - r["ci_lo"]], [r["ci_hi"] - r["mean"]]], capsize=3,
+                         error_kw={"linewidth": 1})
+            handles.setdefault(r["method"], (bar, f"{r['label']} (n={r['n_runs']})"))
+            ax.plot(np.full(len(r["runs"]), x), r["runs"], "o", color="black", markersize=3.5,
+                    markerfacecolor="none", markeredgewidth=0.8)
+    ax.set_xticks(range(len(envs)))
+    ax.set_xticklabels(envs)
+    ax.set_xlabel("environment")
+    ax.set_ylabel("distance of the best individual (L, cell diameters)")
+    gens = sorted({r["generation"] for r in rows})
+    ax.set_title("best individual's distance per environment, generation "
+                 + "/".join(str(g) for g in gens) + "\nbars: mean over runs (circles), "
+                 "whiskers: 95 % bootstrap CI", fontsize=9)
+    order = [s for s in methods if s in handles]
+    ax.legend([handles[s][0] for s in order], [handles[s][1] for s in order], fontsize=7)
+    png = os.path.join(out, "compare_distances.png")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return [png, csv, md]
 
 
 def step_guard_lines(table):

@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# study.sh OUT [--seeds A-B] [--ranks N] [--generations G] [--bin BIN] [--set K=V]...
+# study.sh OUT [--baselines] [--seeds A-B] [--ranks N] [--generations G] [--bin BIN] [--set K=V]...
 #
 # The reduced replicate study: both scenarios (configs/study-water2land.ini,
 # configs/study-land2water.ini: the paper's settings, population 300, 200
 # generations) for each seed A..B (default 1-4), one run after another
 # under mpirun on this machine (N ranks, default cores + 1: one worker per
 # core, the master mostly waits), then tools/figures.py on the lot.
+# --baselines adds the comparison of docs/baselines.md: after both
+# scenarios, for each seed, the water and land specialists, the generalist
+# and the nsga2 metamorphs (configs/study-METHOD.ini for METHOD = water,
+# land, generalist, water2land-nsga2, land2water-nsga2, in OUT/METHOD/),
+# and figures.py --compare (compare_distances.png / .csv / .md).
 #
 #   OUT/<scenario>/seed-<n>/     each run's folder (checkpoint.h5, timings.csv)
 #   OUT/figures/                 Figs. 6-9, size ratio, series.csv, final_stats.*
@@ -25,13 +30,15 @@
 # overrides both).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
-usage="usage: tools/study.sh OUT [--seeds A-B] [--ranks N] [--generations G] [--bin BIN] [--set K=V]..."
+usage="usage: tools/study.sh OUT [--baselines] [--seeds A-B] [--ranks N] [--generations G] [--bin BIN] [--set K=V]..."
 out=""
 seeds=1-4
 ranks=$(($(nproc 2>/dev/null || echo 2) + 1))
 gens=""
 bin=$here/../build/metamorph
 sets=()
+methods="water2land land2water"
+compare=()
 while [ $# -gt 0 ]; do
     case $1 in
     --seeds) seeds=${2:-}; shift 2 ;;
@@ -39,6 +46,8 @@ while [ $# -gt 0 ]; do
     --generations) gens=${2:-}; shift 2 ;;
     --bin) bin=${2:-}; shift 2 ;;
     --set) sets+=(--set "${2:-}"); shift 2 ;;
+    --baselines) methods="water2land land2water water land generalist water2land-nsga2 land2water-nsga2"
+                 compare=(--compare); shift ;;
     -*) echo "study.sh: unknown option '$1' ($usage)" >&2; exit 2 ;;
     *) if [ -n "$out" ]; then echo "study.sh: one OUT only, got '$out' and '$1' ($usage)" >&2; exit 2; fi
        out=$1; shift ;;
@@ -70,7 +79,7 @@ target_of() { # config -> [run] generations
 
 failed=0
 for seed in $(seq "$s0" "$s1"); do
-    for sc in water2land land2water; do
+    for sc in $methods; do
         cfg=$here/../configs/study-$sc.ini
         want=${gens:-$(target_of "$cfg")}
         dir=$out/$sc/seed-$seed
@@ -104,5 +113,5 @@ done
 [ $failed = 0 ] || exit 1
 py=${PYTHON:-python3}
 [ -n "${PYTHON:-}" ] || [ ! -x /usr/bin/python3 ] || py=/usr/bin/python3
-"$py" "$here/figures.py" "$out" --out "$out/figures" || exit 1
+"$py" "$here/figures.py" "$out" --out "$out/figures" "${compare[@]}" || exit 1
 echo "study: figures in $out/figures, timings in $log"
