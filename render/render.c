@@ -887,11 +887,13 @@ static void frame_draw(cairo_t *cr, const void *p)
         text_left(cr, f->label, 8, 1.6 * fs, fs);
     double L = 2.0 * o->cell_radius;
     char t[160];
-    snprintf(t, sizeof t, "arrow: %.2f L per cycle (run: %.2f L in %.1f s); grid %g L",
+    snprintf(t, sizeof t,
+             c->w >= 320 ? "arrow: %.2f L per cycle (run: %.2f L in %.1f s); grid %g L"
+                         : "%.2f L/cycle (%.2f L in %.1f s), grid %g L",
              render_motion_arrow(&f->motion) / L, hypot(f->motion.disp_x, f->motion.disp_y) / L,
              f->motion.eval_time, grid_step(o, c->v->scale) / L);
     text_left(cr, t, 8, 3.0 * fs, 0.85 * fs);
-    if (c->w >= 200) { /* the colour bar, bottom right */
+    if (c->w >= 320) { /* the colour bar, bottom right */
         double bw = 0.35 * c->w, bx = c->w - bw - 8, by = c->h - 1.4 * fs;
         draw_colour_bar(cr, bx, by, bw, 0.6 * fs, o->strain_full);
         text_left(cr, "contracted", bx, by - 0.3 * fs, 0.75 * fs);
