@@ -5,7 +5,8 @@
 # Writes CAMPAIGN/summary.txt (one line per run: scenario, seed, state,
 # and `metamorph inspect` of its checkpoint) and, when tools/figures.py
 # exists and MM_FIGURES=1, runs it: tools/figures.py CAMPAIGN --out
-# CAMPAIGN/figures. Exits nonzero if a run is not complete or the figures
+# CAMPAIGN/figures (with --compare when MM_COMPARE=1: slurm/submit
+# --methods). Exits nonzero if a run is not complete or the figures
 # failed.
 #SBATCH --job-name=metamorph-summary
 set -u
@@ -60,7 +61,8 @@ if [ "${MM_FIGURES:-1}" = 1 ] && [ -f "$fig" ]; then
     if ! "${py:-false}" -c 'import h5py, matplotlib' 2>/dev/null; then
         echo "summary: ${py:-python3}: no python3 with h5py and matplotlib here (give slurm/submit --python PY, or load it in --setup)" >&2
         status=1
-    elif "$py" "$fig" "$campaign" --out "$campaign/figures"; then
+    elif compare=() && { [ "${MM_COMPARE:-0}" != 1 ] || compare=(--compare); } &&
+        "$py" "$fig" "$campaign" --out "$campaign/figures" "${compare[@]}"; then
         echo "summary: figures in $campaign/figures"
     else
         echo "summary: tools/figures.py failed" >&2

@@ -9,6 +9,8 @@
 #     first one's ports refuses;
 #   - refusals (nothing submitted): a margin that leaves no time, more runs
 #     than MaxJobCount, and a preflight whose MPI plugin makes singletons;
+#   - --methods all (the comparison, docs/baselines.md) as a dry run: every
+#     method x seed in the task tables of the arrays MaxArraySize splits;
 #   - `evolve` itself refuses to run as a singleton in a 2-task srun step;
 #   - with slurm/submit, a 2 x 2 pilot (--generations 2) of
 #     configs/tiny.ini, 2 ranks per run; an open-ended submission
@@ -383,6 +385,43 @@ rc=$?
 if [ -z "$msg" ]; then ok test_slurm_submit_refuses_margin_and_size; else
     bad test_slurm_submit_refuses_margin_and_size "$msg"
 fi
+
+run_test test_slurm_methods_reach_the_array
+# --methods all (docs/baselines.md) as a dry run against this controller:
+# every method x seed is a line of the task tables the arrays read
+# (index, method, seed, its config in the campaign, the paper config's
+# 2000 generations), split by MaxArraySize=3, and the summary makes the
+# comparison (MM_COMPARE=1); nothing is submitted or written. (A real
+# submission would run seven paper-scale configs: the tables are what
+# campaign.sbatch reads, the rest of the path is the campaign tests'.)
+msg=
+njobs=$(squeue -h | wc -l)
+methods="water2land land2water water land generalist water2land-nsga2 land2water-nsga2"
+out=$(bash "$root/slurm/submit" --campaign "$tmp/methods" --methods all --seeds 1-2 --dry-run \
+    --bin "$bin" 2>&1)
+rc=$?
+[ $rc = 0 ] || msg+=" exit $rc: $(tail -n 3 <<<"$out" | tr '\n' ' ');"
+want=
+for m in $methods; do for sd in 1 2; do want+="$m $sd $tmp/methods/$m/config.ini 2000;"; done; done
+got=$(sed -n 's#^task [0-9]*/5: [0-9]* ##p' <<<"$out" | tr '\n' ';')
+[ "$got" = "$want" ] || msg+=" task tables '$got', want '$want';"
+# each part's indices 0..k-1 and its array's --array=0-(k-1): 3, 3, 3, 3, 2
+for p in 1 2 3 4 5; do
+    k=$(grep -c "^task $p/5: " <<<"$out")
+    idx=$(sed -n "s#^task $p/5: \([0-9]*\) .*#\1#p" <<<"$out" | tr '\n' ' ')
+    [ "$k" = "$([ $p = 5 ] && echo 2 || echo 3)" ] && [ "$idx" = "$(seq -s ' ' 0 $((k - 1))) " ] ||
+        msg+=" part $p: $k tasks, indices '$idx';"
+    grep -q "^sbatch .*--array=0-$((k - 1)) .*MM_TASKS=$tmp/methods/tasks/[^ ]*\.p$((p - 1))\.tsv" <<<"$out" ||
+        msg+=" part $p: no sbatch --array=0-$((k - 1)) with its table;"
+done
+grep -q '^sbatch .*summary.*MM_COMPARE=1 ' <<<"$out" || msg+=" the summary does not compare;"
+[ "$(squeue -h | wc -l)" = "$njobs" ] || msg+=" a job was submitted;"
+[ ! -e "$tmp/methods" ] || msg+=" the dry run wrote $tmp/methods;"
+out=$(bash "$root/slurm/submit" --campaign "$tmp/methods" --methods "water frog" --dry-run --bin "$bin" 2>&1)
+rc=$?
+[ $rc = 2 ] && [ "$(wc -l <<<"$out")" = 1 ] && grep -q "unknown method 'frog'" <<<"$out" ||
+    msg+=" --methods frog: exit $rc, '$out';"
+if [ -z "$msg" ]; then ok test_slurm_methods_reach_the_array; else bad test_slurm_methods_reach_the_array "$msg"; fi
 
 run_test test_slurm_singleton_refused
 # srun --mpi=none starts Open MPI ranks as singletons: two masters in one
