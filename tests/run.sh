@@ -61,6 +61,7 @@ for s in "$here"/it_*.sh; do
     case "$(basename "$s")" in
     it_slurm.sh) [ -n "${MM_SANITIZED:-}" ] && continue ;; # real daemons: once is enough
     it_build.sh) [ -n "${MM_SANITIZED:-}" ] && continue ;; # builds of their own: once is enough
+    it_baselines.sh) [ -n "${MM_SANITIZED:-}" ] && continue ;; # 16 whole study runs: once is enough (their C paths run sanitized in test_evaluate, it_select)
     esac
     run_one "$(basename "$s")" 900 bash "$s" "$build"
 done
