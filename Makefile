@@ -6,7 +6,7 @@
 #                under ASan+UBSan
 #   make deps    only the package step (idempotent: dpkg-query first)
 #   make         build build/metamorph (never calls apt: on a cluster,
-#                with the site's modules; README "Building on a cluster")
+#                with the site's modules; docs/slurm.md "Building on a cluster")
 #   make install PREFIX=DIR   bin/metamorph, share/metamorph/{slurm,tools,configs}
 #   make uninstall PREFIX=DIR
 #   make NO_RENDER=1          without cairo: `metamorph render` says so
@@ -42,7 +42,7 @@ endif
 
 # ---- dependencies ----------------------------------------------------------
 # Found the way clusters provide them, by tools/find-deps.sh (the order it
-# tries is in its header and in the README): HDF5, CGAL + Boost, GMP,
+# tries is in its header and in docs/slurm.md): HDF5, CGAL + Boost, GMP,
 # libinih, cairo (optional: without it, or with NO_RENDER=1, there is no
 # render layer and app/cmd_render_none.c stands in for the subcommand).
 # The result is cached in $(BUILD)/deps.mk until a setting changes. Goals
@@ -133,7 +133,7 @@ TEST_BIN := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 FLAGS_STAMP := $(BUILD)/flags.stamp
 FLAGS_NOW := $(CC) $(CXX) $(CPPFLAGS) $(CFLAGS) $(CXXFLAGS)
 
-.PHONY: all deps build run test test-unit test-slurm bench clean check-layers readme-params \
+.PHONY: all deps build run test test-unit test-slurm bench clean check-layers config-reference \
   tests-bin show-deps install uninstall
 
 all: build
@@ -231,7 +231,7 @@ test-slurm: deps
 bench: build
 	$(BUILD)/metamorph bench physics --csv $(BUILD)/bench-physics.csv
 
-# How each dependency was found (tools/find-deps.sh; README "Building on a cluster").
+# How each dependency was found (tools/find-deps.sh; docs/slurm.md "Building on a cluster").
 show-deps:
 	$(info MPI      $(MPI_FROM), CC=$(CC))
 	$(info HDF5     $(HDF5_FROM): $(strip $(HDF5_CFLAGS) $(HDF5_LIBS)))
@@ -250,7 +250,7 @@ show-deps:
 PREFIX ?= /usr/local
 SHARE_DIR = $(DESTDIR)$(PREFIX)/share/metamorph
 # Scripts (755): every slurm/ file and the tools a user runs (not the
-# developer's check-layers, readme-params, compare-outputs); configs (644).
+# developer's check-layers, config-reference, compare-outputs); configs (644).
 INSTALL_SCRIPTS := $(sort $(wildcard slurm/*)) \
   tools/figures.py tools/mm_schema.py tools/mpi-env.sh tools/mpirun tools/run-demo.sh tools/plot_workprecision.py
 INSTALL_CONFIGS := $(sort $(wildcard configs/*.ini))
@@ -269,8 +269,8 @@ uninstall:
 	$(Q)for d in slurm tools configs ''; do \
 	  [ ! -d '$(SHARE_DIR)'/$$d ] || rmdir --ignore-fail-on-non-empty '$(SHARE_DIR)'/$$d; done
 
-readme-params: build
-	bash tools/readme-params.sh $(BUILD)/metamorph README.md
+config-reference: build
+	bash tools/config-reference.sh $(BUILD)/metamorph docs/config.md
 
 clean:
 	rm -rf build build-asan

@@ -530,7 +530,7 @@ void cfg_markdown(const CfgSet *set, FILE *out)
     char def[CFG_STRING_MAX + 32], lo[32], hi[32];
     for (int s = 0; s < set->n_sections; s++) {
         const CfgSection *sec = &set->sections[s];
-        fprintf(out, "%s#### [%s]\n\n", s ? "\n" : "", sec->name);
+        fprintf(out, "%s## [%s]\n\n", s ? "\n" : "", sec->name);
         fprintf(out, "| key | type | unit | default | min | max | doc |\n");
         fprintf(out, "|---|---|---|---|---|---|---|\n");
         for (int k = 0; k < sec->n_keys; k++) {

@@ -6,7 +6,7 @@
  * default (as text, parsed like a file value), bounds, one-line doc, and
  * the offset of its field in the module's struct. The same table drives
  * parsing, bounds checks, `metamorph config FILE --dump`, `--set`
- * overrides, the README's parameter reference (`config --markdown`) and
+ * overrides, docs/config.md's parameter reference (`config --markdown`) and
  * the run identity hash stored in checkpoints.
  *
  * Docs: a value the paper states says "paper: ..." ; one it does not

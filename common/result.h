@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* result.h - the fixed record one evaluation returns (docs/evolve.md, "eval" has
- * its flags decoded).
+/* result.h - the fixed record one evaluation returns (README.md, "Outputs
+ * and how to read them", decodes its flags for users).
  *
  * Workers fill it, it travels over MPI as bytes (common/wire encodes it),
  * the master applies it in genome order and stores it in checkpoints and

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* schema.h - every name a checkpoint file holds, in one place (README
- * "evolve" shows the layout): the root attributes, the groups, the genome
+/* schema.h - every name a checkpoint file holds, in one place (docs/evolve.md
+ * shows the layout): the root attributes, the groups, the genome
  * tables' datasets and the NEAT state's. The per-genome result columns of
  * /population and the per-generation columns of /history are tables
  * (common/record.h: RecordCol, the way CfgKey drives the config), their

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# it_build.sh BUILD - building the way a cluster user does (README
+# it_build.sh BUILD - building the way a cluster user does (docs/slurm.md,
 # "Building on a cluster"): no root, no apt, dependencies where modules put
 # them.
 #   - tools/find-deps.sh in made-up environments: each dependency found in

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* test_config.c - the table-driven config: types, bounds, the one-line
  * errors, --set overrides, dumps, the identity hash, the shipped configs
- * and the README's generated parameter reference. */
+ * and the generated parameter reference of docs/config.md. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -483,8 +483,8 @@ static void test_config_every_key_has_doc_unit_and_valid_default(void **state)
     app_config_release(&app);
 }
 
-/* The README's reference is `metamorph config --markdown`, verbatim. */
-static void test_config_readme_reference_is_current(void **state)
+/* docs/config.md's reference is `metamorph config --markdown`, verbatim. */
+static void test_config_docs_reference_is_current(void **state)
 {
     (void)state;
     AppConfig app;
@@ -498,26 +498,26 @@ static void test_config_readme_reference_is_current(void **state)
     fclose(f);
     app_config_release(&app);
 
-    FILE *r = fopen("README.md", "rb");
+    FILE *r = fopen("docs/config.md", "rb");
     assert_non_null(r);
-    static char readme[1 << 20];
-    size_t n = fread(readme, 1, sizeof readme - 1, r);
+    static char doc[1 << 20];
+    size_t n = fread(doc, 1, sizeof doc - 1, r);
     fclose(r);
-    readme[n] = '\0';
-    const char *begin = strstr(readme, "<!-- BEGIN params -->\n");
-    const char *end = strstr(readme, "<!-- END params -->");
+    doc[n] = '\0';
+    const char *begin = strstr(doc, "<!-- BEGIN params -->\n");
+    const char *end = strstr(doc, "<!-- END params -->");
     assert_non_null(begin);
     assert_non_null(end);
     begin += strlen("<!-- BEGIN params -->\n");
     size_t have = (size_t)(end - begin);
     if (have != mdlen || memcmp(begin, md, mdlen) != 0)
-        fail_msg("README.md parameter reference is stale: run `make readme-params`");
+        fail_msg("docs/config.md parameter reference is stale: run `make config-reference`");
     free(md);
 }
 
 int main(void)
 {
-    /* Tests read configs/ and README.md relative to the project root. */
+    /* Tests read configs/ and docs/config.md relative to the project root. */
     if (access("configs", F_OK) != 0 && access("../configs", F_OK) == 0)
         (void)!chdir("..");
     const struct CMUnitTest tests[] = {
@@ -547,7 +547,7 @@ int main(void)
         cmocka_unit_test(test_config_shipped_life_cycles),
         cmocka_unit_test(test_config_paper_configs_are_population_300_and_2000_generations),
         cmocka_unit_test(test_config_every_key_has_doc_unit_and_valid_default),
-        cmocka_unit_test(test_config_readme_reference_is_current),
+        cmocka_unit_test(test_config_docs_reference_is_current),
     };
     return cmocka_run_group_tests_name("config", tests, NULL, NULL);
 }

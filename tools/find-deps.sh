@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # find-deps.sh - where this machine keeps metamorph's build dependencies
-# (the Makefile runs it before a build; README "Building on a cluster").
+# (the Makefile runs it before a build; docs/slurm.md, "Building on a cluster").
 # Needs bash, the compilers and optionally pkg-config; installs nothing.
 #
 #   tools/find-deps.sh               prints a makefile fragment on stdout

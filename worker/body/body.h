@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* body.h - embryo -> soft body (docs/physics.md, "Soft body").
+/* body.h - embryo -> soft body (docs/development.md, "Soft body and whole-life
+ * evaluation").
  *
  * Input: the live cells of an embryo at the end of a developmental stage
  * (centres, and each cell's period and phase outputs). Output: a BodyMesh,

@@ -38,7 +38,7 @@ const CfgKey eval_cfg_keys[] = {
      "this many runs of the same body: the first as developed, the others with every node moved "
      "by up to land_nudge (streams of the run seed and the development step the body was taken "
      "at). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
-     "gait; the median scores the gait, not the luck (README physics, bench convergence). paper: "
+     "gait; the median scores the gait, not the luck (docs/physics.md, bench convergence). paper: "
      "not stated (one run); 3: on evolved champions it cut the median change of land distances "
      "between the run's step and a quarter of it from 14 % to 5 % (worst 191 % to 42 %, "
      "water2land, generation 60), at 3x the land scene's cost"},

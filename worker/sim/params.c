@@ -51,7 +51,7 @@ const CfgKey sim_cfg_keys[] = {
      "shortest oscillation period (GRN output 0). paper: periods 'scaled to span desired "
      "range', range not stated; 2 s is 2.3 x the lowest bending period of the largest body "
      "(0.87 s, bench calibrate), so no body is driven through its resonance and bigger bodies "
-     "are not penalised by it; >= 100 steps per period"},
+     "are not penalised by it; at dt_max (10 ms) a period of 2 s has >= 200 steps"},
     {"period_max", CFG_DOUBLE, "s", "8", 1e-4, 1e4, NULL, F(period_max), 0,
      "longest oscillation period (GRN output 1). paper: not stated; 8 s spans two octaves "
      "above period_min, the range over which large bodies' quasi-static gaits and small "
@@ -101,12 +101,12 @@ const CfgKey sim_cfg_keys[] = {
      "contact distance node-edge. paper: not stated; 0.25 L is below the 0.6 L a node's "
      "neighbours come at full contraction, so rest contacts never fire"},
     {"collide_skin", CFG_DOUBLE, "L", "0.25", 0.01, 10, NULL, F(collide_skin), 0,
-     "candidate list margin; the list is rebuilt when a node has moved skin/2 relative to the "
-     "body (provably misses no contact). paper: not stated; random bodies wobble at up to 20 L/s, "
+     "candidate list margin; the list is rebuilt when the two largest outline-node "
+     "displacements relative to the body sum to the skin (provably misses no contact). paper: not stated; random bodies wobble at up to 20 L/s, "
      "so it rebuilds every 2-4 steps; 0.5 or 1 measured no cheaper"},
     {"integrator_water", CFG_ENUM, "", "symplectic_euler", 0, 0,
      "symplectic_euler|rk4|backward_euler", F(integrator_water), 0,
-     "integrator in water. paper: not stated; semi-implicit Euler is the default (see README "
+     "integrator in water. paper: not stated; semi-implicit Euler is the default (docs/physics.md, "
      "work-precision)"},
     {"integrator_land", CFG_ENUM, "", "symplectic_euler", 0, 0,
      "symplectic_euler|rk4|backward_euler", F(integrator_land), 0,
@@ -116,13 +116,13 @@ const CfgKey sim_cfg_keys[] = {
      "step = dt_safety x critical step of the body. paper: step not stated; 0.5 leaves room for "
      "drag and contact not in the estimate (~4.8 ms for a 64-mass body): rank correlation of "
      "distance with a converged reference 1.000 over 24 random bodies in water, and evolved "
-     "swimmers change by 0.1-0.4 % at a quarter of the step (README work-precision)"},
+     "swimmers change by 0.1-0.4 % at a quarter of the step (docs/physics.md, work-precision)"},
     {"dt_safety_land", CFG_DOUBLE, "", "0.25", 0.01, 1, NULL, F(dt_safety_land), 0,
      "dt_safety on land. paper: step not stated; 0.25 (half of water's) on bench convergence "
      "of evolved champions (top 20 at generation 60-73, both orders): at 0.5 their land "
      "distances changed by a median 5.7 % (worst 53 %) between 1/2 and 1/8 of 0.5's step and "
      "the coarse step scored higher for 10 of 10; at 0.25 the remaining change is as large as "
-     "the perturbation test's and not biased (README physics)"},
+     "the perturbation test's and not biased (docs/physics.md)"},
     {"dt_fixed", CFG_DOUBLE, "s", "0", 0, 10, NULL, F(dt_fixed), 0,
      "force this step (0 = choose per body); a step above the body's limit is refused. paper: "
      "not stated"},
@@ -131,8 +131,8 @@ const CfgKey sim_cfg_keys[] = {
      "check re-scores at 0.5, 0.25, 0.125 (bench convergence, the champion step guard). paper: not "
      "stated"},
     {"dt_max", CFG_DOUBLE, "s", "0.01", 1e-7, 10, NULL, F(dt_max), 0,
-     "largest step ever chosen. paper: not stated; 10 ms keeps actuation (>= 25 steps per "
-     "shortest period) and contact resolved"},
+     "largest step ever chosen. paper: not stated; 10 ms keeps actuation (>= 200 steps per "
+     "period at period_min = 2 s) and contact resolved"},
     {"steps_per_period", CFG_INT, "", "20", 4, 10000, NULL, F(steps_per_period), 0,
      "the step is at most the shortest period / this. paper: not stated; 20 resolves a sine to "
      "~1 % amplitude error"},
@@ -141,7 +141,7 @@ const CfgKey sim_cfg_keys[] = {
      "length not stated; 1 s lets a land body settle on the ground"},
     {"eval_time", CFG_DOUBLE, "s", "10", 0, 1e5, NULL, F(eval_time), 0,
      "evaluation after the warm-up. paper: not stated; 10 s is 5 cycles of the fastest period "
-     "and 1.25 of the slowest (README physics gives the cost of a life by body size)"},
+     "and 1.25 of the slowest (docs/benchmarks.md gives the cost of a life by body size)"},
     {"disc_k", CFG_DOUBLE, "M/s^2", "50", 0, 1e9, NULL, F(disc_k), 0,
      "development: spring constant between neighbouring discs. paper: not stated; soft (relaxes "
      "in ~0.2 s) and stable at disc_dt"},
