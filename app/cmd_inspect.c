@@ -132,7 +132,7 @@ int cmd_inspect(int argc, char **argv)
                 best_now = pf[i];
         printf("file             %s\n", path);
         printf("format           %s %lld\n", m.format, (long long)m.format_version);
-        printf("generation       %lld\n", (long long)m.generation);
+        printf("generations      %lld (0..%lld done)\n", (long long)m.generation, (long long)m.generation - 1);
         printf("config hash      %s\n", m.config_hash);
         printf("scenario         %s\n", m.scenario);
         printf("git revision     %s\n", m.git_rev);

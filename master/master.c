@@ -26,8 +26,9 @@ const CfgKey farm_cfg_keys[] = {
      "the master. paper: not stated (no farm); 2 = one queued ahead"},
     {"poll_us", CFG_INT, "us", "50", 1, 1e6, NULL, F(poll_us), CFG_NOT_IDENTITY,
      "sleep between message probes of an idle master or worker (no busy spinning on "
-     "oversubscribed nodes). paper: not stated; 50 us: bench farm at 32 workers loses ~4 % "
-     "to latency at 200 us, ~1-2 % at 50 us, for ~20k cheap probes/s on the master"},
+     "oversubscribed nodes). paper: not stated; 50 us: bench farm at 32 workers, oversubscribed "
+     "on 2 cores, runs 2.6-4.7 % below its zero-latency bound (docs/benchmarks.md; an earlier run lost "
+     "~4 % at 200 us), for ~20k cheap probes/s on the master"},
 };
 #undef F
 const int farm_cfg_n_keys = (int)(sizeof farm_cfg_keys / sizeof farm_cfg_keys[0]);
@@ -391,9 +392,9 @@ static int report(const Master *m, Timings *timings, const GenClock *c, double t
         char eta[32];
         fmt_eta((c->t1 - t_start) / gens_this_run * (r->stop_generation - m->gen_done), eta, sizeof eta);
         int g = m->h.n - 1;
-        printf("gen %d/%d  best %.4g  mean %.4g  d1 %.4g  d2 %.4g  species %lld  evals/s %.1f  "
+        printf("gen %d (%d/%d)  best %.4g  mean %.4g  d1 %.4g  d2 %.4g  species %lld  evals/s %.1f  "
                "ETA %s\n",
-               m->gen_done, r->stop_generation, m->h.row[g].best_fitness, m->h.row[g].mean_fitness,
+               m->gen_done - 1, m->gen_done, r->stop_generation, m->h.row[g].best_fitness, m->h.row[g].mean_fitness,
                m->h.row[g].best_d1, m->h.row[g].best_d2, (long long)m->h.row[g].n_species, eps, eta);
         fflush(stdout);
     }
@@ -422,8 +423,8 @@ int master_run(const MasterRun *r, MasterOutcome *outcome, Status *st)
         goto out;
     }
     if (!fresh && m.gen_done >= r->stop_generation)
-        log_info("%s is at generation %d, the run stops at %d: nothing to do", r->out_dir,
-                 m.gen_done, r->stop_generation);
+        log_info("%s has %d generations done (0..%d), the run stops at %d: nothing to do", r->out_dir,
+                 m.gen_done, m.gen_done - 1, r->stop_generation);
     else if (!fresh)
         log_info("resuming %s at generation %d", r->out_dir, m.gen_done);
     double t_start = comm_now();
@@ -446,7 +447,8 @@ int master_run(const MasterRun *r, MasterOutcome *outcome, Status *st)
     if (!rc && m.gen_done > 0 && m.last_ckpt != m.gen_done)
         rc = master_ckpt_write(&m, st);
     if (!rc && master_stop_requested() && m.gen_done < r->stop_generation)
-        log_info("stop requested: checkpoint of generation %d written, exiting", m.gen_done);
+        log_info("stop requested: checkpoint after generation %d written (%d of %d generations done), exiting",
+                 m.gen_done - 1, m.gen_done, r->stop_generation);
 out:
     free(fit);
     if (timings.fd >= 0)

@@ -253,7 +253,7 @@ static void offer_previous(const char *dir, Status *st)
     size_t len = strlen(st->msg);
     if (pf)
         snprintf(st->msg + len, sizeof st->msg - len,
-                 "; the previous checkpoint %s (generation %lld) is intact: cp %s %s, then --resume",
+                 "; the previous checkpoint %s (%lld generations done) is intact: cp %s %s, then --resume",
                  prev, (long long)pm.generation, prev, cur);
     else
         snprintf(st->msg + len, sizeof st->msg - len, "; the previous checkpoint %s is damaged too",

@@ -185,7 +185,7 @@ fi
 # when there is none or it cannot be read.
 checkpoint_generation() {
     [ -f "$rundir/checkpoint.h5" ] || return 0
-    "$MM_BIN" inspect "$rundir/checkpoint.h5" 2>/dev/null | awk '$1 == "generation" && $2 ~ /^[0-9]+$/ {print $2; exit}'
+    "$MM_BIN" inspect "$rundir/checkpoint.h5" 2>/dev/null | awk '$1 == "generations" && $2 ~ /^[0-9]+$/ {print $2; exit}'
 }
 
 # Is Slurm preempting this job? Then it requeues (PreemptMode=REQUEUE) or
@@ -277,7 +277,7 @@ else
         if [ -z "$want" ]; then
             event "fail: $launcher exit 0, but no target to check it against ($config has no [run] generations, none given); not complete"
         else
-            event "fail: $launcher exit 0, but checkpoint.h5 is at generation ${reached:-none (missing or unreadable)}, not the target $want: the program did not run to the end (a failed launch? see $rundir/run.log); not complete, not requeued"
+            event "fail: $launcher exit 0, but checkpoint.h5 has ${reached:-no (missing or unreadable)} generations done, not the target $want: the program did not run to the end (a failed launch? see $rundir/run.log); not complete, not requeued"
         fi
         exit 1
         ;;

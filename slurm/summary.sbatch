@@ -40,8 +40,9 @@ out=$campaign/summary.txt
         if [ -f "$d/checkpoint.h5" ]; then
             # "key   value" lines -> "key=value" for the few that matter
             info=$("$MM_BIN" inspect "$d/checkpoint.h5" 2>&1 | awk '
-                /^(generation|best fitness|scenario|config hash) / {
+                /^(generations|best fitness|scenario|config hash) / {
                     k = $1; v = $NF; if ($1 == "best" || $1 == "config") k = $1 "_" $2
+                    if ($1 == "generations") v = $2
                     printf "%s=%s ", k, v }')
         fi
         echo "$scen seed=$seed $state checkpoints-on-signal=${restarts:-0} $info"

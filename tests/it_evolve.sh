@@ -43,6 +43,31 @@ reference_run_finishes() {
         [ "$(wc -l <"$tmp/ref/timings.csv")" = $((G + 1)) ] || { cat "$tmp/ref.err"; return 1; }
 }
 
+# One numbering (docs/evolve.md, "Generations"): the progress line, the
+# history, timings.csv and inspect all name generation g the same; counts
+# are counts.
+one_generation_numbering() {
+    local d=$tmp/num out
+    out=$(timeout -k 5 300 "$bin" evolve "$cfg" "${extra[@]}" --out "$d" --generations 2 2>"$d.err") ||
+        { cat "$d.err"; return 1; }
+    [ "$(awk '{print $1, $2, $3}' <<<"$out")" = "gen 0 (1/2)"$'\n'"gen 1 (2/2)" ] ||
+        { echo "    progress lines: $out"; return 1; }
+    [ "$(cut -d, -f1 "$d/timings.csv" | tail -n +2 | tr '\n' ' ')" = "0 1 " ] ||
+        { echo "    timings.csv generations:"; cat "$d/timings.csv"; return 1; }
+    /usr/bin/python3 - "$d/checkpoint.h5" <<'PYEOF' || return 1
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert list(f["history/generation"][:]) == [0, 1], f["history/generation"][:]
+    assert int(f.attrs["generation"]) == 2, f.attrs["generation"]
+    assert 0 <= int(f["champion/generation"][0]) <= 1
+PYEOF
+    "$bin" inspect "$d/checkpoint.h5" | grep -qx 'generations      2 (0..1 done)' ||
+        { echo "    inspect: $("$bin" inspect "$d/checkpoint.h5")"; return 1; }
+    out=$(timeout -k 5 300 "$bin" evolve "$cfg" "${extra[@]}" --out "$d" --generations 2 --resume 2>&1)
+    grep -q "has 2 generations done (0..1), the run stops at 2: nothing to do" <<<"$out" ||
+        { echo "    resume at the end: $out"; return 1; }
+}
+
 ranks_give_identical_checkpoints() {
     local n
     for n in 2 3 5; do
@@ -94,7 +119,7 @@ sigkill_then_resume_is_identical() {
         done
         pgrep -g "$pg" >/dev/null 2>&1 && { echo "    kill $t: processes of group $pg still alive after 10 s"; return 1; }
         local gen_at_kill="none"
-        [ -f "$d/checkpoint.h5" ] && gen_at_kill=$("$bin" inspect "$d/checkpoint.h5" | awk '/^generation/ {print $2}')
+        [ -f "$d/checkpoint.h5" ] && gen_at_kill=$("$bin" inspect "$d/checkpoint.h5" | awk '$1 == "generations" {print $2}')
         echo "    kill $t at +${at}s (checkpoint on disk: generation $gen_at_kill)"
         evolven 2 --out "$d" --generations $GK --resume >/dev/null 2>"$d.err"
         rc=$?
@@ -111,7 +136,7 @@ signal_gives_99_and_valid_checkpoint() {
         if [ $sig = USR1 ]; then # under mpirun (it forwards USR1 to the ranks)
             ASAN_OPTIONS=$mpi_asan timeout -k 5 300 mpirun -n 3 "$bin" evolve "$cfg" "${extra[@]}" --quiet \
                 --out "$d" --generations 100000 >/dev/null 2>"$d.err" &
-        else # one process (mpirun itself aborts the job on TERM / INT: see README)
+        else # one process (mpirun itself aborts the job on TERM / INT: see docs/evolve.md, Signals)
             timeout -k 5 300 "$bin" evolve "$cfg" "${extra[@]}" --quiet --out "$d" --generations 100000 \
                 >/dev/null 2>"$d.err" &
         fi
@@ -121,10 +146,10 @@ signal_gives_99_and_valid_checkpoint() {
         wait $t
         rc=$?
         [ $rc = 99 ] || { echo "    SIG$sig: exit $rc"; cat "$d.err"; return 1; }
-        gen=$("$bin" inspect "$d/checkpoint.h5" | awk '/^generation/ {print $2}')
+        gen=$("$bin" inspect "$d/checkpoint.h5" | awk '$1 == "generations" {print $2}')
         [ -n "$gen" ] && [ "$gen" -ge 1 ] && [ "$gen" -lt 100000 ] || { echo "    SIG$sig: generation '$gen'"; return 1; }
-        grep -q "stop requested: checkpoint of generation $gen written" "$d.err" || { cat "$d.err"; return 1; }
-        echo "    SIG$sig: exit 99, checkpoint of generation $gen"
+        grep -q "stop requested: checkpoint after generation $((gen - 1)) written ($gen of [0-9]* generations done)" "$d.err" || { cat "$d.err"; return 1; }
+        echo "    SIG$sig: exit 99, checkpoint of $gen generations"
     done
 }
 
@@ -151,7 +176,7 @@ refuses_other_config() {
 refuses_truncated_and_offers_previous() {
     cp -r "$tmp/ref" "$tmp/tr"
     truncate -s $(($(stat -c %s "$tmp/tr/checkpoint.h5") / 2)) "$tmp/tr/checkpoint.h5"
-    refuse_case "$tmp/tr" "checkpoint.h5: truncated.*previous checkpoint .*checkpoint.prev.h5 \(generation $((G - 1))\) is intact" \
+    refuse_case "$tmp/tr" "checkpoint.h5: truncated.*previous checkpoint .*checkpoint.prev.h5 \($((G - 1)) generations done\) is intact" \
         --resume
 }
 refuses_flipped_bytes() {
@@ -258,7 +283,7 @@ PYEOF
 inspect_prints_the_summary() {
     local out
     out=$("$bin" inspect "$tmp/ref/checkpoint.h5") || return 1
-    for k in "format +metamorph-checkpoint 3" "generation +$G" "config hash +[0-9a-f]{16}" \
+    for k in "format +metamorph-checkpoint 3" "generations +$G \\(0\\.\\.$((G - 1)) done\\)" "config hash +[0-9a-f]{16}" \
         "best fitness +[0-9.e+-]+" "population size +[0-9]+" "history length +$G" \
         "stages +water:600, land:600" "stage 1 water +champion distance [0-9.e+-]+; last generation's best: [0-9]+ cells \(\+[0-9]+, -[0-9]+\), step error [0-9.e+-]+" \
         "stage 2 land +champion distance .*"; do
@@ -334,6 +359,7 @@ PYEOF
 }
 
 it_check test_evolve_reference_run_finishes reference_run_finishes
+it_check test_evolve_one_generation_numbering one_generation_numbering
 it_check test_evolve_ranks_give_identical_checkpoints ranks_give_identical_checkpoints
 it_check test_evolve_sigkill_then_resume_is_identical sigkill_then_resume_is_identical
 it_check test_evolve_signal_gives_99_and_valid_checkpoint signal_gives_99_and_valid_checkpoint

@@ -79,7 +79,7 @@ sigkill_then_resume_is_identical() { # REF SELECTION
         sleep 0.1
     done
     pgrep -g "$pg" >/dev/null 2>&1 && { echo "    processes of group $pg still alive after 10 s"; return 1; }
-    echo "    killed at generation $("$bin" inspect "$d/checkpoint.h5" | awk '/^generation/ {print $2}') of $G"
+    echo "    killed at generation $("$bin" inspect "$d/checkpoint.h5" | awk '$1 == "generations" {print $2}') of $G"
     evolve1 --set neat.selection=$2 --out "$d" --generations $G --resume >/dev/null 2>"$d.err" ||
         { cat "$d.err"; return 1; }
     cmp "$tmp/$1/checkpoint.h5" "$d/checkpoint.h5"

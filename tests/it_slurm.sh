@@ -237,7 +237,7 @@ note_checkpoints() { # ck_base of every run in RUNDIRS = its checkpoint now
     for d in "${rundirs[@]}"; do ck_base[$d]=$(ck_id "$d/checkpoint.h5"); done
 }
 checkpoint_gen() { # RUN -> the generation of its checkpoint (prog inspect)
-    "$prog" inspect "$1/checkpoint.h5" 2>/dev/null | awk '$1 == "generation" {print $2; exit}'
+    "$prog" inspect "$1/checkpoint.h5" 2>/dev/null | awk '$1 == "generations" {print $2; exit}'
 }
 wait_campaign() { # "JOBS" "SIGNALS" ["ATTEMPTS"] -> 0, or 1 on timeout
     local jobs=$1 sigs=$2 attempts=" ${3:-0.0} " deadline i d st reason task cur last label sig sigdir
@@ -707,7 +707,7 @@ else
             "restart=1 start: resume, srun x $ranks, .*, $big generations"; do
             grep -qE "$p" "$e" 2>/dev/null || msg+=" no event '$p';"
         done
-        lf_line="restart=1 fail: srun exit 0, but checkpoint.h5 is at generation $g, not the target $big: the program did not run to the end \\(a failed launch\\? see $d/run.log\\); not complete, not requeued\$"
+        lf_line="restart=1 fail: srun exit 0, but checkpoint.h5 has $g generations done, not the target $big: the program did not run to the end \\(a failed launch\\? see $d/run.log\\); not complete, not requeued\$"
         tail -n 1 "$e" 2>/dev/null | grep -qE "$lf_line" || msg+=" last event '$(tail -n 1 "$e" 2>/dev/null)', not the one fail line;"
         [ "$(grep -c 'fail:' "$e" 2>/dev/null)" = 1 ] || msg+=" $(grep -c 'fail:' "$e" 2>/dev/null) fail events;"
         ! grep -qE ' complete \(' "$e" 2>/dev/null || msg+=" a completion was logged;"

@@ -21,13 +21,13 @@
 #
 #   slurm-standin.sh inspect CHECKPOINT
 #
-# prints "generation N" as `metamorph inspect` does (campaign.sbatch reads
+# prints "generations N (0..N-1 done)" as `metamorph inspect` does (campaign.sbatch reads
 # it before it writes COMPLETE); exit 1 when the file is not a stand-in's.
 set -u
 if [ "${1:-}" = inspect ]; then
     g=$(awk '$1 == "generation" {print $2}' "${2:?checkpoint}" 2>/dev/null)
     [ -n "$g" ] || { echo "standin: ${2}: not a stand-in checkpoint" >&2; exit 1; }
-    printf 'file             %s\ngeneration       %s\n' "$2" "$g"
+    printf 'file             %s\ngenerations      %s (0..%s done)\n' "$2" "$g" "$((g - 1))"
     exit 0
 fi
 rank=${SLURM_PROCID:-${OMPI_COMM_WORLD_RANK:-0}}

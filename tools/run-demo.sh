@@ -23,7 +23,7 @@ resume=()
 have=""
 finished=0
 if [ -f "$out/checkpoint.h5" ] || [ -f "$out/checkpoint.prev.h5" ]; then
-    have=$("$bin" inspect "$out/checkpoint.h5" 2>/dev/null | awk '/^generation / {print $2}')
+    have=$("$bin" inspect "$out/checkpoint.h5" 2>/dev/null | awk '$1 == "generations" {print $2}')
     if [ -n "$have" ] && [ -n "$want" ] && [ "$have" -ge "$want" ]; then
         echo "demo: $out already holds the finished demo (generation $have): kept; remove it to run again"
         finished=1

@@ -71,7 +71,7 @@ mkdir -p "$out" || exit 2
 log=$out/study.log
 
 generation_of() { # checkpoint -> its generation, or nothing
-    "$bin" inspect "$1" 2>/dev/null | awk '/^generation / {print $2; exit}'
+    "$bin" inspect "$1" 2>/dev/null | awk '$1 == "generations" {print $2; exit}'
 }
 target_of() { # config -> [run] generations
     awk -F= '/^\[/ {s = $0} s == "[run]" && $1 ~ /^generations/ {split($2, a, ";"); gsub(/ /, "", a[1]); print a[1]}' "$1"
