@@ -331,6 +331,7 @@ static void py_cols(FILE *f, const char *name, const RecordCol *cols, int n, int
 /* The text tools/mm_schema.py must hold. */
 static void write_mirror(FILE *f)
 {
+    fprintf(f, "# SPDX-License-Identifier: GPL-3.0-or-later\n");
     fprintf(f, "\"\"\"mm_schema.py - the checkpoint's names for figures.py, mirrored from\n"
                "common/schema.h and the column tables of common/record.c.\n\n"
                "Generated: tests/test_record.c (test_record_python_mirror_agrees) fails when\n"
