@@ -35,7 +35,7 @@ study_baselines_runs() {
     for m in $METHODS; do
         for s in 1 2; do
             [ -s "$base/$m/seed-$s/checkpoint.h5" ] || { echo "    no $m/seed-$s/checkpoint.h5"; return 1; }
-            [ "$("$bin" inspect "$base/$m/seed-$s/checkpoint.h5" | awk '/^generation / {print $2}')" = 2 ] ||
+            [ "$("$bin" inspect "$base/$m/seed-$s/checkpoint.h5" | awk '$1 == "generations" {print $2}')" = 2 ] ||
                 { echo "    $m seed $s: not at generation 2"; return 1; }
         done
     done
