@@ -64,6 +64,16 @@ refuses_bad_timings() {
         $PY "$top/tools/study-cost.py" "$c" --out "$tmp/o1" || return 1
 }
 
+refuses_foreign_checkpoint() {
+    local c=$tmp/foreign
+    mkdir -p "$c/water2land/seed-1"
+    cp "$camp/water2land/seed-1/timings.csv" "$c/water2land/seed-1/"
+    $PY -c "import h5py,sys; f=h5py.File(sys.argv[1],'w'); f.attrs['format']='something-else'; f.create_group('history')" \
+        "$c/water2land/seed-1/checkpoint.h5" || return 1
+    it_expect_fail 2 "seed-1/checkpoint.h5: root attribute format is 'something-else', expected 'metamorph-checkpoint'" \
+        $PY "$top/tools/study-cost.py" "$c" --out "$tmp/o3" || return 1
+}
+
 refuses_empty_study() {
     mkdir -p "$tmp/empty"
     it_expect_fail 2 "no <scenario>/seed-<n> run folders" \
@@ -72,5 +82,6 @@ refuses_empty_study() {
 
 it_check study_cost_blocks_are_the_known_costs known_blocks
 it_check study_cost_refuses_bad_timings refuses_bad_timings
+it_check study_cost_refuses_foreign_checkpoint refuses_foreign_checkpoint
 it_check study_cost_refuses_empty_study refuses_empty_study
 it_summary

@@ -31,6 +31,7 @@ import os
 import sys
 
 sys.dont_write_bytecode = True
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 
 class CostError(Exception):
@@ -53,14 +54,13 @@ def read_timings(path):
 
 
 def read_history(path):
-    import h5py
+    """/history of one checkpoint through figures.py's reader, which checks the
+    file (format, version, datasets) the same way for both tools."""
+    import figures
     try:
-        with h5py.File(path, "r") as f:
-            h = f["history"]
-            return {k: h[k][()] for k in ("generation", "best_cells_adult", "best_cells_larva",
-                                          "mean_cells_added")}
-    except (OSError, KeyError) as e:
-        raise CostError(f"{path}: not a metamorph checkpoint with /history ({e})") from None
+        return figures.read_history(path)[3]
+    except figures.FigError as e:
+        raise CostError(str(e)) from None
 
 
 def main(argv):
