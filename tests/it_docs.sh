@@ -61,11 +61,8 @@ render) shift; exec "$real" render --frames 0 --no-video "$@" ;;
 *) exec "$real" "$@" ;;
 esac
 EOF
-    # Open MPI's own allocations look like leaks to ASan (as in it_evolve,
-    # it_select, it_stages): the sanitized pass runs the MPI blocks without
-    # leak detection; our leaks are caught by the serial runs and unit tests.
-    local mpi_asan=${ASAN_OPTIONS:-}
-    [ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
+    # mpi_asan (tests/lib.sh): the MPI blocks run without ASan's leak
+    # detection in the sanitized pass, as every MPI test does.
     cat >"$d/tools/mpirun" <<EOF
 #!/usr/bin/env bash
 # it_docs.sh's stand-in: the repository's tools/mpirun with at most 3 ranks.

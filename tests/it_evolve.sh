@@ -17,10 +17,6 @@ trap 'rm -rf "$tmp"' EXIT
 py=/usr/bin/python3
 cfg=configs/tiny.ini
 cd "$here/.." || exit 1
-# Open MPI's own allocations look like leaks to ASan; our leaks are caught
-# by the serial runs and the unit tests.
-mpi_asan=${ASAN_OPTIONS:-}
-[ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
 # configs/tiny.ini is small enough for sanitized builds too; extra --set
 # overrides for every run can go here.
 extra=()

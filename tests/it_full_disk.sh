@@ -27,10 +27,6 @@ cleanup() {
     rm -rf "$tmp"
 }
 trap cleanup EXIT
-# Open MPI's own allocations look like leaks to ASan (as in it_evolve.sh);
-# the serial runs keep leak detection.
-mpi_asan=${ASAN_OPTIONS:-}
-[ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
 G=4 # the reference's generations; the interrupted runs stop at 2
 
 evolve1() { timeout -k 5 120 "$bin" evolve "$cfg" --quiet "$@"; }

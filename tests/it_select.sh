@@ -20,8 +20,6 @@ trap 'rm -rf "$tmp"' EXIT
 py=/usr/bin/python3
 cfg=configs/tiny.ini
 cd "$here/.." || exit 1
-mpi_asan=${ASAN_OPTIONS:-}
-[ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
 G=6
 
 evolve1() { timeout -k 5 300 "$bin" evolve "$cfg" --quiet "$@"; }

@@ -15,8 +15,6 @@ source "$here/../tools/mpi-env.sh"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cd "$here/.." || exit 1
-mpi_asan=${ASAN_OPTIONS:-}
-[ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
 G=3
 # a campaign config at test size: tiny.ini's population and species bounds
 small=(--set neat.population=12 --set neat.min_species=2 --set neat.max_species=4

@@ -5,6 +5,11 @@
 # here, then `it_summary` last: it prints cmocka-style summary lines,
 # which tests/run.sh sums, and returns nonzero on failure.
 IT_PASSED=0
+# ASAN_OPTIONS for runs under mpirun: Open MPI's own allocations look like
+# leaks to ASan, so in the sanitized pass (MM_SANITIZED) MPI runs go without
+# leak detection; our leaks are caught by the serial runs and the unit tests.
+mpi_asan=${ASAN_OPTIONS:-}
+[ -n "${MM_SANITIZED:-}" ] && mpi_asan=detect_leaks=0:abort_on_error=0
 IT_FAILED=()
 IT_SKIPPED=0
 
