@@ -225,6 +225,12 @@ want.append("w-l-w (n=2): stage 2 on land")
 grow = [("grow", 300), ("shore", 600), ("uphill", 600)]
 got += [F.stage_label("g (n=1)", k, [1, 2], grow) for k in (1, 2)]
 want += ["g (n=1): larva on the shore", "g (n=1): adult uphill"]
+# a generalist has one body and no metamorphosis: its scenes by environment
+gen = [("water", 1200), ("land", 0)]
+got += [F.stage_label("generalist (water, land) (n=4)", k, [0, 1], gen) for k in (0, 1)]
+want += ["generalist (water, land) (n=4): in water", "generalist (water, land) (n=4): on land"]
+got.append(F.stage_label("land specialist (n=4)", 1, [1], [("grow", 600), ("land", 600)]))
+want.append("land specialist (n=4): on land")
 bad = [f"{g!r} != {w!r}" for g, w in zip(got, want) if g != w]
 lines = ["water2land", "land2water", "water600-land600-water600", "a", "b", "c", "d", "e"]
 cols = [to_rgb(F.line_colour(i, s)) for i, s in enumerate(lines)]

@@ -28,7 +28,8 @@ Writes into DIR:
   fig6_fitness.png           best fitness (paper Fig. 6)
   fig7_distances.png         best individual's distance in each stage: larva
                              dashed, adult solid, stages between dash-dotted;
-                             the legend names each stage's environment (Fig. 7)
+                             the legend names each stage's environment (Fig. 7),
+                             a generalist's and a specialist's scenes by environment only
   fig8_cells_removed.png     cells removed at each stage transition: the
                              metamorphosis of a two-stage life (Fig. 8)
   fig9_cells_added.png       cells added at each stage transition (Fig. 9)
@@ -109,13 +110,21 @@ def line_colour(i, scenario):
     return SCENARIO_COLOUR.get(scenario, LINE_COLOURS[i % len(LINE_COLOURS)])
 
 
+def scene_where(scene):
+    """A scene as a place: "in water", "on land", ..."""
+    return {"water": "in water", "land": "on land", "uphill": "uphill",
+            "shore": "on the shore"}.get(scene, f"({scene})")
+
+
 def stage_label(line_label, k, scored, stages):
     """Fig. 7's legend entry of scored stage k (index into stages) of a line
     whose scored stages are `scored`: which stage and its environment, e.g.
-    "water -> land (n=5): larva in water"."""
-    scene = stages[k][0]
-    where = {"water": "in water", "land": "on land", "uphill": "uphill",
-             "shore": "on the shore"}.get(scene, f"({scene})")
+    "water -> land (n=5): larva in water"; a generalist's (one body, no
+    metamorphosis: is_generalist) by its environment only, "generalist
+    (water, land) (n=4): in water"."""
+    where = scene_where(stages[k][0])
+    if is_generalist(stages) or len(scored) == 1:  # a specialist: its one scene, not "stage 2"
+        return f"{line_label}: {where}"
     if len(scored) == 2:
         return f"{line_label}: {'larva' if k == scored[0] else 'adult'} {where}"
     return f"{line_label}: stage {k + 1} {where}"
@@ -398,7 +407,11 @@ def main(argv):
                 key = (s, f"{m}_{k + 1}")
                 if key not in stats:
                     continue
-                lab = label_of(s) if n_st == 2 else f"{label_of(s)} stage {k} -> {k + 1}"
+                if is_generalist(table[s]["stages"]):  # one body: no metamorphosis between its scenes
+                    lab = (f"{label_of(s)}: {table[s]['stages'][k - 1][0]} -> {table[s]['stages'][k][0]}, "
+                           "the same body (no development)")
+                else:
+                    lab = label_of(s) if n_st == 2 else f"{label_of(s)} stage {k} -> {k + 1}"
                 plot_metric(ax, table[s]["gens"], stats[key], colour_of(i, s), lab,
                             style=stage_style(k - 1, n_st - 1) if n_st > 2 else "-")
         ax.set_xlabel(GEN_AXIS)
@@ -424,7 +437,8 @@ def main(argv):
     ax.set_xlabel(GEN_AXIS)
     ax.set_ylabel("distance (L = cell diameters)")
     ax.set_title("best individual's distance in each stage; line: mean over runs", fontsize=9)
-    band_legend(ax, "colour: scenario; larva dashed, adult solid, between dash-dotted")
+    gen_note = "; a generalist: first scene dashed" if any(is_generalist(table[s]["stages"]) for s in table) else ""
+    band_legend(ax, "colour: scenario; larva dashed, adult solid, between dash-dotted" + gen_note)
     save(fig, "fig7_distances.png")
 
     series = os.path.join(args.out, "series.csv")
