@@ -252,7 +252,7 @@ SHARE_DIR = $(DESTDIR)$(PREFIX)/share/metamorph
 # Scripts (755): every slurm/ file and the tools a user runs (not the
 # developer's check-layers, config-reference, compare-outputs); configs (644).
 INSTALL_SCRIPTS := $(sort $(wildcard slurm/*)) \
-  tools/figures.py tools/mm_schema.py tools/mpi-env.sh tools/mpirun tools/run-demo.sh tools/plot_workprecision.py
+  tools/figures.py tools/cross_score.py tools/mm_schema.py tools/mpi-env.sh tools/mpirun tools/run-demo.sh tools/plot_workprecision.py
 INSTALL_CONFIGS := $(sort $(wildcard configs/*.ini))
 INSTALL_SHARE := $(INSTALL_SCRIPTS) $(INSTALL_CONFIGS)
 install: build

@@ -6,10 +6,14 @@
 # figures.py --compare writes the figure and the table, whose rows are
 # the right methods, environments and stages and whose numbers are the
 # checkpoints' (read here with h5py, not with figures.py's code); every
-# method's config has the same NEAT settings and budget. A second
-# sitting keeps every run and redraws the same table; the study without
-# --baselines runs exactly the runs it ran before (the same checkpoint
-# bytes as the --baselines study's, the same folders and study.log lines).
+# method's config has the same NEAT settings and budget; each specialist's
+# cross score (cross_score.csv) is what an independent `metamorph export`
+# + `metamorph eval configs/study-OTHER.ini` of its champion gives. A
+# second sitting keeps every run and cross score and redraws the same
+# table; a missing or stale cross score is rescored, a broken one refused
+# with one line and left as it is; the study without --baselines runs
+# exactly the runs it ran before (the same checkpoint bytes as the
+# --baselines study's, the same folders and study.log lines).
 set -u
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -24,7 +28,8 @@ tmp=$(mktemp -d /tmp/mm-it-baselines-XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 
 METHODS="water2land land2water water land generalist water2land-nsga2 land2water-nsga2"
-tiny=(--ranks 2 --generations 2 --set neat.population=6 --set neat.min_species=1 --set neat.max_species=3)
+sets=(--set neat.population=6 --set neat.min_species=1 --set neat.max_species=3)
+tiny=(--ranks 2 --generations 2 "${sets[@]}")
 base=$tmp/base
 plain=$tmp/plain
 
@@ -40,6 +45,12 @@ study_baselines_runs() {
         done
     done
     [ "$(wc -l <"$base/study.log")" = 14 ] || { echo "    study.log: $(wc -l <"$base/study.log") lines, want 14"; return 1; }
+    # the specialists' cross scores, and no one else's
+    [ "$(cd "$base" && find . -name 'cross_score.*' | sort | tr '\n' ' ')" = \
+        "./land/seed-1/cross_score.csv ./land/seed-1/cross_score.genome ./land/seed-2/cross_score.csv ./land/seed-2/cross_score.genome ./water/seed-1/cross_score.csv ./water/seed-1/cross_score.genome ./water/seed-2/cross_score.csv ./water/seed-2/cross_score.genome " ] ||
+        { echo "    cross files: $(cd "$base" && find . -name 'cross_score.*' | sort | tr '\n' ' ')"; return 1; }
+    [ "$(grep -cE '^cross: .*/(water|land)/seed-[12]/cross_score.csv: generation 1.s champion \(genome [0-9]+\) [0-9.e-]+ L (in water|on land), [0-9.e-]+ L (on land|in water) \(cross score\)$' "$tmp/base.out")" = 4 ] ||
+        { echo "    cross lines:"; grep '^cross' "$tmp/base.out"; return 1; }
     for f in compare_distances.png compare_distances.csv compare_distances.md fig7_distances.png final_stats.csv; do
         [ -s "$base/figures/$f" ] || { echo "    figures/$f missing"; return 1; }
     done
@@ -101,7 +112,9 @@ configs_same_settings() {
 # The table's rows and numbers against the checkpoints: the final
 # generation's champion's distance per scored stage (/history/
 # best_stage_distance), mean over the two seeds exactly, the CI inside
-# [min, max] of the two values and around the mean; the markdown names
+# [min, max] of the two values and around the mean; a specialist's cross
+# row the same of its runs' cross_score.csv (checked against metamorph eval
+# by baselines_cross_scores_are_metamorph_eval's); the markdown names
 # every method.
 table_holds_the_right_numbers() {
     $PY - "$base" <<'PYEOF'
@@ -114,8 +127,8 @@ want = {  # method -> [(environment, stage, stage column)]
     "land2water": [("land", "larva", 0), ("water", "adult", 1)],
     "water2land-nsga2": [("water", "larva", 0), ("land", "adult", 1)],
     "land2water-nsga2": [("land", "larva", 0), ("water", "adult", 1)],
-    "water": [("water", "specialist", 1)],
-    "land": [("land", "specialist", 1)],
+    "water": [("water", "specialist", 1), ("land", "cross", None)],
+    "land": [("land", "specialist", 1), ("water", "cross", None)],
     "water1200-land0": [("water", "generalist", 0), ("land", "generalist", 1)],
 }
 folder = {"water1200-land0": "generalist"}
@@ -135,7 +148,11 @@ for r in rows:
         with h5py.File(f"{base}/{folder.get(m, m)}/seed-{seed}/checkpoint.h5", "r") as f:
             h = f["history"]
             gens.append(int(h["generation"][-1]))
-            vals.append(float(h["best_stage_distance"][-1, col]))
+            if col is not None:
+                vals.append(float(h["best_stage_distance"][-1, col]))
+        if col is None:  # the cross score: the file's (its numbers are eval's: another check)
+            cross = list(csv.DictReader(open(f"{base}/{m}/seed-{seed}/cross_score.csv")))
+            vals.append(float(cross[0]["cross_distance"]))
     mean, lo, hi = float(r["mean"]), float(r["ci_lo"]), float(r["ci_hi"])
     if int(r["n_runs"]) != 2 or int(r["generation"]) != min(gens):
         bad.append(f"{m} {r['environment']}: n_runs {r['n_runs']} generation {r['generation']}, want 2 {min(gens)}")
@@ -149,12 +166,61 @@ for label in ("metamorph water -> land", "metamorph land -> water", "metamorph w
               "metamorph land -> water (nsga2)", "water specialist", "land specialist", "generalist (water, land)"):
     if f"| {label} |" not in md:
         bad.append(f"compare_distances.md has no row '{label}'")
+for label, env, where in (("water specialist", "land", "in water"), ("land specialist", "water", "on land")):
+    if f"| {label} | {env} | cross score (evolved {where}) | 1 | 2 |" not in md:
+        bad.append(f"compare_distances.md has no cross row for the {label}")
 if md.count("\n") != 2 + len(exp):
     bad.append(f"compare_distances.md: {md.count(chr(10))} lines, want {2 + len(exp)}")
 for b in bad[:10]:
     print("    " + b)
 sys.exit(1 if bad else 0)
 PYEOF
+}
+
+# Each specialist's cross score against an independent path: the last
+# generation's champion (its id read here with h5py) exported with
+# `metamorph export` is the cross_score.genome; `metamorph eval
+# configs/study-OTHER.ini` of it, with the run's seed and the study's --set
+# (the land scene's nudged runs draw from the run's seed), gives the
+# cross_distance and `eval configs/study-OWN.ini` the distance, both to the
+# last digit, the latter equal to the history's; the same cells and point
+# masses in both scenes (the same development); the file's generation,
+# genome, seed and config hash the checkpoint's.
+cross_scores_are_metamorph_eval() {
+    local m other s id x f got nonzero=0
+    for m in water land; do
+        other=land
+        [ $m = water ] || other=water
+        for s in 1 2; do
+            f=$base/$m/seed-$s
+            id=$($PY -c "import h5py,sys; print(h5py.File(sys.argv[1],'r')['history/champion/genome_id'][-1])" \
+                "$f/checkpoint.h5") || return 1
+            x=$tmp/x-$m-$s.genome
+            rm -f "$x"
+            "$bin" export "$f/checkpoint.h5" --genome "$id" --out "$x" >/dev/null || return 1
+            cmp -s "$x" "$f/cross_score.genome" || { echo "    $m seed $s: cross_score.genome is not genome $id"; return 1; }
+            "$bin" eval "$top/configs/study-$m.ini" --genome "$x" --set run.seed=$s "${sets[@]}" >"$tmp/own.txt" &&
+                "$bin" eval "$top/configs/study-$other.ini" --genome "$x" --set run.seed=$s "${sets[@]}" >"$tmp/cross.txt" ||
+                return 1
+            val() { sed -n "s/^$1=//p" "$2"; }
+            got=$(sed -n 2p "$f/cross_score.csv")
+            local hash
+            hash=$("$bin" inspect "$f/checkpoint.h5" | awk '$1 == "config" && $2 == "hash" {print $3}')
+            local want="$m,$s,1,$id,$hash,$m,$(val stage2_distance "$tmp/own.txt"),$other,$(val stage2_distance "$tmp/cross.txt"),$(val stage2_flags "$tmp/cross.txt"),$(val stage2_cells "$tmp/own.txt"),$(val stage2_masses "$tmp/own.txt")"
+            [ "$got" = "$want" ] || { echo "    $m seed $s: cross_score.csv row '$got', metamorph eval's '$want'"; return 1; }
+            [ "$(val stage2_cells "$tmp/own.txt") $(val stage2_masses "$tmp/own.txt") $(val cells_created "$tmp/own.txt")" = \
+                "$(val stage2_cells "$tmp/cross.txt") $(val stage2_masses "$tmp/cross.txt") $(val cells_created "$tmp/cross.txt")" ] ||
+                { echo "    $m seed $s: another body in $other"; return 1; }
+            [ "$(val stages "$tmp/cross.txt")" = "grow:600, $other:600" ] || { echo "    $m seed $s: cross life $(val stages "$tmp/cross.txt")"; return 1; }
+            $PY - "$f/checkpoint.h5" "$(val stage2_distance "$tmp/own.txt")" <<'PYEOF' || { echo "    $m seed $s: eval's own distance is not the history's"; return 1; }
+import sys, h5py
+sys.exit(0 if float(h5py.File(sys.argv[1], "r")["history/best_stage_distance"][-1, 1]) == float(sys.argv[2]) else 1)
+PYEOF
+            [ "$(val stage2_distance "$tmp/cross.txt")" = 0 ] || nonzero=$((nonzero + 1))
+        done
+    done
+    # a table of zeros would prove little: the tiny study's seed 2 moves in both
+    [ $nonzero -ge 2 ] || { echo "    only $nonzero nonzero cross scores"; return 1; }
 }
 
 second_sitting_keeps_every_run() {
@@ -164,8 +230,38 @@ second_sitting_keeps_every_run() {
         >"$tmp/again.out" 2>&1 || { tail -n 20 "$tmp/again.out"; return 1; }
     [ "$(grep -c 'finished (generation 2 of 2): kept' "$tmp/again.out")" = 14 ] ||
         { echo "    not every run kept:"; grep '^study:' "$tmp/again.out" | head; return 1; }
+    [ "$(grep -cE '^cross: .*/cross_score.csv: scores generation 1.s champion \(genome [0-9]+\): kept$' "$tmp/again.out")" = 4 ] ||
+        { echo "    not every cross score kept:"; grep '^cross' "$tmp/again.out"; return 1; }
+    [ "$(find "$base" -name 'cross_score.*' -newer "$tmp/first.csv" | wc -l)" = 0 ] ||
+        { echo "    a cross file rewritten"; return 1; }
     cmp -s "$tmp/first.log" "$base/study.log" || { echo "    study.log changed"; return 1; }
     cmp -s "$tmp/first.csv" "$base/figures/compare_distances.csv" || { echo "    another table"; return 1; }
+}
+
+# A missing cross score is written again (the same bytes), a stale one (of
+# an earlier generation) replaced, a broken one refused with one line and
+# left as it is (and the study stops before the figures, exit 1).
+cross_scores_rescored_or_refused() {
+    local w=$base/water/seed-2 l=$base/land/seed-1
+    cp "$w/cross_score.csv" "$tmp/w.csv" && cp "$l/cross_score.csv" "$tmp/l.csv" || return 1
+    rm "$w/cross_score.csv" "$w/cross_score.genome"
+    sed -i '2s/^\(land,1,\)1,/\10,/' "$l/cross_score.csv"
+    PYTHON=$PY bash "$top/tools/study.sh" "$base" --baselines --seeds 1-2 --bin "$bin" "${tiny[@]}" \
+        >"$tmp/fix.out" 2>&1 || { tail -n 20 "$tmp/fix.out"; return 1; }
+    cmp -s "$tmp/w.csv" "$w/cross_score.csv" && cmp -s "$tmp/l.csv" "$l/cross_score.csv" ||
+        { echo "    rescored files differ"; return 1; }
+    grep -qE "^cross: .*/land/seed-1/cross_score.csv: generation 1.s champion .*\(cross score\) \(it scored generation 0: replaced\)$" "$tmp/fix.out" ||
+        { echo "    no line for the stale file:"; grep '^cross' "$tmp/fix.out"; return 1; }
+    printf 'not,a,cross,score\n' >"$w/cross_score.csv"
+    PYTHON=$PY bash "$top/tools/study.sh" "$base" --baselines --seeds 1-2 --bin "$bin" "${tiny[@]}" \
+        >"$tmp/broken.out" 2>"$tmp/broken.err"
+    local rc=$?
+    [ $rc = 1 ] || { echo "    study.sh exit $rc on a broken cross file"; return 1; }
+    [ "$(cat "$w/cross_score.csv")" = "not,a,cross,score" ] || { echo "    the broken file was changed"; return 1; }
+    [ "$(grep -c 'cross_score.py: .*water/seed-2/cross_score.csv: not a cross-score file (another header' "$tmp/broken.err")" = 1 ] &&
+        [ "$(grep -c '^study: water seed 2: no cross score' "$tmp/broken.err")" = 1 ] &&
+        [ "$(wc -l <"$tmp/broken.err")" = 2 ] || { echo "    stderr:"; cat "$tmp/broken.err"; return 1; }
+    cp "$tmp/w.csv" "$w/cross_score.csv"
 }
 
 # Without --baselines: the two scenarios only, in OUT/<scenario>/seed-<n>/,
@@ -193,6 +289,8 @@ it_check baselines_study_runs_every_method study_baselines_runs
 it_check baselines_configs_reach_the_runs configs_reach_the_runs
 it_check baselines_configs_same_settings configs_same_settings
 it_check baselines_table_holds_the_right_numbers table_holds_the_right_numbers
+it_check baselines_cross_scores_are_metamorph_eval cross_scores_are_metamorph_eval
 it_check baselines_second_sitting_keeps_every_run second_sitting_keeps_every_run
+it_check baselines_cross_scores_rescored_or_refused cross_scores_rescored_or_refused
 it_check baselines_plain_study_unchanged plain_study_unchanged
 it_summary

@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # it_figures.sh BUILD - tools/figures.py on a synthetic campaign with known
 # values (tests/make_synthetic_history.py): known means, known bootstrap
-# interval bounds, the --compare table's, fixed-seed reproducibility,
-# one-line refusals.
+# interval bounds, the --compare table's (with the specialists' cross
+# scores), fixed-seed reproducibility, one-line refusals.
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 top=$(cd "$here/.." && pwd)
@@ -162,6 +162,86 @@ sys.exit(1 if bad else 0)
 PYEOF
 }
 
+# The specialists' cross scores (each run's cross_score.csv): a "cross" row
+# right after the specialist's own, in the other environment, with the mean
+# and interval of the two files' values exactly; every other row as
+# figures.py draws it without the files (which then gives one line each).
+compare_cross_scores() {
+    local c=$tmp/spec
+    $PY "$here/make_synthetic_history.py" "$c" --specialists || return 1
+    $PY "$top/tools/figures.py" "$c" --out "$tmp/spec-fig" --compare >/dev/null 2>"$tmp/spec.err" ||
+        { cat "$tmp/spec.err"; return 1; }
+    [ ! -s "$tmp/spec.err" ] || { echo "    warnings with every cross file in place:"; cat "$tmp/spec.err"; return 1; }
+    cp -r "$c" "$tmp/spec-none"
+    rm "$tmp/spec-none"/*/seed-*/cross_score.csv
+    $PY "$top/tools/figures.py" "$tmp/spec-none" --out "$tmp/spec-none-fig" --compare >/dev/null \
+        2>"$tmp/none.err" || { cat "$tmp/none.err"; return 1; }
+    [ "$(grep -cE '^figures.py: warning: .*/(water|land)/seed-[12]/cross_score.csv: missing \(tools/cross_score.py writes it\): no cross score for this run$' "$tmp/none.err")" = 4 ] &&
+        [ "$(wc -l <"$tmp/none.err")" = 4 ] || { echo "    without the files:"; cat "$tmp/none.err"; return 1; }
+    PYTHONPATH=$here $PY - "$tmp/spec-fig" "$tmp/spec-none-fig" <<'PYEOF'
+import csv, sys
+import make_synthetic_history as syn
+rows = list(csv.DictReader(open(f"{sys.argv[1]}/compare_distances.csv")))
+none = list(csv.DictReader(open(f"{sys.argv[2]}/compare_distances.csv")))
+bad = []
+want = [("water2land", "water", "larva"), ("water2land", "land", "adult"),
+        ("land2water", "land", "larva"), ("land2water", "water", "adult"),
+        ("water", "water", "specialist"), ("water", "land", "cross"),
+        ("land", "land", "specialist"), ("land", "water", "cross"),
+        (syn.CYCLE, "water (stage 1)", "larva"), (syn.CYCLE, "land", "stage 2"),
+        (syn.CYCLE, "water (stage 3)", "adult")]
+got = [(r["method"], r["environment"], r["stage"]) for r in rows]
+if got != want:
+    bad.append(f"rows {got}")
+for r in rows:
+    if r["stage"] != "cross":
+        continue
+    a, b = syn.CROSS[r["method"]]
+    if (int(r["n_runs"]), float(r["mean"]), float(r["ci_lo"]), float(r["ci_hi"]), int(r["generation"])) != \
+            (2, (a + b) / 2, a, b, syn.G - 1):
+        bad.append(f"cross row {r}, want n 2 mean {(a + b) / 2} CI [{a}, {b}] generation {syn.G - 1}")
+if [r for r in rows if r["stage"] != "cross"] != none:
+    bad.append("the rows but the cross ones differ from the table without cross files")
+if any(r["stage"] == "cross" for r in none):
+    bad.append("a cross row without cross files")
+md = open(f"{sys.argv[1]}/compare_distances.md").read()
+for line in ("| water specialist | land | cross score (evolved in water) | 39 | 2 | 2.5 | [1.5, 3.5] |",
+             "| land specialist | water | cross score (evolved on land) | 39 | 2 | 0.5 | [0.25, 0.75] |"):
+    if line not in md:
+        bad.append(f"compare_distances.md lacks {line!r}")
+for x in bad[:10]:
+    print("    " + x)
+sys.exit(1 if bad else 0)
+PYEOF
+}
+
+# A stale cross file (of another generation than the history's last) and a
+# missing one: one line each, that run left out of its cross row; a broken
+# one: one line, exit 2, nothing written.
+compare_cross_file_checks() {
+    local c=$tmp/spec-bad
+    rm -rf "$c"
+    cp -r "$tmp/spec" "$c" || return 1
+    rm "$c/water/seed-1/cross_score.csv"
+    sed -i "2s/^land,1,39,/land,1,38,/" "$c/land/seed-1/cross_score.csv"
+    $PY "$top/tools/figures.py" "$c" --out "$tmp/spec-bad-fig" --compare >/dev/null 2>"$tmp/bad.err" ||
+        { cat "$tmp/bad.err"; return 1; }
+    grep -qE '^figures.py: warning: .*/water/seed-1/cross_score.csv: missing ' "$tmp/bad.err" &&
+        grep -qE '^figures.py: warning: .*/land/seed-1/cross_score.csv: scores land generation 38 \(land 85.0\), the checkpoint.s last champion is land generation 39 \(land 85.0\): stale, left out' "$tmp/bad.err" &&
+        [ "$(wc -l <"$tmp/bad.err")" = 2 ] || { echo "    warnings:"; cat "$tmp/bad.err"; return 1; }
+    grep -q '^water,water specialist,land,cross,39,1,3.5,3.5,3.5$' "$tmp/spec-bad-fig/compare_distances.csv" &&
+        grep -q '^land,land specialist,water,cross,39,1,0.75,0.75,0.75$' "$tmp/spec-bad-fig/compare_distances.csv" ||
+        { echo "    cross rows:"; grep cross "$tmp/spec-bad-fig/compare_distances.csv"; return 1; }
+    cp "$tmp/spec/water/seed-1/cross_score.csv" "$c/water/seed-1/" &&
+        cp "$tmp/spec/land/seed-1/cross_score.csv" "$c/land/seed-1/" || return 1
+    printf 'method,seed\nwater,2\n' >"$c/water/seed-2/cross_score.csv"
+    it_expect_fail 2 "water/seed-2/cross_score.csv: not a cross-score file \(another header; expected the header 'method,seed,generation," \
+        $PY "$top/tools/figures.py" "$c" --out "$tmp/o6" --compare || return 1
+    [ ! -e "$tmp/o6" ] || { echo "    output written for a broken cross file"; return 1; }
+    [ "$(cat "$c/water/seed-2/cross_score.csv")" = "$(printf 'method,seed\nwater,2')" ] ||
+        { echo "    the broken file was changed"; return 1; }
+}
+
 refuses_missing_dir() {
     it_expect_fail 2 "no-such-campaign: not a directory" \
         $PY "$top/tools/figures.py" "$tmp/no-such-campaign" --out "$tmp/o1" || return 1
@@ -252,6 +332,8 @@ it_check figures_twenty_run_ci_matches_normal_bounds check_py ci_normal
 it_check figures_final_table_has_known_values check_py final
 it_check figures_fixed_seed_reproduces_and_seed_matters same_seed_same_numbers
 it_check figures_compare_has_known_values compare_has_known_values
+it_check figures_compare_cross_scores_known_values compare_cross_scores
+it_check figures_compare_cross_file_stale_missing_broken compare_cross_file_checks
 it_check figures_refuses_missing_dir refuses_missing_dir
 it_check figures_refuses_foreign_file refuses_foreign_file
 it_check figures_refuses_old_version refuses_old_version

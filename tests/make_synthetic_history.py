@@ -20,6 +20,13 @@ files holding only what tools/figures.py reads (root attributes and
   STAGE_F and STAGE_I: stage k of metric m is the metric "m_k" (k = 1..),
   built as the others from base(m_k, g).
 
+make_synthetic_history.py CAMPAIGN_DIR --specialists writes, besides, the
+water and land specialists (scenario water / land, stages grow:600,
+SCENE:600), 2 runs each like land2water's, and beside each checkpoint a
+cross_score.csv (tools/cross_score.py's layout) whose own distance is the
+history's last and whose cross distance is CROSS[line][run]: the cross
+row's mean is their midpoint and its interval exactly the two values.
+
 The formulas are repeated in tests/it_figures.sh's checks through the
 functions below (imported there), so the expected numbers have one
 source: base(), scale(), lo_hi().
@@ -38,10 +45,14 @@ STAGE_I = ["best_stage_cells", "best_stage_added", "best_stage_removed"]
 CYCLE = "water600-land600-water600"
 LINES = {"water2land": "water:600, land:600", "land2water": "land:600, water:600",
          CYCLE: "water:600, land:600, water:600"}
+SPECIALISTS = {"water": "grow:600, water:600", "land": "grow:600, land:600"}
+CROSS = {"water": (1.5, 3.5), "land": (0.25, 0.75)}  # exact in binary
+CROSS_HEADER = ("method,seed,generation,genome_id,config_hash,scene,distance,cross_scene,"
+                "cross_distance,cross_flags,cells,masses")
 
 
 def n_stages(line):
-    return len(LINES[line].split(","))
+    return len({**LINES, **SPECIALISTS}[line].split(","))
 
 
 def metrics_of(line):
@@ -81,7 +92,7 @@ def write_run(path, line, values):
         f.attrs["format"] = "metamorph-checkpoint"
         f.attrs["format_version"] = np.int64(3)
         f.attrs["scenario"] = "stages" if line == CYCLE else line
-        f.attrs["stages"] = LINES[line]
+        f.attrs["stages"] = {**LINES, **SPECIALISTS}[line]
         f.attrs["generation"] = np.int64(G)
         h = f.create_group("history")
         h["generation"] = np.arange(G, dtype=np.int64)
@@ -95,7 +106,22 @@ def write_run(path, line, values):
             h[m] = a.astype(np.float64) if m in STAGE_F else np.rint(a).astype(np.int64)
 
 
-def main(out):
+def cross_row(line, j):
+    """The cross_score.csv text of specialist `line`'s run j (0, 1)."""
+    other = {"water": "land", "land": "water"}[line]
+    own = lo_hi("best_stage_distance_2", G - 1)[j]
+    return (f"{CROSS_HEADER}\n{line},{j + 1},{G - 1},{100 + j},00000000000000{j:02d},{line},{own!r},"
+            f"{other},{CROSS[line][j]!r},0,40,40\n")
+
+
+def main(out, specialists=False):
+    for line in SPECIALISTS if specialists else ():
+        for j in range(2):
+            vals = {m: [lo_hi(m, g)[j] for g in range(G)] for m in metrics_of(line)}
+            path = os.path.join(out, line, f"seed-{j + 1}", "checkpoint.h5")
+            write_run(path, line, vals)
+            with open(os.path.join(os.path.dirname(path), "cross_score.csv"), "w") as f:
+                f.write(cross_row(line, j))
     for s in range(1, N_W2L + 1):
         vals = {m: [base(m, g) + scale(m) * offset(s) for g in range(G)] for m in metrics_of("water2land")}
         write_run(os.path.join(out, "water2land", f"seed-{s}", "checkpoint.h5"), "water2land", vals)
@@ -107,4 +133,4 @@ def main(out):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1]))
+    sys.exit(main(sys.argv[1], "--specialists" in sys.argv[2:]))

@@ -46,6 +46,9 @@ With --compare also (the cost of malleability, docs/baselines.md):
                              runs, 95 % bootstrap CI, every run a dot
   compare_distances.csv/.md  the same numbers: method, label, environment,
                              stage, generation, n_runs, mean, ci_lo, ci_hi
+                             (stage "cross": a specialist's champion scored
+                             in the other environment, from each run's
+                             cross_score.csv, tools/cross_score.py)
 
 Needs only Debian's python3-h5py, python3-numpy, python3-matplotlib.
 A missing, foreign or truncated file stops with one line on stderr and
@@ -175,17 +178,22 @@ def line_key(scenario, stages, selection="fitness"):
     return key if selection == "fitness" else f"{key}-{selection}"
 
 
-def selection_of(resolved):
-    """[neat] selection of a resolved config text (the key is left out at its
-    default, fitness)."""
-    section = ""
+def config_value(resolved, section, key):
+    """The value of [section] key in a resolved config text, or None."""
+    here = ""
     for line in resolved.splitlines():
         line = line.split(";", 1)[0].strip()
         if line.startswith("["):
-            section = line
-        elif section == "[neat]" and line.partition("=")[0].strip() == "selection":
-            return line.partition("=")[2].strip() or "fitness"
-    return "fitness"
+            here = line
+        elif here == f"[{section}]" and line.partition("=")[0].strip() == key:
+            return line.partition("=")[2].strip()
+    return None
+
+
+def selection_of(resolved):
+    """[neat] selection of a resolved config text (the key is left out at its
+    default, fitness)."""
+    return config_value(resolved, "neat", "selection") or "fitness"
 
 
 def read_history(path):
@@ -308,7 +316,8 @@ def collect(campaign):
         # last generation every run reached
         common = min(d[GEN][-1] for _, d in lst)
         table[scenario] = {"gens": gens, "values": per, "n_runs": len(lst), "final_gen": common,
-                           "stages": stages_of[scenario], "selection": selection_of_line[scenario]}
+                           "stages": stages_of[scenario], "selection": selection_of_line[scenario],
+                           "runs": lst}
     return table
 
 
@@ -351,6 +360,8 @@ def main(argv):
 
     import numpy as np
     table = collect(args.campaign)
+    # the cross scores are read (and a broken file refused) before anything is written
+    cross = cross_scores(table, sys.stderr) if args.compare else {}
     rng = np.random.default_rng(args.seed)
     stats = {}
     for scenario in sorted(table):
@@ -466,7 +477,7 @@ def main(argv):
             f.write(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]:.4g} | [{r[5]:.4g}, {r[6]:.4g}] |\n")
     written += [csv, md]
     if args.compare:
-        written += write_comparison(table, args.out, args.boot, rng, plt)
+        written += write_comparison(table, cross, args.out, args.boot, rng, plt)
     for p in written:
         print(p)
     for line in step_guard_lines(table):
@@ -518,10 +529,111 @@ def method_order(table):
     return known + gen + sorted(s for s in table if s not in known and s not in gen)
 
 
-def comparison_rows(table, n_boot, rng):
+# ---- cross scores: a specialist's champion in the other environment ------
+
+# Written by tools/cross_score.py next to each specialist run's checkpoint.h5
+# (docs/baselines.md, "Cross scores"): a header and one row.
+CROSS_FILE = "cross_score.csv"
+CROSS_GENOME = "cross_score.genome"
+CROSS_COLUMNS = ["method", "seed", "generation", "genome_id", "config_hash", "scene", "distance",
+                 "cross_scene", "cross_distance", "cross_flags", "cells", "masses"]
+CROSS_INTS = ["seed", "generation", "genome_id", "cross_flags", "cells", "masses"]
+OTHER_SCENE = {"water": "land", "land": "water"}
+
+
+def read_cross(path):
+    """The row of a cross_score.csv as a dict (CROSS_INTS as int, the
+    distances as float); FigError (one line) for a file that is not one."""
+    import math
+    header = ",".join(CROSS_COLUMNS)
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except (OSError, UnicodeDecodeError) as e:
+        raise FigError(f"{path}: cannot be read ({e})")
+
+    def bad(why):
+        return FigError(f"{path}: not a cross-score file ({why}; expected the header '{header}' "
+                        "and one row); left as it is: remove it and run tools/cross_score.py again")
+    if not lines or lines[0] != header:
+        raise bad("another header" if lines else "empty")
+    if len(lines) != 2:
+        raise bad(f"{len(lines) - 1} rows")
+    cells = lines[1].split(",")
+    if len(cells) != len(CROSS_COLUMNS):
+        raise bad(f"{len(cells)} fields in its row")
+    row = dict(zip(CROSS_COLUMNS, cells))
+    for k in CROSS_INTS:
+        try:
+            row[k] = int(row[k])
+        except ValueError:
+            raise bad(f"{k} = {row[k]!r} is not an integer")
+    for k in ("distance", "cross_distance"):
+        try:
+            row[k] = float(row[k])
+        except ValueError:
+            raise bad(f"{k} = {row[k]!r} is not a number")
+        if not math.isfinite(row[k]) or row[k] < 0:
+            raise bad(f"{k} = {row[k]!r} is not a distance")
+    if row["scene"] not in OTHER_SCENE or row["cross_scene"] != OTHER_SCENE[row["scene"]]:
+        raise bad(f"scene {row['scene']!r}, cross_scene {row['cross_scene']!r}: expected water and land")
+    return row
+
+
+def specialist_stage(t):
+    """The one scored stage (index) of a water or land specialist's line, else None."""
+    base = t["key"] if t["selection"] == "fitness" else t["key"].rsplit("-", 1)[0]
+    scored = [k for k, (scene, _) in enumerate(t["stages"]) if scene != "grow"]
+    if base not in SPECIALIST_LABEL or len(scored) != 1 or t["stages"][scored[0]][0] != base:
+        return None
+    return scored[0]
+
+
+def cross_scores(table, warn):
+    """{line: [cross distance of each run]} of the water and land
+    specialists: each run's cross_score.csv when it scores the champion the
+    history ends with (the generation and own distance of its last row) and
+    that generation is the line's final one. A missing, stale or
+    out-of-step file gives one line on `warn` and leaves that run out; a
+    broken one raises FigError."""
+    out = {}
+    for s in sorted(table):
+        t = dict(table[s], key=s)
+        k = specialist_stage(t)
+        if k is None:
+            continue
+        vals = []
+        for path, data in t["runs"]:
+            cf = os.path.join(os.path.dirname(path), CROSS_FILE)
+            if not os.path.exists(cf):
+                print(f"figures.py: warning: {cf}: missing (tools/cross_score.py writes it): "
+                      "no cross score for this run", file=warn)
+                continue
+            r = read_cross(cf)
+            gen = int(data[GEN][-1])
+            own = float(data[f"best_stage_distance_{k + 1}"][-1])
+            if r["method"] != s or r["generation"] != gen or r["distance"] != own:
+                print(f"figures.py: warning: {cf}: scores {r['method']} generation {r['generation']} "
+                      f"({r['scene']} {r['distance']!r}), the checkpoint's last champion is {s} "
+                      f"generation {gen} ({t['stages'][k][0]} {own!r}): stale, left out "
+                      "(run tools/cross_score.py again)", file=warn)
+                continue
+            if gen != t["final_gen"]:
+                print(f"figures.py: warning: {cf}: generation {gen}, the comparison's is "
+                      f"{int(t['final_gen'])} (the last every {s} run reached): left out", file=warn)
+                continue
+            vals.append(r["cross_distance"])
+        out[s] = vals
+    return out
+
+
+def comparison_rows(table, cross, n_boot, rng):
     """One row per method and scored stage: the environment, the stage's role,
     the last generation every run of the method reached, the runs' values of
-    the best individual's distance there, and the bootstrap mean and CI."""
+    the best individual's distance there, and the bootstrap mean and CI;
+    after all of them (so their resamples are the same with or without),
+    each specialist's cross score (`cross`, stage "cross"), placed after the
+    specialist's own row."""
     import numpy as np
     rows = []
     for s in method_order(table):
@@ -548,13 +660,32 @@ def comparison_rows(table, n_boot, rng):
             rows.append({"method": s, "label": method_label(table, s), "environment": env,
                          "stage": role, "generation": int(gen), "n_runs": int(n[0]),
                          "mean": mean[0], "ci_lo": lo[0], "ci_hi": hi[0], "runs": runs})
+    for s in method_order(table):
+        if not cross.get(s):
+            continue
+        t = table[s]
+        runs = np.asarray(cross[s], dtype=np.float64)
+        n, mean, lo, hi = bootstrap_ci(runs[None, :], n_boot, rng)
+        own = next(i for i, r in enumerate(rows) if r["method"] == s)
+        rows.insert(own + 1, {"method": s, "label": method_label(table, s),
+                              "environment": OTHER_SCENE[t["stages"][specialist_stage(dict(t, key=s))][0]],
+                              "stage": "cross", "generation": int(t["final_gen"]), "n_runs": int(n[0]),
+                              "mean": mean[0], "ci_lo": lo[0], "ci_hi": hi[0], "runs": runs})
     return rows
 
 
-def write_comparison(table, out, n_boot, rng, plt):
+def cross_note(table, r):
+    """The markdown's stage cell: a cross row says where its body was evolved."""
+    if r["stage"] != "cross":
+        return r["stage"]
+    return f"cross score (evolved {scene_where(OTHER_SCENE[r['environment']])})"
+
+
+def write_comparison(table, cross, out, n_boot, rng, plt):
     """compare_distances.png / .csv / .md (module docstring); returns their paths."""
     import numpy as np
-    rows = comparison_rows(table, n_boot, rng)
+    from matplotlib.patches import Patch
+    rows = comparison_rows(table, cross, n_boot, rng)
     if not rows:
         raise FigError("--compare: no run has a scored stage's distance (/history/best_stage_distance)")
     csv = os.path.join(out, "compare_distances.csv")
@@ -571,7 +702,7 @@ def write_comparison(table, out, n_boot, rng, plt):
         f.write("| method | environment | stage | generation | runs | distance (mean) | 95 % CI |\n"
                 "|---|---|---|---|---|---|---|\n")
         for r in rows:
-            f.write(f"| {r['label']} | {r['environment']} | {r['stage']} | {r['generation']} | "
+            f.write(f"| {r['label']} | {r['environment']} | {cross_note(table, r)} | {r['generation']} | "
                     f"{r['n_runs']} | {r['mean']:.4g} | [{r['ci_lo']:.4g}, {r['ci_hi']:.4g}] |\n")
     envs = []
     for r in rows:
@@ -588,10 +719,13 @@ def write_comparison(table, out, n_boot, rng, plt):
         width = 0.8 / len(here)
         for j, r in enumerate(here):
             x = e - 0.4 + width * (j + 0.5)
+            is_cross = r["stage"] == "cross"
             bar = ax.bar(x, r["mean"], width * 0.9, color=colour[r["method"]], alpha=0.75,
                          yerr=[[r["mean"] - r["ci_lo"]], [r["ci_hi"] - r["mean"]]], capsize=3,
-                         error_kw={"linewidth": 1})
-            handles.setdefault(r["method"], (bar, f"{r['label']} (n={r['n_runs']})"))
+                         error_kw={"linewidth": 1}, hatch="///" if is_cross else None,
+                         edgecolor="black" if is_cross else None, linewidth=0.6 if is_cross else 0)
+            if not is_cross:
+                handles.setdefault(r["method"], (bar, f"{r['label']} (n={r['n_runs']})"))
             ax.plot(np.full(len(r["runs"]), x), r["runs"], "o", color="black", markersize=3.5,
                     markerfacecolor="none", markeredgewidth=0.8)
     ax.set_xticks(range(len(envs)))
@@ -603,7 +737,13 @@ def write_comparison(table, out, n_boot, rng, plt):
                  + "/".join(str(g) for g in gens) + "\nbars: mean over runs (circles), "
                  "whiskers: 95 % bootstrap CI", fontsize=9)
     order = [s for s in methods if s in handles]
-    ax.legend([handles[s][0] for s in order], [handles[s][1] for s in order], fontsize=7)
+    hs, ls = [handles[s][0] for s in order], [handles[s][1] for s in order]
+    crossed = [r for r in rows if r["stage"] == "cross"]
+    if crossed:
+        hs.append(Patch(facecolor="white", edgecolor="black", hatch="///", linewidth=0.6))
+        ls.append("hatched: cross score, a specialist's champion in the other environment ("
+                  + ", ".join(f"{scene_where(r['environment'])} n={r['n_runs']}" for r in crossed) + ")")
+    ax.legend(hs, ls, fontsize=7)
     png = os.path.join(out, "compare_distances.png")
     fig.tight_layout()
     fig.savefig(png, dpi=110)

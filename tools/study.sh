@@ -11,7 +11,10 @@
 # scenarios, for each seed, the water and land specialists, the generalist
 # and the nsga2 metamorphs (configs/study-METHOD.ini for METHOD = water,
 # land, generalist, water2land-nsga2, land2water-nsga2, in OUT/METHOD/),
-# and figures.py --compare (compare_distances.png / .csv / .md).
+# each specialist's final champion scored in the other environment once its
+# run is finished (tools/cross_score.py: cross_score.csv and
+# cross_score.genome beside its checkpoint), and figures.py --compare
+# (compare_distances.png / .csv / .md, the cross scores marked "cross").
 #
 #   OUT/<scenario>/seed-<n>/     each run's folder (checkpoint.h5, timings.csv)
 #   OUT/figures/                 Figs. 6-9, size ratio, series.csv, final_stats.*
@@ -25,9 +28,10 @@
 # redraws the figures. --generations G runs (or extends) every run to G
 # instead of the configs' 200; --set K=V (repeatable) is passed to every
 # run, the same at each sitting (a resume checks the config hash). Nothing
-# already on disk is overwritten. figures.py runs under Debian's
-# /usr/bin/python3 when there is one, else the python3 on PATH ($PYTHON
-# overrides both).
+# already on disk is overwritten (a cross score of an earlier generation is
+# replaced by the extended run's). figures.py and cross_score.py run under
+# Debian's /usr/bin/python3 when there is one, else the python3 on PATH
+# ($PYTHON overrides both).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 usage="usage: tools/study.sh OUT [--baselines] [--seeds A-B] [--ranks N] [--generations G] [--bin BIN] [--set K=V]..."
@@ -67,6 +71,8 @@ s1=${BASH_REMATCH[2]}
 [ -x "$bin" ] || { echo "study.sh: $bin: no metamorph binary (run make, or give --bin)" >&2; exit 2; }
 # shellcheck source=mpi-env.sh
 source "$here/mpi-env.sh"
+py=${PYTHON:-python3}
+[ -n "${PYTHON:-}" ] || [ ! -x /usr/bin/python3 ] || py=/usr/bin/python3
 mkdir -p "$out" || exit 2
 log=$out/study.log
 
@@ -75,6 +81,12 @@ generation_of() { # checkpoint -> its generation, or nothing
 }
 target_of() { # config -> [run] generations
     awk -F= '/^\[/ {s = $0} s == "[run]" && $1 ~ /^generations/ {split($2, a, ";"); gsub(/ /, "", a[1]); print a[1]}' "$1"
+}
+
+cross() { # METHOD DIR: a finished specialist run's champion in the other environment
+    case $1 in water | land) ;; *) return 0 ;; esac
+    "$py" "$here/cross_score.py" "$2/checkpoint.h5" --bin "$bin" ||
+        { echo "study: $1 seed $seed: no cross score (the line above says why)" >&2; failed=1; }
 }
 
 failed=0
@@ -89,6 +101,7 @@ for seed in $(seq "$s0" "$s1"); do
             have=$(generation_of "$dir/checkpoint.h5")
             if [ -n "$have" ] && [ "$have" -ge "$want" ]; then
                 echo "study: $sc seed $seed finished (generation $have of $want): kept"
+                cross "$sc" "$dir"
                 continue
             fi
             echo "study: $sc seed $seed: resuming at generation ${have:-?} of $want"
@@ -107,11 +120,11 @@ for seed in $(seq "$s0" "$s1"); do
         if [ $rc != 0 ]; then
             echo "study: $sc seed $seed stopped with exit $rc (see $dir/evolve.log); run study.sh again to resume" >&2
             failed=1
+        else
+            cross "$sc" "$dir"
         fi
     done
 done
 [ $failed = 0 ] || exit 1
-py=${PYTHON:-python3}
-[ -n "${PYTHON:-}" ] || [ ! -x /usr/bin/python3 ] || py=/usr/bin/python3
 "$py" "$here/figures.py" "$out" --out "$out/figures" "${compare[@]}" || exit 1
 echo "study: figures in $out/figures, timings in $log"
