@@ -207,6 +207,123 @@ static double text_left(cairo_t *cr, const char *s, double x, double y, double s
     return x + e.x_advance;
 }
 
+/* Draws s from (x, y) like text_left, smaller when it would pass `right`
+ * at this size (a frame's text, which has no room for a second line). */
+static void text_left_fit(cairo_t *cr, const char *s, double x, double y, double size, double right)
+{
+    cairo_text_extents_t e;
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, size);
+    cairo_text_extents(cr, s, &e);
+    if (e.x_advance > 0.0 && x + e.x_advance > right && right > x)
+        size *= (right - x) / e.x_advance;
+    text_left(cr, s, x, y, size);
+}
+
+/* ---- legend bands: text that stays inside the picture -------------------
+ * A legend band's text flows in lines 0.45 legend_px apart (the first
+ * baseline 0.35 legend_px below the band's top): a word that would pass
+ * the picture's right edge (less the 8 px margin) starts the next line at
+ * the left margin, so a narrow picture (small --panel, few panels) gets a
+ * taller band instead of text cut at its edge. The same layout measures
+ * (draw = 0: the band's height) and draws. */
+typedef struct Flow {
+    cairo_t *cr;
+    int draw;            /* 0: measure only */
+    double x, y;         /* the pen: baseline position */
+    double x0, right;    /* a line's left margin; text stays left of right */
+    double line_h, fs;   /* line spacing, font size */
+    int lines;           /* lines begun */
+} Flow;
+
+static Flow flow_begin(cairo_t *cr, int draw, double band_y, double w, const RenderOptions *o)
+{
+    Flow f = {cr, draw, 8.0, band_y + 0.35 * o->legend_px, 8.0, w - 8.0, 0.45 * o->legend_px,
+              0.275 * o->legend_px, 1};
+    return f;
+}
+
+static void flow_newline(Flow *f)
+{
+    f->x = f->x0;
+    f->y += f->line_h;
+    f->lines++;
+}
+
+/* Room for a box w px wide at the pen (a colour bar, a swatch): on this
+ * line when it fits, else at the start of the next. Returns its x; the pen
+ * moves past it. */
+static double flow_box(Flow *f, double w)
+{
+    if (f->x > f->x0 && f->x + w > f->right)
+        flow_newline(f);
+    double x = f->x;
+    f->x += w;
+    return x;
+}
+
+/* Writes s at the pen word by word (broken at spaces), going on to the
+ * next line where a word would pass the right edge; a word wider than a
+ * whole line is drawn smaller to fit. */
+static void flow_text(Flow *f, const char *s)
+{
+    cairo_select_font_face(f->cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(f->cr, f->fs);
+    cairo_text_extents_t e;
+    cairo_text_extents(f->cr, " ", &e);
+    double space = e.x_advance;
+    while (*s) {
+        if (*s == ' ') {
+            f->x += space;
+            s++;
+            continue;
+        }
+        char word[256];
+        size_t n = strcspn(s, " ");
+        size_t m = n < sizeof word - 1 ? n : sizeof word - 1;
+        memcpy(word, s, m);
+        word[m] = '\0';
+        s += n;
+        cairo_set_font_size(f->cr, f->fs);
+        cairo_text_extents(f->cr, word, &e);
+        if (f->x > f->x0 && f->x + e.x_advance > f->right)
+            flow_newline(f);
+        double size = f->fs, adv = e.x_advance;
+        if (adv > f->right - f->x && f->right > f->x) {
+            size *= (f->right - f->x) / adv;
+            adv = f->right - f->x;
+        }
+        if (f->draw)
+            text_left(f->cr, word, f->x, f->y, size);
+        f->x += adv;
+    }
+}
+
+/* The height of a legend band whose layout took `lines` lines: legend_px
+ * for the two of a wide picture, one line spacing more per extra line. */
+static int flow_band_px(const RenderOptions *o, int lines)
+{
+    if (o->legend_px < 16)
+        return o->legend_px;
+    return o->legend_px + (lines > 2 ? (int)lround((lines - 2) * 0.45 * o->legend_px) : 0);
+}
+
+/* Runs layout(cr, item, o, band_y = 0, w, draw = 0) on a scratch surface:
+ * the lines it needs. */
+typedef int (*LegendFn)(cairo_t *cr, const void *item, const RenderOptions *o, double y, double w,
+                        int draw);
+static int legend_lines(LegendFn layout, const void *item, const RenderOptions *o, double w)
+{
+    if (o->legend_px < 16)
+        return 0;
+    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 1, 1);
+    cairo_t *cr = cairo_create(sf);
+    int lines = layout(cr, item, o, 0.0, w, 0);
+    cairo_destroy(cr);
+    cairo_surface_destroy(sf);
+    return lines;
+}
+
 static void draw_cells(cairo_t *cr, const RenderCells *c, const RenderView *v,
                        const RenderOptions *o)
 {
@@ -570,10 +687,19 @@ static int dev_has_bodies(const RenderDevStrip *s)
     return 0;
 }
 
+static int dev_legend(cairo_t *cr, const void *item, const RenderOptions *o, double y, double w,
+                      int draw);
+
+/* The top of the strip's legend band. */
+static int dev_legend_y(const RenderDevStrip *s, const RenderOptions *o)
+{
+    return o->label_px + o->panel_px * (dev_has_bodies(s) ? 2 : 1);
+}
+
 void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h)
 {
     *w = s->n_frames * o->panel_px;
-    *h = o->label_px + o->panel_px * (dev_has_bodies(s) ? 2 : 1) + o->legend_px;
+    *h = dev_legend_y(s, o) + flow_band_px(o, legend_lines(dev_legend, s, o, *w));
 }
 
 /* The last frame with step <= step, or -1. */
@@ -627,17 +753,19 @@ RenderView render_dev_view(const RenderDevStrip *s, const RenderOptions *o, int 
     return v;
 }
 
-/* The strip's legend band at picture row y: each stage's cell colour and
- * the steps it covers, a scale bar, what the lower row and the dashed
- * line are. */
-static void dev_legend(cairo_t *cr, const RenderDevStrip *s, const RenderOptions *o, double y)
+/* The strip's legend band at picture row y of a picture w px wide: each
+ * stage's cell colour and the steps it covers, a scale bar, what the lower
+ * row and the dashed line are. Returns the lines it took (Flow). */
+static int dev_legend(cairo_t *cr, const void *item, const RenderOptions *o, double y, double w,
+                      int draw)
 {
+    const RenderDevStrip *s = item;
     if (o->legend_px < 16)
-        return;
-    double fs = 0.275 * o->legend_px, y1 = y + 0.35 * o->legend_px, y2 = y + 0.8 * o->legend_px;
+        return 0;
+    Flow f = flow_begin(cr, draw, y, w, o);
+    double fs = f.fs;
     int two = o->n_stage_ends <= 2; /* the paper's larva and metamorphosis */
     int n = o->n_stage_ends > 0 ? (o->n_stage_ends < 8 ? o->n_stage_ends : 8) : 2;
-    double x = 8.0;
     for (int k = 0; k < n; k++) {
         int a = k == 0 ? 0 : (o->n_stage_ends > 0 ? o->stage_end[k - 1] : o->larva_steps);
         int b = o->n_stage_ends > 0 ? o->stage_end[k] : (k == 0 ? o->larva_steps : -1);
@@ -651,31 +779,47 @@ static void dev_legend(cairo_t *cr, const RenderDevStrip *s, const RenderOptions
             snprintf(t, sizeof t, "stage %d, steps %d-%d", k + 1, a, b - 1);
         double rgb[3];
         render_stage_rgb(k, rgb);
-        cairo_new_sub_path(cr);
-        cairo_arc(cr, x + 0.3 * fs, y1 - 0.35 * fs, 0.4 * fs, 0.0, RENDER_TAU);
-        set_rgb(cr, rgb);
-        cairo_fill_preserve(cr);
-        cairo_set_source_rgb(cr, 0.1, 0.1, 0.15);
-        cairo_set_line_width(cr, 0.5);
-        cairo_stroke(cr);
-        x = text_left(cr, t, x + fs, y1, fs) + 1.2 * fs;
+        cairo_text_extents_t e;
+        cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+        cairo_set_font_size(cr, fs);
+        cairo_text_extents(cr, t, &e);
+        if (k > 0)
+            f.x += 1.2 * fs;
+        double x = flow_box(&f, fs + e.x_advance); /* the swatch and its text on one line */
+        if (draw) {
+            cairo_new_sub_path(cr);
+            cairo_arc(cr, x + 0.3 * fs, f.y - 0.35 * fs, 0.4 * fs, 0.0, RENDER_TAU);
+            set_rgb(cr, rgb);
+            cairo_fill_preserve(cr);
+            cairo_set_source_rgb(cr, 0.1, 0.1, 0.15);
+            cairo_set_line_width(cr, 0.5);
+            cairo_stroke(cr);
+        }
+        f.x = x + fs;
+        flow_text(&f, t);
     }
     /* a scale bar of 1, 2, 5, 10 ... L, at least 20 px */
     double sc = dev_scale(s, o), L = 2.0 * o->cell_radius, bar = L;
     static const double mult[] = {1, 2, 5, 10, 20, 50};
     for (int i = 0; i < 6 && bar * sc < 20.0; i++)
         bar = mult[i] * L;
-    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-    cairo_set_line_width(cr, 2.0);
-    cairo_move_to(cr, 8.0, y2 - 0.3 * fs), cairo_line_to(cr, 8.0 + bar * sc, y2 - 0.3 * fs);
-    cairo_stroke(cr);
+    flow_newline(&f);
+    double bx = flow_box(&f, bar * sc);
+    if (draw) {
+        cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+        cairo_set_line_width(cr, 2.0);
+        cairo_move_to(cr, bx, f.y - 0.3 * fs), cairo_line_to(cr, bx + bar * sc, f.y - 0.3 * fs);
+        cairo_stroke(cr);
+    }
+    f.x += 0.6 * fs;
     char t[320];
     snprintf(t, sizeof t, "%g L (L = cell diameter). Colour: the stage a cell was born in%s%s", bar / L,
              dev_has_bodies(s) ? "; lower row: the soft body built at the end of the stage "
                                  "(protrusions one cell thick cut), at rest"
                                : "",
              n > 1 ? "; dashed line: the next stage begins" : "");
-    text_left(cr, t, 8.0 + bar * sc + 0.6 * fs, y2, fs);
+    flow_text(&f, t);
+    return f.lines;
 }
 
 static void dev_draw(cairo_t *cr, const void *p)
@@ -716,11 +860,11 @@ static void dev_draw(cairo_t *cr, const void *p)
         cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
         cairo_set_line_width(cr, 1.5);
         cairo_move_to(cr, x, 0);
-        cairo_line_to(cr, x, c->h - o->legend_px);
+        cairo_line_to(cr, x, dev_legend_y(s, o));
         cairo_stroke(cr);
         cairo_set_dash(cr, NULL, 0, 0.0);
     }
-    dev_legend(cr, s, o, c->h - o->legend_px);
+    dev_legend(cr, s, o, dev_legend_y(s, o), c->w, 1);
 }
 
 int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char *png_path,
@@ -736,10 +880,13 @@ int render_dev_strip(const RenderDevStrip *s, const RenderOptions *o, const char
 }
 
 /* ---- gait snapshots ---------------------------------------------------- */
+static int gait_legend(cairo_t *cr, const void *item, const RenderOptions *o, double y, double w,
+                       int draw);
+
 void render_gait_size(const RenderGait *g, const RenderOptions *o, int *w, int *h)
 {
     *w = g->n_snaps * o->panel_px;
-    *h = o->label_px + o->panel_px + o->legend_px;
+    *h = o->label_px + o->panel_px + flow_band_px(o, legend_lines(gait_legend, g, o, *w));
 }
 
 RenderView render_gait_view(const RenderGait *g, const RenderOptions *o, int i)
@@ -767,21 +914,32 @@ double render_gait_arrow_px(const RenderGait *g, const RenderOptions *o)
     return render_motion_arrow(&g->motion) * render_gait_view(g, o, 0).scale;
 }
 
-/* The gait picture's legend band at picture row y: the colour bar, the
- * arrow's numbers, the trail's marks, the grid's spacing. */
-static void gait_legend(cairo_t *cr, const RenderGait *g, const RenderOptions *o, double y)
+/* The gait picture's legend band at picture row y of a picture w px wide:
+ * the colour bar, the arrow's numbers, the trail's marks, the grid's
+ * spacing. Returns the lines it took (Flow). */
+static int gait_legend(cairo_t *cr, const void *item, const RenderOptions *o, double y, double w,
+                       int draw)
 {
+    const RenderGait *g = item;
     if (o->legend_px < 16)
-        return;
-    double fs = 0.275 * o->legend_px, y1 = y + 0.35 * o->legend_px, y2 = y + 0.8 * o->legend_px;
+        return 0;
+    Flow f = flow_begin(cr, draw, y, w, o);
+    double fs = f.fs;
+    /* the bar: 6 legend heights, at most 240 px and a third of the picture */
     double bw = 6.0 * o->legend_px > 240.0 ? 240.0 : 6.0 * o->legend_px;
-    draw_colour_bar(cr, 8.0, y1 - 0.8 * fs, bw, 0.9 * fs, o->strain_full);
+    if (bw > w / 3.0)
+        bw = w / 3.0;
+    double bx = flow_box(&f, bw);
+    if (draw)
+        draw_colour_bar(cr, bx, f.y - 0.8 * fs, bw, 0.9 * fs, o->strain_full);
+    f.x += 0.6 * fs;
     char t[256];
     snprintf(t, sizeof t,
              "a triangle's actuated rest-length change: blue contracted (-%.0f %% and below), "
              "white at rest, red expanded (+%.0f %%)",
              100.0 * o->strain_full, 100.0 * o->strain_full);
-    text_left(cr, t, 8.0 + bw + 0.6 * fs, y1, fs);
+    flow_text(&f, t);
+    flow_newline(&f);
     const RenderMotion *m = &g->motion;
     double L = 2.0 * o->cell_radius, d = hypot(m->disp_x, m->disp_y) / L;
     double step = grid_step(o, render_gait_view(g, o, 0).scale) / L;
@@ -796,7 +954,8 @@ static void gait_legend(cairo_t *cr, const RenderGait *g, const RenderOptions *o
                  "arrow: centre-of-mass displacement, %.2f L.  x: centre of mass at the first "
                  "snapshot, dot: now; grid %g L (L = cell diameter)",
                  d, step);
-    text_left(cr, t, 8.0, y2, fs);
+    flow_text(&f, t);
+    return f.lines;
 }
 
 static void gait_draw(cairo_t *cr, const void *p)
@@ -842,7 +1001,7 @@ static void gait_draw(cairo_t *cr, const void *p)
         cairo_line_to(cr, x0, y0 + o->panel_px);
         cairo_stroke(cr);
     }
-    gait_legend(cr, g, o, o->label_px + o->panel_px);
+    gait_legend(cr, g, o, o->label_px + o->panel_px, c->w, 1);
 }
 
 int render_gait(const RenderGait *g, const RenderOptions *o, const char *png_path,
@@ -884,7 +1043,7 @@ static void frame_draw(cairo_t *cr, const void *p)
     }
     double fs = c->h >= 150 ? 12.0 : 0.08 * c->h;
     if (f->label)
-        text_left(cr, f->label, 8, 1.6 * fs, fs);
+        text_left_fit(cr, f->label, 8, 1.6 * fs, fs, c->w - 8);
     double L = 2.0 * o->cell_radius;
     char t[160];
     snprintf(t, sizeof t,
@@ -892,7 +1051,7 @@ static void frame_draw(cairo_t *cr, const void *p)
                          : "%.2f L/cycle (%.2f L in %.1f s), grid %g L",
              render_motion_arrow(&f->motion) / L, hypot(f->motion.disp_x, f->motion.disp_y) / L,
              f->motion.eval_time, grid_step(o, c->v->scale) / L);
-    text_left(cr, t, 8, 3.0 * fs, 0.85 * fs);
+    text_left_fit(cr, t, 8, 3.0 * fs, 0.85 * fs, c->w - 8);
     if (c->w >= 320) { /* the colour bar, bottom right */
         double bw = 0.35 * c->w, bx = c->w - bw - 8, by = c->h - 1.4 * fs;
         draw_colour_bar(cr, bx, by, bw, 0.6 * fs, o->strain_full);

@@ -74,7 +74,9 @@ typedef struct RenderOptions {
     int panel_px;        /* side of one square panel, px (default 200) */
     int label_px;        /* height of the label band above panels (24) */
     int legend_px;       /* height of the legend band under the strip's and
-                            the gait picture's panels (40; 0: no legend) */
+                            the gait picture's panels (40; 0: no legend):
+                            its two lines of text; a picture too narrow for
+                            them gets 0.45 legend_px more per extra line */
     double cell_radius;  /* cell disc radius, world units (0.5) */
     int larva_steps;     /* cells with birth_step < larva_steps are larval
                             (amber), others were made during metamorphosis
@@ -134,7 +136,9 @@ typedef struct RenderDevStrip {
 } RenderDevStrip;
 
 /* Picture size: width = n_frames * panel_px, height = label_px + panel_px
- * + legend_px, plus panel_px when any body is given. Cannot fail. */
+ * + the legend band (legend_px, more when its text needs more than two
+ * lines at this width), plus panel_px when any body is given. Cannot
+ * fail. */
 void render_dev_size(const RenderDevStrip *s, const RenderOptions *o, int *w, int *h);
 /* The view of frame i (row 0) or of the body row under it (row 1). Every
  * panel shares one scale, so growth is visible; each is centred on its own
@@ -167,7 +171,7 @@ typedef struct RenderGait {
 } RenderGait;
 
 /* Picture size: width = n_snaps * panel_px, height = label_px + panel_px
- * + legend_px. */
+ * + the legend band (as render_dev_size's). */
 void render_gait_size(const RenderGait *g, const RenderOptions *o, int *w, int *h);
 /* The view of snapshot i: one world frame for every panel (scale and
  * centre fit the bounding box of all snapshots; on land the ground stays

@@ -44,15 +44,20 @@ genome_file_pictures() {
     local out=$tmp/g12
     "$bin" render --genome-file "$genome" --out "$out" --panel 100 --frames 3 --no-video \
         >"$tmp/stdout" 2>"$tmp/stderr" || { cat "$tmp/stderr"; return 1; }
-    local f want
-    for f in development.png:800x264 development.svg: larva_gait.png:600x164 larva_gait.svg: \
-        adult_gait.png:600x164 adult_gait.svg: render.txt:; do
+    # width x (labels + panels): under the panels a legend band of 40 px,
+    # 18 px more per line its text needs beyond two at this width
+    local f want got band
+    for f in development.png:800x224 development.svg: larva_gait.png:600x124 larva_gait.svg: \
+        adult_gait.png:600x124 adult_gait.svg: render.txt:; do
         want=${f#*:}
         f=${f%%:*}
         [ -s "$out/$f" ] || { echo "    $f missing or empty"; return 1; }
         grep -qx "$out/$f" "$tmp/stdout" || { echo "    $f not printed"; return 1; }
-        if [ -n "$want" ] && [ "$(png_size "$out/$f")" != "$want" ]; then
-            echo "    $f is $(png_size "$out/$f"), expected $want"
+        [ -n "$want" ] || continue
+        got=$(png_size "$out/$f")
+        band=$((${got#*x} - ${want#*x}))
+        if [ "${got%x*}" != "${want%x*}" ] || [ $band -lt 40 ] || [ $(((band - 40) % 18)) != 0 ]; then
+            echo "    $f is $got, expected ${want%x*} x (${want#*x} + 40 + 18 k)"
             return 1
         fi
     done

@@ -68,6 +68,29 @@ static cairo_surface_t *load_png(const char *path, int w, int h)
     return s;
 }
 
+/* A legend band's height as the layout makes it: legend_px for the two
+ * lines of a wide picture, one line spacing (0.45 legend_px: 18 px of the
+ * default 40) more per line the text needs beyond them. */
+static int band_is_lines(int band, int legend_px)
+{
+    int step = (int)lround(0.45 * legend_px);
+    return band >= legend_px && (band - legend_px) % step == 0;
+}
+
+/* A picture read back whose width is w and whose height is `above` px of
+ * labels and panels plus a legend band (band_is_lines); its band height. */
+static int load_png_band(const char *path, int w, int above, int legend_px, cairo_surface_t **out)
+{
+    cairo_surface_t *s = cairo_image_surface_create_from_png(path);
+    assert_int_equal(cairo_surface_status(s), CAIRO_STATUS_SUCCESS);
+    assert_int_equal(cairo_image_surface_get_width(s), w);
+    int band = cairo_image_surface_get_height(s) - above;
+    if (!band_is_lines(band, legend_px))
+        fail_msg("%s: %d px under the panels, not a legend band of whole lines", path, band);
+    *out = s;
+    return band;
+}
+
 static Px pixel(cairo_surface_t *s, double x, double y)
 {
     int ix = (int)floor(x), iy = (int)floor(y);
@@ -93,6 +116,8 @@ static int is_white(Px p) { return p.r > 245 && p.g > 245 && p.b > 245; }
 static int is_amber(Px p) { return p.r > 200 && p.g > 120 && p.g < 200 && p.b < 80; }
 static int is_green(Px p) { return p.g > 120 && p.r < 100 && p.b < 120; }
 static int is_dark(Px p) { return p.r < 60 && p.g < 60 && p.b < 60; }
+/* "Ink": anything drawn on white, antialiased edges of text included. */
+static int is_ink(Px p) { return p.r < 200 || p.g < 200 || p.b < 200; }
 
 /* Pixels of one colour class inside a rectangle. */
 static int count_px(cairo_surface_t *s, int x0, int y0, int w, int h, int (*is)(Px))
@@ -136,7 +161,9 @@ static void test_render_dev_strip_has_expected_size(void **state)
     int w, h;
     render_dev_size(&s, &o, &w, &h);
     assert_int_equal(w, 3 * 200);      /* three panels of the default 200 px */
-    assert_int_equal(h, 24 + 2 * 200 + 40); /* label band, cells row, body row, legend */
+    /* label band, cells row, body row, legend (its text in as many lines
+       as 600 px need) */
+    assert_true(band_is_lines(h - (24 + 2 * 200), 40));
     cairo_surface_t *img = load_png(png, w, h);
     cairo_surface_destroy(img);
     assert_true(file_size(svg) > 200);
@@ -150,7 +177,12 @@ static void test_render_dev_strip_has_expected_size(void **state)
     /* without bodies there is no body row */
     RenderDevStrip s2 = {3, f, 0, {NULL}, {0}};
     render_dev_size(&s2, &o, &w, &h);
-    assert_int_equal(h, 24 + 200 + 40);
+    assert_true(band_is_lines(h - (24 + 200), 40));
+    /* a picture wide enough for the legend's two lines has the 40 px band */
+    o.panel_px = 800;
+    render_dev_size(&s, &o, &w, &h);
+    assert_int_equal(h, 24 + 2 * 800 + 40);
+    o.panel_px = 200;
     o.legend_px = 0; /* and without a legend, no legend band */
     render_dev_size(&s2, &o, &w, &h);
     assert_int_equal(h, 24 + 200);
@@ -182,9 +214,10 @@ static void test_render_cell_born_after_600_has_the_metamorphosis_colour(void **
     /* a point a full diameter away from both cells is background */
     render_view_apply(&v, 0.5, 0.9, &px, &py);
     assert_true(is_white(pixel(img, px, py)));
-    /* the legend band names both colours: swatches of each */
-    assert_true(count_px(img, 0, h - 40, w, 40, is_amber) > 0);
-    assert_true(count_px(img, 0, h - 40, w, 40, is_green) > 0);
+    /* the legend band (under the one 200 px row) names both colours:
+       swatches of each */
+    assert_true(count_px(img, 0, 24 + 200, w, h - 224, is_amber) > 0);
+    assert_true(count_px(img, 0, 24 + 200, w, h - 224, is_green) > 0);
     cairo_surface_destroy(img);
 
     /* the rule itself: born before larva_steps is larval */
@@ -224,7 +257,7 @@ static void test_render_gait_colours_expanded_red_contracted_blue_rest_white(voi
     int w, h;
     render_gait_size(&g, &o, &w, &h);
     assert_int_equal(w, 3 * 200);
-    assert_int_equal(h, 24 + 200 + 40); /* labels, panels, legend */
+    assert_true(band_is_lines(h - (24 + 200), 40)); /* labels, panels, legend */
     assert_true(file_size(svg) > 200);
     cairo_surface_t *img = load_png(png, w, h);
     /* centroids of the two triangles of each snapshot */
@@ -310,6 +343,91 @@ static void test_render_gait_arrow_length_follows_the_displacement(void **state)
         cairo_surface_destroy(img);
     }
     assert_true(fabs(len[1] - 2.0 * len[0]) < 1e-9 && fabs(len[2] - 3.0 * len[0]) < 1e-9);
+}
+
+/* No ink in the rightmost 4 px of a legend band (the layout keeps an 8 px
+ * margin; text cut at the picture's edge would be there), and text in it. */
+static void assert_legend_inside(cairo_surface_t *img, int top, const char *what, int px)
+{
+    int w = cairo_image_surface_get_width(img), h = cairo_image_surface_get_height(img);
+    int edge = count_px(img, w - 4, top, 4, h - top, is_ink);
+    if (edge)
+        fail_msg("%s, --panel %d: %d px of legend ink in the right 4 px of its %d px width", what, px,
+                 edge, w);
+    if (count_px(img, 0, top, w, h - top, is_dark) < 20)
+        fail_msg("%s, --panel %d: no legend text", what, px);
+}
+
+/* The legend bands' text stays inside the picture at every panel size: a
+ * picture narrower than its lines gets more lines (a taller band), never
+ * text cut at its right edge (as --panel 120's 720 px gait picture had).
+ * At 6 x 60 px the gait legend wraps; at 6 x 400 px its band stays 40 px.
+ * A frame (one size for the whole video) draws its text smaller instead. */
+static void test_render_legend_text_stays_inside_the_picture(void **state)
+{
+    (void)state;
+    RenderOptions o;
+    render_options_default(&o);
+    const double strain[] = {0.3, -0.3};
+    RenderBody snaps[6];
+    for (int i = 0; i < 6; i++)
+        snaps[i] = (RenderBody){4, bx, by, 2, btri, strain, 4, bedge, NULL};
+    const double times[] = {8.17, 8.72, 9.26, 9.81, 10.35, 10.90};
+    RenderGait g = {6, snaps, times, {3.0, 1.0, 10.0, 3.26}, "larva (water)"};
+    RenderDevFrame f[8];
+    for (int k = 0; k < 8; k++)
+        f[k] = (RenderDevFrame){150 * (k + 1), {2, cx2, cy2, birth2}};
+    RenderBody body = {4, bx, by, 2, btri, NULL, 4, bedge, NULL};
+    RenderDevStrip s = {8, f, 2, {&body, &body}, {600, 1200}};
+    const int panels[] = {16, 24, 40, 60, 90, 120, 160, 200, 400};
+    char png[512];
+    Status st;
+    for (size_t i = 0; i < sizeof panels / sizeof panels[0]; i++) {
+        int px = panels[i], w, h;
+        o.panel_px = px;
+        st_clear(&st);
+        path_in(png, sizeof png, "fit_gait.png");
+        assert_int_equal(render_gait(&g, &o, png, NULL, &st), 0);
+        render_gait_size(&g, &o, &w, &h);
+        cairo_surface_t *img;
+        int band = load_png_band(png, 6 * px, 24 + px, 40, &img);
+        assert_int_equal(h, 24 + px + band);
+        assert_legend_inside(img, 24 + px, "gait", px);
+        if (px == 60)
+            assert_true(band > 40);
+        if (px == 400)
+            assert_int_equal(band, 40);
+        cairo_surface_destroy(img);
+        path_in(png, sizeof png, "fit_dev.png");
+        assert_int_equal(render_dev_strip(&s, &o, png, NULL, &st), 0);
+        render_dev_size(&s, &o, &w, &h);
+        band = load_png_band(png, 8 * px, 24 + 2 * px, 40, &img);
+        assert_int_equal(h, 24 + 2 * px + band);
+        assert_legend_inside(img, 24 + 2 * px, "development", px);
+        if (px == 60)
+            assert_true(band > 40);
+        cairo_surface_destroy(img);
+    }
+    /* frames: the text rows (label, arrow's numbers) end inside the frame */
+    const int widths[] = {32, 64, 120, 240, 400};
+    for (size_t i = 0; i < sizeof widths / sizeof widths[0]; i++) {
+        int w = widths[i], h = 3 * w / 4;
+        RenderView v = {0.0, 1.0, 1.0, 0.5 * w, 0.5 * h};
+        v.scale = 0.1 * h; /* the body small at the centre, away from the text */
+        RenderFrame fr = {&body, {3.0, 1.0, 10.0, 3.26}, 0, NULL, NULL, "larva (water)  t = 10.90 s"};
+        path_in(png, sizeof png, "fit_frame.png");
+        st_clear(&st);
+        assert_int_equal(render_body_frame(&fr, &o, &v, w, h, png, &st), 0);
+        cairo_surface_t *img = load_png(png, w, h);
+        double fs = h >= 150 ? 12.0 : 0.08 * h;
+        int rows = (int)ceil(3.4 * fs);
+        int edge = count_px(img, w - 4, 0, 4, rows, is_dark);
+        if (edge)
+            fail_msg("frame %dx%d: %d px of text in the right 4 px", w, h, edge);
+        if (h >= 90) /* 7 px text and up is drawn dark enough to count */
+            assert_true(count_px(img, 0, 0, w, rows, is_dark) > 0);
+        cairo_surface_destroy(img);
+    }
 }
 
 static void test_render_nonfinite_nodes_are_skipped(void **state)
@@ -596,22 +714,24 @@ static void test_render_life_draws_the_evaluated_individual(void **state)
     /* development strip: 8 panels (steps 150 .. 1200), cells row + body row
        + legend */
     snprintf(p, sizeof p, "%s/development.png", job.out_dir);
-    cairo_surface_t *dev = load_png(p, 8 * 120, 24 + 2 * 120 + 40);
+    cairo_surface_t *dev;
+    int band = load_png_band(p, 8 * 120, 24 + 2 * 120, 40, &dev);
     /* step 150 is larval: amber cells, no green at all; step 1200 has the
        cells added after step 600, drawn green */
     assert_int_equal(count_px(dev, 0, 24, 120, 120, is_green), 0);
     assert_true(count_px(dev, 0, 24, 120, 120, is_amber) > 20);
     assert_true(count_px(dev, 7 * 120, 24, 120, 120, is_green) > 20);
     /* red and blue mean actuation: none anywhere in the strip */
-    assert_int_equal(count_px(dev, 0, 0, 8 * 120, 24 + 2 * 120 + 40, is_red), 0);
-    assert_int_equal(count_px(dev, 0, 0, 8 * 120, 24 + 2 * 120 + 40, is_blue), 0);
+    assert_int_equal(count_px(dev, 0, 0, 8 * 120, 24 + 2 * 120 + band, is_red), 0);
+    assert_int_equal(count_px(dev, 0, 0, 8 * 120, 24 + 2 * 120 + band, is_blue), 0);
     cairo_surface_destroy(dev);
     snprintf(p, sizeof p, "%s/development.svg", job.out_dir);
     assert_true(file_size(p) > 1000);
     const char *names[2] = {"larva", "adult"};
     for (int k = 0; k < 2; k++) {
         snprintf(p, sizeof p, "%s/%s_gait.png", job.out_dir, names[k]);
-        cairo_surface_t *gs = load_png(p, 6 * 120, 24 + 120 + 40);
+        cairo_surface_t *gs;
+        load_png_band(p, 6 * 120, 24 + 120, 40, &gs);
         /* an actuated body shows expanded and contracted regions */
         assert_true(count_px(gs, 0, 24, 6 * 120, 120, is_red) > 0);
         assert_true(count_px(gs, 0, 24, 6 * 120, 120, is_blue) > 0);
@@ -638,6 +758,7 @@ int main(void)
         cmocka_unit_test(test_render_cell_born_after_600_has_the_metamorphosis_colour),
         cmocka_unit_test(test_render_gait_colours_expanded_red_contracted_blue_rest_white),
         cmocka_unit_test(test_render_gait_arrow_length_follows_the_displacement),
+        cmocka_unit_test(test_render_legend_text_stays_inside_the_picture),
         cmocka_unit_test(test_render_nonfinite_nodes_are_skipped),
         cmocka_unit_test(test_render_unwritable_path_fails_with_one_line),
         cmocka_unit_test(test_render_load_checkpoint_finds_best_and_ids),
