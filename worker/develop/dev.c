@@ -125,6 +125,8 @@ DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st)
     e->queue = xcalloc(c + 1, sizeof(int32_t), &f);
     e->dying = xcalloc(c, 1, &f);
     e->new_theta = xcalloc(c, sizeof(double), &f);
+    e->cth = xcalloc(c, sizeof(double), &f);
+    e->sth = xcalloc(c, sizeof(double), &f);
     e->dx = xcalloc(c, sizeof(double), &f);
     e->dy = xcalloc(c, sizeof(double), &f);
     e->dvx = xcalloc(c, sizeof(double), &f);
@@ -158,7 +160,8 @@ void dev_destroy(DevEmbryo *e)
     void *arrays[] = {e->theta, e->id,    e->birth,     e->m1,  e->m2,   e->la,    e->lb,
                       e->la2,   e->lb2,   e->rest,      e->in,  e->out,  e->adj_start, e->adj,
                       e->comp,  e->queue, e->dying,     e->new_theta, e->dx, e->dy, e->dvx,
-                      e->dvy,   e->dth,   e->dm1,       e->dm2, e->did,   e->grid_next};
+                      e->dvy,   e->dth,   e->dm1,       e->dm2, e->did,   e->grid_next, e->cth,
+                      e->sth};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++)
         free(arrays[i]);
     free(e);

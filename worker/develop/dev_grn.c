@@ -69,14 +69,19 @@ static int apoptosis(DevEmbryo *e, int n)
 
 /* Division directions from the orientations at the update's start: the
  * angle output relative to the neighbours' mean orientation (the cell's
- * own when they cancel). */
+ * own when they cancel). Each cell's cos and sin once, not once per
+ * neighbour (the same values: they were taken at every link). */
 static void division_directions(DevEmbryo *e, int n)
 {
+    for (int j = 0; j < n; j++) {
+        e->cth[j] = cos(e->theta[j]);
+        e->sth[j] = sin(e->theta[j]);
+    }
     for (int i = 0; i < n; i++) {
         double rx = 0.0, ry = 0.0;
         for (int k = e->adj_start[i]; k < e->adj_start[i + 1]; k++) {
-            rx += cos(e->theta[e->adj[k]]);
-            ry += sin(e->theta[e->adj[k]]);
+            rx += e->cth[e->adj[k]];
+            ry += e->sth[e->adj[k]];
         }
         double ref = (rx * rx + ry * ry > 1e-18) ? atan2(ry, rx) : e->theta[i];
         e->new_theta[i] = ref + DEV_PI * e->out[i * DEV_N_OUTPUTS + DEV_OUT_ANGLE];

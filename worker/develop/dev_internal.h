@@ -43,6 +43,7 @@ struct DevEmbryo {
     int32_t *adj_start, *adj, *comp, *queue;
     uint8_t *dying;
     double *new_theta;
+    double *cth, *sth; /* cos, sin of each cell's theta (division directions) */
     double *dx, *dy, *dvx, *dvy, *dth, *dm1, *dm2;
     int32_t *did;
     /* divisions: a hash grid of the cells and daughters (dev_grn.c) */

@@ -28,7 +28,8 @@ static double orient(const double *x, const double *y, int a, int b, int c, doub
     return l - r;
 }
 
-static int orient_ok(const double *x, const double *y, int a, int b, int c)
+static inline __attribute__((always_inline)) int orient_ok(const double *x, const double *y, int a, int b,
+                                                           int c)
 {
     double perm, v = orient(x, y, a, b, c, &perm);
     return v > CERT_MARGIN * perm;
@@ -36,8 +37,9 @@ static int orient_ok(const double *x, const double *y, int a, int b, int c)
 
 /* in-circle determinant of d against CCW (a, b, c): < 0 when d is
  * outside; *perm its permanent, *l2 the largest squared |a-d|, |b-d|,
- * |c-d| */
-static double incircle(const double *x, const double *y, int a, int b, int c, int d, double *perm,
+ * |c-d|. Inlined: the watched tests evaluate it at every step, and as a
+ * call it stored and reloaded perm and l2 there. */
+static inline __attribute__((always_inline)) double incircle(const double *x, const double *y, int a, int b, int c, int d, double *perm,
                        double *l2)
 {
     double adx = x[a] - x[d], ady = y[a] - y[d];
@@ -579,6 +581,8 @@ static void rereference(DevMesh *m, const double *x, const double *y)
                 continue;
             int a, p, q, d, hull, id = SIDE_ID(m, t, k);
             side_points(m, t, k, &a, &p, &q, &d, &hull); /* certified: cannot fail */
+            int32_t *sp = &m->spts[4 * (3 * t + k)]; /* for pass 2 (the mesh does not change) */
+            sp[0] = hull ? -1 : a, sp[1] = p, sp[2] = q, sp[3] = d;
             double s2 = hull ? slack2_orient(x, y, p, q, d) : slack2_incircle(x, y, a, p, q, d);
             if (lk > 0) {
                 double l2 = slack2_link(x, y, p, q, lk);
@@ -614,11 +618,9 @@ static void rereference(DevMesh *m, const double *x, const double *y)
             int id = SIDE_ID(m, t, k);
             if (!owns_side(m, t, k) || m->watched[id])
                 continue;
-            int a, p, q, d, hull;
-            side_points(m, t, k, &a, &p, &q, &d, &hull);
-            int w[4] = {a, p, q, d};
-            for (int i = hull ? 1 : 0; i < 4; i++)
-                m->vtests[cur[w[i]]++] = id;
+            const int32_t *sp = &m->spts[4 * (3 * t + k)]; /* pass 1's side_points */
+            for (int i = sp[0] < 0 ? 1 : 0; i < 4; i++)
+                m->vtests[cur[sp[i]]++] = id;
         }
     }
     for (int i = 0; i < n; i++)
@@ -1395,6 +1397,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
         {(void **)&m->freet, tc, sizeof(int32_t)},        {(void **)&m->dirty, tc, sizeof(int32_t)},
         {(void **)&m->isdirty, tc, 1},                    {(void **)&m->wslot, nt, sizeof(int32_t)},
         {(void **)&m->wv, 4 * nt, sizeof(int32_t)},       {(void **)&m->wkind, nt, 1},
+        {(void **)&m->spts, 4 * 3 * tc, sizeof(int32_t)},
     };
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) {
         *arrays[i].p = calloc(arrays[i].n ? arrays[i].n : 1, arrays[i].size);
@@ -1413,7 +1416,8 @@ void dev_mesh_free(DevMesh *m)
                       m->budget2, m->stack, m->vtri, m->star,  m->star_t, m->remap,
                       m->estart, m->pairs,  m->rowb, m->cur,
                       m->watched, m->watch, m->vstart, m->vtests, m->lstat, m->tslack,
-                      m->freet,  m->dirty,  m->isdirty, m->wslot, m->wv,  m->wkind};
+                      m->freet,  m->dirty,  m->isdirty, m->wslot, m->wv,  m->wkind,
+                      m->spts};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++)
         free(arrays[i]);
     memset(m, 0, sizeof *m);

@@ -71,6 +71,8 @@ typedef struct DevMesh {
     int32_t *vstart, *vtests;     /* per centre, its budgeted tests (CSR) */
     uint8_t *lstat;               /* per side 3t + k, shorter than link_len when last seen */
     double *tslack;               /* per test, its squared slack (scratch) */
+    int32_t *spts;                /* per side 3t + k, its test's centres a (-1 on the hull),
+                                   * p, q, d (rereference's scratch) */
     int n_live, n_free;           /* live triangles; free slots (tri[3t] < 0) below n_tri */
     int32_t *freet;               /* the free slots */
     int n_dirty;                  /* triangles a mend changed (their tests get watched) */
