@@ -54,9 +54,6 @@ enum { R_X = 0, R_Y = 1, R_U = 2, R_V = 3, R_FX = 4, R_FY = 5, R_ACT = 6, R_SIZE
 /* Node i's record; indices were checked by the setters (0 <= i < n), so
  * the unsigned widening is one move and the offset one shift. */
 #define REC(r, i) ((r) + (size_t)(uint32_t)(i) * R_SIZE)
-/* The record at byte offset o (w->ko_*: 64 i, kept by the setters): one
- * load of the offset, which the address then adds to the base. */
-#define RECO(r, o) ((double *)((char *)(r) + (o)))
 
 /* How the force starts (forces() in sim_kernel.inl): (0, 0); (0, -m g),
  * the scalar code's negated mass times g; or (-m gx, -m gy), tilted on a
@@ -142,15 +139,15 @@ AVX2 static inline void spring_one(const SimWorld *w, int s, int actuation, doub
  * operations lane by lane, the forces added spring by spring. */
 AVX2 static void springs(const SimWorld *w, int actuation, double k, double c, double *r)
 {
-    const uint32_t *sa = w->ko_sa, *sb = w->ko_sb;
+    double *const *sa = w->ko_sa, *const *sb = w->ko_sb;
     const double *rest = w->rest;
     const __m256d vk = _mm256_set1_pd(k), vc = _mm256_set1_pd(c), one = _mm256_set1_pd(1.0);
     const __m256d zero = _mm256_setzero_pd();
     const int ns = w->n_springs;
     int s = 0;
     for (; s + 4 <= ns; s += 4) {
-        double *A0 = RECO(r, sa[s]), *A1 = RECO(r, sa[s + 1]), *A2 = RECO(r, sa[s + 2]), *A3 = RECO(r, sa[s + 3]);
-        double *B0 = RECO(r, sb[s]), *B1 = RECO(r, sb[s + 1]), *B2 = RECO(r, sb[s + 2]), *B3 = RECO(r, sb[s + 3]);
+        double *A0 = sa[s], *A1 = sa[s + 1], *A2 = sa[s + 2], *A3 = sa[s + 3];
+        double *B0 = sb[s], *B1 = sb[s + 1], *B2 = sb[s + 2], *B3 = sb[s + 3];
         /* (dx, dy, dvx, dvy) of each spring, then transposed */
         __m256d d0 = _mm256_sub_pd(_mm256_load_pd(B0), _mm256_load_pd(A0));
         __m256d d1 = _mm256_sub_pd(_mm256_load_pd(B1), _mm256_load_pd(A1));
@@ -217,15 +214,15 @@ AVX2 static inline void xy4(const double *P0, const double *P1, const double *P2
  * (t+2 | t+3), added triangle by triangle. */
 AVX2 static void areas(const SimWorld *w, double ka, double *r)
 {
-    const uint32_t *ta = w->ko_ta, *tb = w->ko_tb, *tc = w->ko_tc;
+    double *const *ta = w->ko_ta, *const *tb = w->ko_tb, *const *tc = w->ko_tc;
     const __m256d half = _mm256_set1_pd(0.5), mka = _mm256_set1_pd(-0.5 * ka);
     const int nt = w->n_tris;
     int t = 0;
     for (; t + 4 <= nt; t += 4) {
         __m256d xa, ya, xb, yb, xc, yc;
-        xy4(RECO(r, ta[t]), RECO(r, ta[t + 1]), RECO(r, ta[t + 2]), RECO(r, ta[t + 3]), &xa, &ya);
-        xy4(RECO(r, tb[t]), RECO(r, tb[t + 1]), RECO(r, tb[t + 2]), RECO(r, tb[t + 3]), &xb, &yb);
-        xy4(RECO(r, tc[t]), RECO(r, tc[t + 1]), RECO(r, tc[t + 2]), RECO(r, tc[t + 3]), &xc, &yc);
+        xy4(ta[t], ta[t + 1], ta[t + 2], ta[t + 3], &xa, &ya);
+        xy4(tb[t], tb[t + 1], tb[t + 2], tb[t + 3], &xb, &yb);
+        xy4(tc[t], tc[t + 1], tc[t + 2], tc[t + 3], &xc, &yc);
         __m256d S = _mm256_mul_pd(half, _mm256_sub_pd(_mm256_mul_pd(_mm256_sub_pd(xb, xa), _mm256_sub_pd(yc, ya)),
                                                       _mm256_mul_pd(_mm256_sub_pd(xc, xa), _mm256_sub_pd(yb, ya))));
         __m256d S0 = _mm256_permute4x64_pd(_mm256_loadu_pd(w->area0 + t), _MM_SHUFFLE(3, 1, 2, 0));
@@ -236,18 +233,18 @@ AVX2 static void areas(const SimWorld *w, double ka, double *r)
         __m256d a01 = _mm256_unpacklo_pd(ax, ay), a23 = _mm256_unpackhi_pd(ax, ay);
         __m256d b01 = _mm256_unpacklo_pd(bx, by), b23 = _mm256_unpackhi_pd(bx, by);
         __m256d c01 = _mm256_unpacklo_pd(cx, cy), c23 = _mm256_unpackhi_pd(cx, cy);
-        add_f(RECO(r, ta[t]), _mm256_castpd256_pd128(a01));
-        add_f(RECO(r, tb[t]), _mm256_castpd256_pd128(b01));
-        add_f(RECO(r, tc[t]), _mm256_castpd256_pd128(c01));
-        add_f(RECO(r, ta[t + 1]), _mm256_extractf128_pd(a01, 1));
-        add_f(RECO(r, tb[t + 1]), _mm256_extractf128_pd(b01, 1));
-        add_f(RECO(r, tc[t + 1]), _mm256_extractf128_pd(c01, 1));
-        add_f(RECO(r, ta[t + 2]), _mm256_castpd256_pd128(a23));
-        add_f(RECO(r, tb[t + 2]), _mm256_castpd256_pd128(b23));
-        add_f(RECO(r, tc[t + 2]), _mm256_castpd256_pd128(c23));
-        add_f(RECO(r, ta[t + 3]), _mm256_extractf128_pd(a23, 1));
-        add_f(RECO(r, tb[t + 3]), _mm256_extractf128_pd(b23, 1));
-        add_f(RECO(r, tc[t + 3]), _mm256_extractf128_pd(c23, 1));
+        add_f(ta[t], _mm256_castpd256_pd128(a01));
+        add_f(tb[t], _mm256_castpd256_pd128(b01));
+        add_f(tc[t], _mm256_castpd256_pd128(c01));
+        add_f(ta[t + 1], _mm256_extractf128_pd(a01, 1));
+        add_f(tb[t + 1], _mm256_extractf128_pd(b01, 1));
+        add_f(tc[t + 1], _mm256_extractf128_pd(c01, 1));
+        add_f(ta[t + 2], _mm256_castpd256_pd128(a23));
+        add_f(tb[t + 2], _mm256_castpd256_pd128(b23));
+        add_f(tc[t + 2], _mm256_castpd256_pd128(c23));
+        add_f(ta[t + 3], _mm256_extractf128_pd(a23, 1));
+        add_f(tb[t + 3], _mm256_extractf128_pd(b23, 1));
+        add_f(tc[t + 3], _mm256_extractf128_pd(c23, 1));
     }
     for (; t < nt; t++)
         tri_one(w, t, ka, r);
@@ -276,15 +273,15 @@ AVX2 static inline void drag_one(const SimWorld *w, int e, double cn, double ct,
  * 0.5 (v_b + v_a) (IEEE addition commutes), taken from the records' sum. */
 AVX2 static void drags(const SimWorld *w, double cn, double ct, double *r)
 {
-    const uint32_t *ea = w->ko_ea, *eb = w->ko_eb;
+    double *const *ea = w->ko_ea, *const *eb = w->ko_eb;
     const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
     const __m256d mhalf = _mm256_set1_pd(-0.5), vcn = _mm256_set1_pd(cn), vct = _mm256_set1_pd(ct);
     const __m256d sign = _mm256_set1_pd(-0.0);
     const int ne = w->n_edges;
     int e = 0;
     for (; e + 4 <= ne; e += 4) {
-        double *A0 = RECO(r, ea[e]), *A1 = RECO(r, ea[e + 1]), *A2 = RECO(r, ea[e + 2]), *A3 = RECO(r, ea[e + 3]);
-        double *B0 = RECO(r, eb[e]), *B1 = RECO(r, eb[e + 1]), *B2 = RECO(r, eb[e + 2]), *B3 = RECO(r, eb[e + 3]);
+        double *A0 = ea[e], *A1 = ea[e + 1], *A2 = ea[e + 2], *A3 = ea[e + 3];
+        double *B0 = eb[e], *B1 = eb[e + 1], *B2 = eb[e + 2], *B3 = eb[e + 3];
         __m256d a0 = _mm256_load_pd(A0), a1 = _mm256_load_pd(A1), a2 = _mm256_load_pd(A2), a3 = _mm256_load_pd(A3);
         __m256d b0 = _mm256_load_pd(B0), b1 = _mm256_load_pd(B1), b2 = _mm256_load_pd(B2), b3 = _mm256_load_pd(B3);
         /* differences (positions) and sums (velocities), transposed */

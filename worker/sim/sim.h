@@ -207,10 +207,10 @@ typedef struct SimWorld {
     double *fn;            /* per-node scratch: outline marks while setting edges, the ground
                               penalty of backward Euler (its friction bound) */
     double *kr;            /* AVX2 kernel: a record of 8 doubles per node, 64-byte aligned */
-    /* AVX2 kernel: the records' byte offsets (64 x the node index) of sa, sb,
-       ta, tb, tc, ea, eb, kept by the setters (index arrays are set through
-       them only) */
-    uint32_t *ko_sa, *ko_sb, *ko_ta, *ko_tb, *ko_tc, *ko_ea, *ko_eb;
+    /* AVX2 kernel: the records (kr + 8 x the node index) of sa, sb, ta, tb,
+       tc, ea, eb, kept by the setters (index arrays are set through them
+       only): a term's end is one load of its address, no arithmetic */
+    double **ko_sa, **ko_sb, **ko_ta, **ko_tb, **ko_tc, **ko_ea, **ko_eb;
     int simd;              /* force kernel path: 1 AVX2 (set by sim_world_create when the CPU
                               has it), 0 scalar; both give the same bits */
     int pairs_valid;

@@ -120,11 +120,11 @@ void sim_world_clear(SimWorld *w)
     w->osc_step = -1;
 }
 
-/* The AVX2 kernel's byte offsets of node records (kernel_avx2.c). */
-static void record_offsets(uint32_t *ko, const int32_t *idx, int n)
+/* The AVX2 kernel's node records of idx (kernel_avx2.c). */
+static void record_offsets(const SimWorld *w, double **ko, const int32_t *idx, int n)
 {
     for (int i = 0; i < n; i++)
-        ko[i] = (uint32_t)idx[i] * 64u;
+        ko[i] = w->kr + (size_t)idx[i] * 8;
 }
 
 static int check_index(const int32_t *idx, int n, int n_nodes)
@@ -186,8 +186,8 @@ int sim_world_set_springs(SimWorld *w, const int32_t *a, const int32_t *b, const
         memcpy(w->sb, b, (size_t)n * sizeof *b);
         memcpy(w->rest, rest, (size_t)n * sizeof *rest);
     }
-    record_offsets(w->ko_sa, w->sa, n);
-    record_offsets(w->ko_sb, w->sb, n);
+    record_offsets(w, w->ko_sa, w->sa, n);
+    record_offsets(w, w->ko_sb, w->sb, n);
     w->n_springs = n;
     return 0;
 }
@@ -220,9 +220,9 @@ int sim_world_set_triangles(SimWorld *w, const int32_t *a, const int32_t *b, con
             w->area0[i] = -area0[i];
         }
     }
-    record_offsets(w->ko_ta, w->ta, n);
-    record_offsets(w->ko_tb, w->tb, n);
-    record_offsets(w->ko_tc, w->tc, n);
+    record_offsets(w, w->ko_ta, w->ta, n);
+    record_offsets(w, w->ko_tb, w->tb, n);
+    record_offsets(w, w->ko_tc, w->tc, n);
     w->n_tris = n;
     return 0;
 }
@@ -241,8 +241,8 @@ int sim_world_set_edges(SimWorld *w, const int32_t *a, const int32_t *b, int n, 
         memcpy(w->ea, a, (size_t)n * sizeof *a);
         memcpy(w->eb, b, (size_t)n * sizeof *b);
     }
-    record_offsets(w->ko_ea, w->ea, n);
-    record_offsets(w->ko_eb, w->eb, n);
+    record_offsets(w, w->ko_ea, w->ea, n);
+    record_offsets(w, w->ko_eb, w->eb, n);
     w->n_edges = n;
     /* outline nodes, in index order (marks in fn, which is scratch here) */
     for (int i = 0; i < w->n_nodes; i++)
