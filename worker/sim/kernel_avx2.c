@@ -448,6 +448,43 @@ AVX2 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double
     }
 }
 
+/* body_rigid's sums (sim_kernel.inl): mass, mass-weighted positions and
+ * velocities; the products of four nodes at a time, each sum taking them
+ * one by one in node order (the scalar loop's additions). s: M, cx, cy,
+ * ux, uy, not yet divided by M. */
+AVX2 void sim_sums_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
+                        const double *vy, double s[5])
+{
+    const int n = w->n_nodes;
+    double M = 0.0, cx = 0.0, cy = 0.0, ux = 0.0, uy = 0.0;
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        __m256d m = _mm256_loadu_pd(w->mass + i);
+        double a[4], b[4], c[4], d[4], e[4];
+        _mm256_storeu_pd(a, m);
+        _mm256_storeu_pd(b, _mm256_mul_pd(m, _mm256_loadu_pd(px + i)));
+        _mm256_storeu_pd(c, _mm256_mul_pd(m, _mm256_loadu_pd(py + i)));
+        _mm256_storeu_pd(d, _mm256_mul_pd(m, _mm256_loadu_pd(vx + i)));
+        _mm256_storeu_pd(e, _mm256_mul_pd(m, _mm256_loadu_pd(vy + i)));
+        for (int j = 0; j < 4; j++) {
+            M += a[j];
+            cx += b[j];
+            cy += c[j];
+            ux += d[j];
+            uy += e[j];
+        }
+    }
+    for (; i < n; i++) {
+        double m = w->mass[i];
+        M += m;
+        cx += m * px[i];
+        cy += m * py[i];
+        ux += m * vx[i];
+        uy += m * vy[i];
+    }
+    s[0] = M, s[1] = cx, s[2] = cy, s[3] = ux, s[4] = uy;
+}
+
 /* body_rigid's moment loop (sim_kernel.inl): the terms of four nodes at
  * a time, added to L and I one by one in node order. */
 AVX2 void sim_moments_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
@@ -574,6 +611,13 @@ void sim_moments_avx2(const SimWorld *w, const double *px, const double *py, con
 {
     (void)w, (void)px, (void)py, (void)vx, (void)vy, (void)cx, (void)cy, (void)ux, (void)uy;
     *L = *I = 0.0;
+}
+
+void sim_sums_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
+                   const double *vy, double s[5])
+{
+    (void)w, (void)px, (void)py, (void)vx, (void)vy;
+    s[0] = s[1] = s[2] = s[3] = s[4] = 0.0;
 }
 
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp)

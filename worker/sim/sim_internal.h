@@ -70,6 +70,12 @@ typedef struct SimRigid {
     double cx, cy, ux, uy, om, f;
 } SimRigid;
 
+/* body_rigid's sums s = (M, sum m x, sum m y, sum m vx, sum m vy), the
+ * products four nodes at a time, each sum in node order (the same bits
+ * as the scalar loop). */
+void sim_sums_avx2(const SimWorld *w, const double *px, const double *py, const double *vx,
+                   const double *vy, double s[5]);
+
 /* body_rigid's angular momentum L and moment of inertia I about (cx,
  * cy), the terms four nodes at a time and summed in node order (the
  * same bits as the scalar loop). */

@@ -180,13 +180,19 @@ SIM_ALWAYS_INLINE int body_rigid(const SimWorld *w, double hc, const double *px,
 {
     const int n = w->n_nodes;
     double M = 0.0, cx = 0.0, cy = 0.0, ux = 0.0, uy = 0.0;
-    for (int i = 0; i < n; i++) {
-        double m = w->mass[i];
-        M += m;
-        cx += m * px[i];
-        cy += m * py[i];
-        ux += m * vx[i];
-        uy += m * vy[i];
+    if (SIM_HAVE_AVX2 && w->simd) {
+        double s[5];
+        sim_sums_avx2(w, px, py, vx, vy, s);
+        M = s[0], cx = s[1], cy = s[2], ux = s[3], uy = s[4];
+    } else {
+        for (int i = 0; i < n; i++) {
+            double m = w->mass[i];
+            M += m;
+            cx += m * px[i];
+            cy += m * py[i];
+            ux += m * vx[i];
+            uy += m * vy[i];
+        }
     }
     if (!(M > 0.0))
         return 0;
