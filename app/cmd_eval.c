@@ -86,6 +86,7 @@ static void print_result(const EvalResult *r, int scenario, const EvalPlan *plan
                r->stage_distance[k], k + 1, (int)r->stage_cells[k], k + 1, (int)r->stage_added[k],
                k + 1, (int)r->stage_removed[k], k + 1, (int)r->stage_masses[k], k + 1,
                (unsigned)r->stage_flags[k], k + 1, r->stage_dx[k], k + 1, r->stage_dy[k]);
+        printf("stage%d_contact_gap=%.6f\n", k + 1, r->stage_contact_gap[k]);
     }
 }
 

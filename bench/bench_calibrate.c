@@ -21,6 +21,16 @@
  *    its springs at rest length, 10 s of springs and pressure: unfolds
  *    (area back to S0) or stays inside out.
  *
+ * 4. impact (k_collide): one outline node thrown head-on at the middle of
+ *    an outline edge of two free nodes (all of node_mass, nothing but the
+ *    collision penalty), 1 ms steps: the closest approach over
+ *    collide_radius and whether it went through, for closing speeds of 5
+ *    to 40 L/s, beside the energy balance's speed at which the penalty
+ *    can no longer stop it within the radius, r sqrt(k_collide / mu), mu
+ *    the reduced mass of the node against the edge's middle (2/3 of a
+ *    node's). The paper's collisions are there "to avoid self
+ *    penetration"; a node faster than that speed goes through.
+ *
  * Not a test: nothing gates on the numbers (tests/test_sim.c checks the
  * fold and the mechanisms); a table, and CSV rows
  * benchmark,body,cells,quantity,value. */
@@ -217,6 +227,46 @@ static int fold(CalCtx *c)
     return 0;
 }
 
+static int impact(CalCtx *c)
+{
+    SimParams sp = c->app->sim;
+    const double r = sp.collide_radius, m = sp.node_mass;
+    const double mu = m * (2.0 * m) / (m + 2.0 * m); /* the edge's middle carries 2 m */
+    const double v_pass = r * sqrt(sp.k_collide / mu);
+    printf("impact (a node head-on at an edge's middle): k_collide %g, radius %g L: the penalty stops it "
+           "within the radius up to %.1f L/s\n",
+           sp.k_collide, r, v_pass);
+    row(c, "impact", "node_edge", 3, "v_pass_analytic", v_pass);
+    printf("  closing speed L/s   closest / radius   through\n");
+    SimWorld *w = c->w;
+    for (int v10 = 50; v10 <= 400; v10 += 50) {
+        double v = v10 / 10.0;
+        /* the edge 0-1 along y = 0; node 2 above its middle, just outside the radius, with a
+           partner 3 far above (an outline node is an edge's end; 3 never comes near) */
+        double x[4] = {-0.5, 0.5, 0.0, 0.0}, y[4] = {0.0, 0.0, 1.01 * r, 50.0};
+        int32_t ea[2] = {0, 2}, eb[2] = {1, 3};
+        sim_world_clear(w);
+        if (sim_world_set_nodes(w, x, y, m, 4, NULL) || sim_world_set_edges(w, ea, eb, 2, NULL)) {
+            fprintf(stderr, "metamorph: bench calibrate: impact: cannot set up the nodes\n");
+            return 1;
+        }
+        w->vy[2] = -v;
+        double closest = INFINITY;
+        int through = 0;
+        for (int k = 0; k < 2000; k++) { /* 2 s: long enough to bounce or pass */
+            sim_step_general(w, &sp, SIM_TERM_COLLIDE, SIM_INT_SYMPLECTIC_EULER, 0.001, 1);
+            double d = w->py[2] - 0.5 * (w->py[0] + w->py[1]);
+            closest = fabs(d) < closest ? fabs(d) : closest;
+            through |= d < 0.0;
+        }
+        printf("  %17.1f   %16.3f   %s\n", v, closest / r, through ? "yes" : "no");
+        char q[48];
+        snprintf(q, sizeof q, "closest_over_radius_v%g", v);
+        row(c, "impact", "node_edge", 3, q, closest / r);
+    }
+    return 0;
+}
+
 int bench_calibrate(int argc, char **argv)
 {
     const char *csv = NULL;
@@ -252,7 +302,7 @@ int bench_calibrate(int argc, char **argv)
         fprintf(c.csv, "benchmark,body,cells,quantity,value\n");
     }
     double T = NAN;
-    rc = ring_down(&c, &T) || sag(&c) || fold(&c);
+    rc = ring_down(&c, &T) || sag(&c) || fold(&c) || impact(&c);
     if (c.csv && fclose(c.csv) != 0 && !rc) {
         fprintf(stderr, "metamorph: bench calibrate: %s: %s\n", csv, strerror(errno));
         rc = 1;

@@ -54,6 +54,10 @@ typedef struct EvalResult {
     /* L: its body's centre-of-mass displacement after the warm-up in its first run (the
        un-nudged one); 0 with no body or a flagged run: [neat] selection = novelty's behaviour */
     double stage_dx[RESULT_MAX_STAGES], stage_dy[RESULT_MAX_STAGES];
+    /* the closest self-contact of its first run over [sim] collide_radius (1: none; near 0: a
+       node reached an edge of its own body); 1 with no body. `eval`'s diagnostic of the
+       collision model: it neither travels over MPI nor goes into files (wire.c) */
+    double stage_contact_gap[RESULT_MAX_STAGES];
 } EvalResult;
 
 #endif

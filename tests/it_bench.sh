@@ -72,6 +72,20 @@ scaling_writes_issue_columns() {
 # chosen for (every body driven below its resonance, a fold unfolds), and
 # can show the opposite: at k_area 2000 the fold stays, at k_spring 1000
 # the largest body's bending period exceeds period_min.
+# The impact benchmark's simulated collisions agree with its energy
+# balance: a node slower than the printed pass speed stops short of the
+# edge, a faster one goes through (speeds within 5 % of it not judged).
+impact_agrees() {
+    local v_pass
+    v_pass=$(sed -n 's/.*stops it within the radius up to \([0-9.]*\) L\/s$/\1/p' <<<"$1")
+    [ -n "$v_pass" ] || { echo "no impact line in: $1"; return 1; }
+    awk -v vp="$v_pass" '/^ +[0-9.]+ +[0-9.]+ +(yes|no)$/ {
+            n++
+            if ($1 < 0.95 * vp && $3 != "no") bad = bad " " $1
+            if ($1 > 1.05 * vp && $3 != "yes") bad = bad " " $1
+        }
+        END { if (n != 8 || bad != "") { print "impact rows " n ", against the pass speed " vp ":" bad; exit 1 } }' <<<"$1"
+}
 calibrate_reports_the_benchmarks() {
     local out
     out=$("$bin" bench calibrate --csv "$tmp/cal.csv") || return 1
@@ -80,6 +94,9 @@ calibrate_reports_the_benchmarks() {
     [ "$(head -1 "$tmp/cal.csv")" = "benchmark,body,cells,quantity,value" ] || return 1
     [ "$(grep -c '^ringdown,' "$tmp/cal.csv")" = 6 ] && [ "$(grep -c '^sag,' "$tmp/cal.csv")" = 18 ] &&
         [ "$(grep -c '^fold,' "$tmp/cal.csv")" = 1 ] || { cat "$tmp/cal.csv"; return 1; }
+    [ "$(grep -c '^impact,' "$tmp/cal.csv")" = 9 ] || { cat "$tmp/cal.csv"; return 1; }
+    impact_agrees "$out" || return 1
+    impact_agrees "$("$bin" bench calibrate --set sim.k_collide=2000)" || return 1
     out=$("$bin" bench calibrate --set sim.k_area=2000 --set sim.k_spring=1000 --set sim.period_min=1) || return 1
     grep -q "driven at or above their resonance" <<<"$out" || { echo "$out"; return 1; }
     out=$("$bin" bench calibrate --set sim.k_area=2000) || return 1

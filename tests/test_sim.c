@@ -939,6 +939,57 @@ static void two_bodies(SimWorld *w)
         w->vx[i] = -3.0;
 }
 
+/* One outline node thrown head-on at the middle of an outline edge of two
+ * free nodes (bench calibrate's impact): the collision penalty stops it
+ * within the radius below r sqrt(k / mu), mu = 2/3 of a node's mass, and
+ * lets it through above; contact_d2_min holds the closest approach the
+ * forces saw. Returns the closest |d| / r; *through when it crossed. */
+static double impact(SimWorld *w, const SimParams *p, double v, int *through)
+{
+    double r = p->collide_radius;
+    double x[4] = {-0.5, 0.5, 0.0, 0.0}, y[4] = {0.0, 0.0, 1.01 * r, 50.0};
+    int32_t ea[2] = {0, 2}, eb[2] = {1, 3};
+    sim_world_clear(w);
+    assert_int_equal(sim_world_set_nodes(w, x, y, p->node_mass, 4, NULL), 0);
+    assert_int_equal(sim_world_set_edges(w, ea, eb, 2, NULL), 0);
+    w->vy[2] = -v;
+    double closest = INFINITY;
+    *through = 0;
+    for (int k = 0; k < 2000; k++) {
+        double d = w->py[2] - 0.5 * (w->py[0] + w->py[1]); /* the distance the forces see */
+        closest = fabs(d) < closest ? fabs(d) : closest;
+        *through |= d < 0.0;
+        sim_step_general(w, p, SIM_TERM_COLLIDE, SIM_INT_SYMPLECTIC_EULER, 0.001, 1);
+    }
+    /* every distance the forces saw inside the radius, and only those, went into the minimum */
+    assert_true(closest < r);
+    assert_true(fabs(sqrt(w->contact_d2_min) - closest) < 1e-12);
+    return closest / r;
+}
+
+static void test_sim_collision_stops_a_node_below_the_pass_speed(void **state)
+{
+    (void)state;
+    SimParams p = P;
+    p.collide_radius = 0.25;
+    p.node_mass = 1.0;
+    const double ks[2] = {2000.0, 8000.0};
+    for (int j = 0; j < 2; j++) {
+        p.k_collide = ks[j];
+        double v_pass = p.collide_radius * sqrt(p.k_collide / (2.0 / 3.0)); /* 13.7, 27.4 L/s */
+        int through;
+        double slow = impact(W, &p, 0.9 * v_pass, &through);
+        print_message("k_collide %g: pass speed %.1f L/s; at 0.9x closest %.3f r\n", p.k_collide, v_pass, slow);
+        assert_false(through);
+        assert_true(slow > 0.05 && slow < 0.2); /* energy balance: penetration v sqrt(mu / k) = 0.9 r */
+        impact(W, &p, 1.1 * v_pass, &through);
+        assert_true(through);
+    }
+    /* a world without contacts since it was cleared reports none */
+    sim_world_clear(W);
+    assert_true(isinf(W->contact_d2_min));
+}
+
 static void test_sim_collision_list_misses_no_contact(void **state)
 {
     (void)state;
@@ -1428,6 +1479,7 @@ int main(void)
         cmocka_unit_test(test_sim_random_body_walks_by_friction),
         cmocka_unit_test(test_sim_recorder_sees_frames_and_actuation),
         cmocka_unit_test(test_sim_collision_list_misses_no_contact),
+        cmocka_unit_test(test_sim_collision_stops_a_node_below_the_pass_speed),
         cmocka_unit_test(test_sim_backward_euler_forced_huge_steps_stay_finite),
         cmocka_unit_test(test_sim_backward_euler_energy_does_not_grow),
         cmocka_unit_test(test_sim_uphill_block_holds_or_slides_by_friction),

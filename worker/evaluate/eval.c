@@ -610,6 +610,7 @@ static void summarize(const EvalSetup *s, const EvalPlan *plan, const EvalStageR
         int moved = r->body == EVAL_BODY_RUN && !r->run.flags;
         out->stage_dx[k] = moved ? r->run.dx : 0.0;
         out->stage_dy[k] = moved ? r->run.dy : 0.0;
+        out->stage_contact_gap[k] = r->body == EVAL_BODY_RUN ? r->run.contact_gap : 1.0;
     }
     out->cells_larva = first->cells;
     out->cells_adult = last->cells;

@@ -210,7 +210,7 @@ void sim_collide_forces(SimWorld *w, const SimParams *p, const double *px, const
 {
     if (needs_rebuild(w, p, px, py))
         pairs_build(w, p, px, py);
-    double r = p->collide_radius, kc = p->k_collide;
+    double r = p->collide_radius, kc = p->k_collide, d2_min = w->contact_d2_min;
     for (int q = 0; q < w->n_pairs; q++) {
         int i = w->pair_node[q], e = w->pair_edge[q];
         int a = w->ea[e], b = w->eb[e];
@@ -220,7 +220,10 @@ void sim_collide_forces(SimWorld *w, const SimParams *p, const double *px, const
         s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
         double dx = px[i] - (ax + s * ex), dy = py[i] - (ay + s * ey);
         double d2 = dx * dx + dy * dy;
-        if (d2 >= r * r || d2 == 0.0)
+        if (d2 >= r * r)
+            continue;
+        d2_min = d2 < d2_min ? d2 : d2_min;
+        if (d2 == 0.0)
             continue;
         double d = sqrt(d2);
         double f = kc * (r - d) / d;
@@ -232,4 +235,5 @@ void sim_collide_forces(SimWorld *w, const SimParams *p, const double *px, const
         fx[b] -= s * gx;
         fy[b] -= s * gy;
     }
+    w->contact_d2_min = d2_min;
 }

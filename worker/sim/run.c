@@ -66,6 +66,7 @@ static unsigned run_reset(SimWorld *w, SimScene scene, const SimParams *p)
     w->n_steps = 0;
     w->osc_step = -1; /* periods and phases changed */
     w->pairs_valid = 0;
+    w->contact_d2_min = INFINITY;
     if (sim_scene_has_ground(scene)) {
         double ymin = INFINITY;
         for (int i = 0; i < w->n_nodes; i++)
@@ -97,6 +98,8 @@ static void run_body(SimWorld *w, SimScene scene, const SimParams *p, SimIntegra
         f = run_phase(w, p, scene, integ, h, n_eval, rec, &frame_left, frame_steps, &done);
     sim_world_com(w, &x1, &y1);
     out->steps = done;
+    double r = p->collide_radius;
+    out->contact_gap = r > 0.0 && w->contact_d2_min < r * r ? sqrt(w->contact_d2_min) / r : 1.0;
     out->sim_seconds = (double)done * h;
     out->flags = f;
     if (f || !isfinite(x1 - x0) || !isfinite(y1 - y0)) {

@@ -214,6 +214,9 @@ typedef struct SimWorld {
     int simd;              /* force kernel path: 1 AVX2 (set by sim_world_create when the CPU
                               has it), 0 scalar; both give the same bits */
     int pairs_valid;
+    double contact_d2_min; /* the smallest squared node-edge distance of a contact (closer than
+                              collide_radius) since the run began (sim_run_locomotion); INFINITY:
+                              none. A diagnostic: nothing reads it back into the motion */
     int64_t n_rebuilds;    /* candidate list rebuilds since creation (bench statistic) */
     int64_t be_newton;     /* backward Euler since creation: Newton iterations, */
     int64_t be_halvings;   /* steps split in two because Newton did not converge, */
@@ -321,6 +324,9 @@ typedef struct SimRunResult {
     double dt;          /* s, the step used */
     int64_t steps;      /* steps taken */
     double w_max;       /* rad/s, highest body frequency */
+    double contact_gap; /* the closest any outline node came to an outline edge of the body
+                           during the run, over collide_radius: 1 when no contact fired, near 0
+                           when a node reached or crossed an edge (self-penetration) */
 } SimRunResult;
 
 /* One locomotion run in place on w: t = 0, velocities zeroed, periods

@@ -88,6 +88,7 @@ SimWorld *sim_world_create(int cap_nodes, Status *st)
         return NULL;
     }
     w->osc_step = -1;
+    w->contact_d2_min = INFINITY;
     return w;
 }
 
@@ -115,6 +116,7 @@ void sim_world_clear(SimWorld *w)
     w->n_nodes = w->n_springs = w->n_tris = w->n_edges = 0;
     w->n_pairs = 0;
     w->pairs_valid = 0;
+    w->contact_d2_min = INFINITY;
     w->t = 0.0;
     w->n_steps = 0;
     w->osc_step = -1;
