@@ -181,7 +181,7 @@ static void test_evaluate_both_orders_match_specialists(void **state)
     (void)state;
     Fix f;
     fix_default(&f);
-    assert_true(f.eval.land_runs > 1);
+    f.eval.land_runs = 3; /* the nudged land runs too (the default is one run) */
     Genome g;
     make_patterned(&g, 9);
     EvalResult r[2], spec_larva[2], spec_adult[2];

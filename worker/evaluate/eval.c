@@ -33,15 +33,18 @@ const CfgKey eval_cfg_keys[] = {
      "development length of a specialist: adult = dev.larva_steps + dev.adult_steps, larva = "
      "dev.larva_steps. paper: not stated; adult gives a specialist the growth time of the "
      "metamorph's adult"},
-    {"land_runs", CFG_INT, "", "3", 1, 15, NULL, F(land_runs), 0,
+    {"land_runs", CFG_INT, "", "1", 1, 15, NULL, F(land_runs), 0,
      "a land stage's (any stage with a ground: land, uphill, shore) distance is the median of "
      "this many runs of the same body: the first as developed, the others with every node moved "
      "by up to land_nudge (streams of the run seed and the development step the body was taken "
      "at). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
      "gait; the median scores the gait, not the luck (docs/physics.md, bench convergence). paper: "
-     "not stated (one run); 3: on evolved champions it cut the median change of land distances "
-     "between the run's step and a quarter of it from 14 % to 5 % (worst 191 % to 42 %, "
-     "water2land, generation 60), at 3x the land scene's cost"},
+     "not stated (one run); 1: the chaos came mostly from self-collisions that let nodes through "
+     "edges (k_collide 2000); with collisions that hold (k_collide 32000) the perturbation test "
+     "(1e-9 L) moves evolved champions' land distances by a median ~1e-9 (bench convergence "
+     "--nudges), so one run scores the gait. At k_collide 2000 a median of 3 had cut the median "
+     "change between the run's step and a quarter of it from 14 % to 5 % (worst 191 % to 42 %), "
+     "at 3x the land scene's cost"},
     {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
      "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
      "does, about the size of the trajectory's own step error. paper: not stated"},
@@ -53,7 +56,7 @@ void eval_params_default(EvalParams *p)
 {
     p->scenario = EVAL_WATER2LAND;
     p->specialist_stage = EVAL_STAGE_ADULT;
-    p->land_runs = 3;
+    p->land_runs = 1;
     p->land_nudge = 1e-3;
     p->stages[0] = '\0';
 }

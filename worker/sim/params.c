@@ -94,9 +94,18 @@ const CfgKey sim_cfg_keys[] = {
      "drag): the weight less the water's lift. paper: not stated (the shore a rescue robot "
      "crosses); 6 = land's 30 for a body 1.25 times as dense as the water, so feet still grip "
      "(friction is bounded by the lightened weight) while the water drags"},
-    {"k_collide", CFG_DOUBLE, "M/s^2", "2000", 0, 1e9, NULL, F(k_collide), 0,
-     "penalty stiffness node against outline edge (elastic collision). paper: masses collide "
-     "with springs, value not stated; 2x k_spring stops penetration within the radius"},
+    {"k_collide", CFG_DOUBLE, "M/s^2", "32000", 0, 1e9, NULL, F(k_collide), 0,
+     "penalty stiffness node against outline edge (elastic collision, undamped). paper: masses "
+     "'undergo elastic collisions with springs' 'to avoid self penetration', value not stated; "
+     "chosen on that mechanism with the impact benchmark (bench calibrate: a node thrown head-on "
+     "at an edge stops short of it below r sqrt(k_collide / mu), mu = 2/3 of a node's mass: 13.7 "
+     "L/s at 2000, 27.4 at 8000, 54.8 at 32000) and eval's stageK_contact_gap on evolved bodies: "
+     "of the top 20 champions of 8 populations of 300 at generation 100 (evolved at 2000), 140 of "
+     "160 had a node reach an edge of their own body (gap < 0.01) at 2000, 48 at 8000, 6 at "
+     "16000, 1 at 32000; their fastest contacts close at a median 21-26 L/s, 95th percentile "
+     "46-54. It adds k_collide/m to the step's w^2: the 256-mass body's land step 2.41 -> 1.83 "
+     "ms, water 4.82 -> ~3.7 ms. At 2000 self-penetration made land distances step-dependent "
+     "and chaotic (docs/physics.md, Self-collisions)"},
     {"collide_radius", CFG_DOUBLE, "L", "0.25", 0, 10, NULL, F(collide_radius), 0,
      "contact distance node-edge. paper: not stated; 0.25 L is below the 0.6 L a node's "
      "neighbours come at full contraction, so rest contacts never fire"},
