@@ -104,7 +104,7 @@ const CfgKey sim_cfg_keys[] = {
      "160 had a node reach an edge of their own body (gap < 0.01) at 2000, 48 at 8000, 6 at "
      "16000, 1 at 32000; their fastest contacts close at a median 21-26 L/s, 95th percentile "
      "46-54. It adds k_collide/m to the step's w^2: the 256-mass body's land step 2.41 -> 1.83 "
-     "ms, water 4.82 -> ~3.7 ms. At 2000 self-penetration made land distances step-dependent "
+     "ms, water 4.82 -> 3.65 ms. At 2000 self-penetration made land distances step-dependent "
      "and chaotic (docs/physics.md, Self-collisions)"},
     {"collide_radius", CFG_DOUBLE, "L", "0.25", 0, 10, NULL, F(collide_radius), 0,
      "contact distance node-edge. paper: not stated; 0.25 L is below the 0.6 L a node's "
