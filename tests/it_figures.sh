@@ -312,13 +312,19 @@ want += ["generalist (water, land) (n=4): in water", "generalist (water, land) (
 got.append(F.stage_label("land specialist (n=4)", 1, [1], [("grow", 600), ("land", 600)]))
 want.append("land specialist (n=4): on land")
 bad = [f"{g!r} != {w!r}" for g, w in zip(got, want) if g != w]
-lines = ["water2land", "land2water", "water600-land600-water600", "a", "b", "c", "d", "e"]
-cols = [to_rgb(F.line_colour(i, s)) for i, s in enumerate(lines)]
-for s, (r, g, b) in zip(lines, cols):
-    if (r > 0.7 and g < 0.35 and b < 0.35) or (b > 0.7 and r < 0.35 and g < 0.5):
-        bad.append(f"{s}: colour {(r, g, b)} is red or blue")
-if len(set(cols)) != len(cols):
-    bad.append(f"colours repeat: {cols}")
+# figures.py draws its lines in sorted order, wherever the two scenarios fall in it:
+# the baselines study's seven methods, and six lines besides the scenarios
+for lines in (sorted(["water2land", "land2water", "water", "land", "generalist",
+                      "water2land-nsga2", "land2water-nsga2"]),
+              ["water2land", "land2water", "water600-land600-water600", "a", "b", "c", "d", "e"],
+              ["a", "b", "c", "d", "e", "f", "land2water", "water2land"]):
+    colour = F.line_colours(lines)
+    cols = [to_rgb(colour[s]) for s in lines]
+    for s, (r, g, b) in zip(lines, cols):
+        if (r > 0.7 and g < 0.35 and b < 0.35) or (b > 0.7 and r < 0.35 and g < 0.5):
+            bad.append(f"{s}: colour {(r, g, b)} is red or blue")
+    if len(set(cols)) != len(cols):
+        bad.append(f"colours repeat: {dict(zip(lines, cols))}")
 print("\n".join("    " + x for x in bad))
 sys.exit(1 if bad else 0)
 PYEOF

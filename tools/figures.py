@@ -107,10 +107,12 @@ GEN_AXIS = "generation (numbered from 0)"
 BAND_NOTE = "band: 95 % bootstrap CI of the mean over runs"
 
 
-def line_colour(i, scenario):
-    """The colour of line i (scenario): its own for the two scenarios, else
-    the i-th of LINE_COLOURS."""
-    return SCENARIO_COLOUR.get(scenario, LINE_COLOURS[i % len(LINE_COLOURS)])
+def line_colours(lines):
+    """{line: colour} for the lines of one figure: the two scenarios their
+    own, the others LINE_COLOURS in turn in the order given (distinct for up
+    to len(LINE_COLOURS) of them, wherever the scenarios fall)."""
+    others = [s for s in lines if s not in SCENARIO_COLOUR]
+    return {s: SCENARIO_COLOUR.get(s) or LINE_COLOURS[others.index(s) % len(LINE_COLOURS)] for s in lines}
 
 
 def scene_where(scene):
@@ -386,8 +388,10 @@ def main(argv):
     def label_of(s):
         return f"{line_name(table, s)} (n={table[s]['n_runs']})"
 
+    line_colour_of = line_colours(sorted(table))
+
     def colour_of(i, s):
-        return line_colour(i, s)
+        return line_colour_of[s]
 
     single = [("best_fitness", "fig6_fitness.png", "fitness of the best individual",
                "fitness = sqrt(d1 d2) (L = cell diameters)"),
@@ -710,8 +714,7 @@ def write_comparison(table, cross, out, n_boot, rng, plt):
             envs.append(r["environment"])
     methods = method_order(table)
     # the two scenarios their own colours, the others LINE_COLOURS in turn (never red or blue)
-    others = [s for s in methods if s not in SCENARIO_COLOUR]
-    colour = {s: line_colour(others.index(s) if s in others else 0, s) for s in methods}
+    colour = line_colours(methods)
     fig, ax = plt.subplots(figsize=(max(6.5, 2.2 * len(envs)), 4.8))
     handles = {}
     for e, env in enumerate(envs):
