@@ -388,10 +388,7 @@ def main(argv):
     def label_of(s):
         return f"{line_name(table, s)} (n={table[s]['n_runs']})"
 
-    line_colour_of = line_colours(sorted(table))
-
-    def colour_of(i, s):
-        return line_colour_of[s]
+    colour = line_colours(sorted(table))
 
     single = [("best_fitness", "fig6_fitness.png", "fitness of the best individual",
                "fitness = sqrt(d1 d2) (L = cell diameters)"),
@@ -399,9 +396,9 @@ def main(argv):
                "adult cells / larva cells (ratio)")]
     for m, name, title, ylabel in single:
         fig, ax = plt.subplots(figsize=(6, 4))
-        for i, s in enumerate(sorted(table)):
+        for s in sorted(table):
             if (s, m) in stats:
-                plot_metric(ax, table[s]["gens"], stats[(s, m)], colour_of(i, s), label_of(s))
+                plot_metric(ax, table[s]["gens"], stats[(s, m)], colour[s], label_of(s))
         ax.set_xlabel(GEN_AXIS)
         ax.set_ylabel(ylabel)
         ax.set_title(title + "; line: mean over runs", fontsize=9)
@@ -415,7 +412,7 @@ def main(argv):
     for m, name, title in transition:
         fig, ax = plt.subplots(figsize=(6, 4))
         many = False
-        for i, s in enumerate(sorted(table)):
+        for s in sorted(table):
             n_st = len(table[s]["stages"])
             many |= n_st > 2
             for k in range(1, n_st):
@@ -427,7 +424,7 @@ def main(argv):
                            "the same body (no development)")
                 else:
                     lab = label_of(s) if n_st == 2 else f"{label_of(s)} stage {k} -> {k + 1}"
-                plot_metric(ax, table[s]["gens"], stats[key], colour_of(i, s), lab,
+                plot_metric(ax, table[s]["gens"], stats[key], colour[s], lab,
                             style=stage_style(k - 1, n_st - 1) if n_st > 2 else "-")
         ax.set_xlabel(GEN_AXIS)
         ax.set_ylabel("cells (count)")
@@ -438,8 +435,8 @@ def main(argv):
 
     # Fig. 7: the best individual's distance in each scored stage
     fig, ax = plt.subplots(figsize=(6, 4))
-    for i, s in enumerate(sorted(table)):
-        c = colour_of(i, s)
+    for s in sorted(table):
+        c = colour[s]
         st = table[s]["stages"]
         scored = [k for k, (scene, _steps) in enumerate(st) if scene != "grow"]
         for j, k in enumerate(scored):
