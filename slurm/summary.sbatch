@@ -6,7 +6,13 @@
 # and `metamorph inspect` of its checkpoint) and, when tools/figures.py
 # exists and MM_FIGURES=1, runs it: tools/figures.py CAMPAIGN --out
 # CAMPAIGN/figures (with --compare when MM_COMPARE=1: slurm/submit
-# --methods). Exits nonzero if a run is not complete or the figures
+# --methods). Before the comparison, as tools/study.sh does, each
+# finished (COMPLETE) water or land specialist's champion is scored in the
+# other environment with MM_BIN (tools/cross_score.py: cross_score.csv
+# beside its checkpoint; a file that scores that champion already is
+# kept); an unfinished one gets one line and no cross score, and a cross
+# score that cannot be made (one line saying why) means no figures.
+# Exits nonzero if a run is not complete, a cross score or the figures
 # failed.
 #SBATCH --job-name=metamorph-summary
 set -u
@@ -51,6 +57,22 @@ out=$campaign/summary.txt
 cat "$out"
 
 fig=$MM_ROOT/tools/figures.py
+cross_scores() { # PY: every finished specialist's cross score; 1 if one could not be made
+    local d m seed rc=0
+    for d in "$campaign"/water/seed-*/ "$campaign"/land/seed-*/; do
+        [ -d "$d" ] || continue
+        d=${d%/}
+        seed=${d##*/seed-}
+        m=$(basename "$(dirname "$d")")
+        if [ ! -f "$d/COMPLETE" ]; then
+            echo "summary: $m seed $seed: not finished (no COMPLETE): no cross score"
+            continue
+        fi
+        "$1" "$MM_ROOT/tools/cross_score.py" "$d/checkpoint.h5" --bin "$MM_BIN" ||
+            { echo "summary: $m seed $seed: no cross score (the line above says why)" >&2; rc=1; }
+    done
+    return $rc
+}
 if [ "${MM_FIGURES:-1}" = 1 ] && [ -f "$fig" ]; then
     # The site's python3 (after MM_SETUP), or --python; Debian's
     # /usr/bin/python3 when the one on PATH lacks h5py or matplotlib.
@@ -61,6 +83,9 @@ if [ "${MM_FIGURES:-1}" = 1 ] && [ -f "$fig" ]; then
     fi
     if ! "${py:-false}" -c 'import h5py, matplotlib' 2>/dev/null; then
         echo "summary: ${py:-python3}: no python3 with h5py and matplotlib here (give slurm/submit --python PY, or load it in --setup)" >&2
+        status=1
+    elif [ "${MM_COMPARE:-0}" = 1 ] && ! cross_scores "$py"; then
+        echo "summary: no figures: a cross score could not be made (see above; fix it and re-submit)" >&2
         status=1
     elif compare=() && { [ "${MM_COMPARE:-0}" != 1 ] || compare=(--compare); } &&
         "$py" "$fig" "$campaign" --out "$campaign/figures" "${compare[@]}"; then

@@ -23,6 +23,10 @@
 #     run; final checkpoints byte-identical (cmp) to uninterrupted mpirun
 #     runs to that generation (no Slurm); the summary after both arrays;
 #     slurm/status; a re-submission skips every run;
+#   - --methods "water land" (tiny specialists): the summary scores each
+#     champion in the other environment with the campaign's --bin before
+#     figures.py --compare (the cross rows); at a re-submission, one line
+#     for an unfinished run, a cross score kept, another run's refused;
 #   - a requeued attempt whose srun launch fails (srun exits 0) fails with
 #     one event, no COMPLETE; with the fault gone a re-submission completes;
 #   - a run whose requeue Slurm refuses (--no-requeue) gets SIGINT, submits
@@ -637,6 +641,108 @@ else
 fi
 if [ -z "$msg" ]; then ok test_slurm_resubmit_skips_complete; else
     bad test_slurm_resubmit_skips_complete "$msg"
+fi
+
+# ---- the comparison: the summary's cross scores ----------------------------
+run_test test_slurm_methods_summary_cross_scores
+# slurm/submit --methods "water land": the specialists of the comparison
+# (tiny.ini with [eval] scenario = water|land, specialist_stage = adult),
+# seed 1, 2 generations, --bin a wrapper of the real binary that logs each
+# command. The summary scores both champions in the other environment
+# with that binary before figures.py --compare: cross_score.csv and
+# cross_score.genome beside each checkpoint, byte-identical to
+# tools/cross_score.py run by hand on a copy of it (as tools/study.sh
+# runs it), and the table's two cross rows (n_runs 1) are those files'
+# cross distances. A re-submission, with an unfinished water run beside
+# (seed 2, 1 generation by mpirun, no COMPLETE) and land's cross score
+# replaced by water's (another run's file): one line for the unfinished
+# run and nothing written in it; water's file kept, not scored again;
+# land's refused with one line and left as it is; no figures drawn over
+# the first ones; the summary fails.
+camp_x=$tmp/campaign-methods
+xbin=$tmp/xbin/metamorph
+msg=
+if [ "$prog" != "$bin" ] || ! /usr/bin/python3 -c 'import h5py, matplotlib' 2>/dev/null; then
+    echo "[ SKIPPED  ] test_slurm_methods_summary_cross_scores: needs the real evolve and /usr/bin/python3 with h5py and matplotlib"
+    skipped=$((skipped + 1))
+    msg=skip
+else
+    mkdir -p "$tmp/xbin"
+    printf '#!/bin/sh\necho "$1" >>%q\nexec %q "$@"\n' "$tmp/xbin/calls" "$bin" >"$xbin"
+    chmod +x "$xbin"
+    declare -A xcfg=()
+    for m in water land; do
+        xcfg[$m]=$tmp/tiny-$m.ini
+        printf '%s\n\n[eval]\nscenario = %s\nspecialist_stage = adult\n' "$(cat "$config")" "$m" >"${xcfg[$m]}"
+    done
+    x_run() { # submits the campaign and waits: 0 when its array and summary $s (log $log) ended
+        local out a
+        out=$(bash "$root/slurm/submit" --campaign "$camp_x" --methods "water land" \
+            --config water="${xcfg[water]}" --config land="${xcfg[land]}" --seeds 1 --generations 2 \
+            --tasks-per-run $ranks --time 00:10:00 --signal-margin 60 --launcher srun \
+            --setup "$root/tools/mpi-env.sh" --bin "$xbin" --no-preflight 2>&1)
+        echo "$out"
+        a=$(ids_of "$out" array) s=$(ids_of "$out" summary)
+        array_ids+=($a $s)
+        [ -n "$a" ] && [ -n "$s" ] || { msg+=" submit printed no array/summary: $out;"; return 1; }
+        log=$camp_x/logs/summary-$s.out
+        wait_campaign "$a $s" - || { msg+=" submission $a did not finish;"; return 1; }
+    }
+    if x_run; then
+        [ "$(job_field "$s" JobState)" = COMPLETED ] || msg+=" summary: $(job_field "$s" JobState): $(tail -n 3 "$log" 2>/dev/null | tr '\n' ' ');"
+        [ "$(grep -cx export "$tmp/xbin/calls" 2>/dev/null)" = 2 ] ||
+            msg+=" $(grep -cx export "$tmp/xbin/calls" 2>/dev/null) exports by the campaign's --bin, not 2;"
+        for m in water land; do
+            d=$camp_x/$m/seed-1
+            h=$tmp/x-hand/$m
+            mkdir -p "$h" && cp "$d/checkpoint.h5" "$h/" &&
+                /usr/bin/python3 "$root/tools/cross_score.py" "$h/checkpoint.h5" --bin "$bin" >"$h.log" 2>&1 ||
+                msg+=" cross_score.py by hand on $m: $(tr '\n' ' ' <"$h.log");"
+            for f in cross_score.csv cross_score.genome; do
+                cmp -s "$d/$f" "$h/$f" || msg+=" $m: $f is not cross_score.py's by hand;"
+            done
+            [ "$(grep -c "^cross: $d/cross_score.csv: generation 1's champion (genome [0-9]*) .* (cross score)\$" "$log")" = 1 ] ||
+                msg+=" $m: no one cross line in the summary's log;"
+        done
+        /usr/bin/python3 - "$camp_x" >"$tmp/x-rows.txt" 2>&1 <<'PYEOF' || msg+=" $(tr '\n' ' ' <"$tmp/x-rows.txt");"
+import csv, sys
+camp = sys.argv[1]
+rows = {(r["method"], r["environment"], r["stage"]): r
+        for r in csv.DictReader(open(f"{camp}/figures/compare_distances.csv"))}
+bad = []
+for m, other in (("water", "land"), ("land", "water")):
+    c = next(csv.DictReader(open(f"{camp}/{m}/seed-1/cross_score.csv")))
+    r = rows.get((m, other, "cross"))
+    if r is None or r["n_runs"] != "1" or float(r["mean"]) != float(c["cross_distance"]):
+        bad.append(f"{m}'s cross row {r}, its file's cross_distance {c['cross_distance']}")
+print("; ".join(bad))
+sys.exit(1 if bad else 0)
+PYEOF
+        # the re-submission: an unfinished run, another run's cross score
+        u=$camp_x/water/seed-2
+        timeout 300 mpirun -np $ranks "$bin" evolve "${xcfg[water]}" --out "$u" --seed 2 --generations 1 \
+            --quiet >"$tmp/x-unfinished.log" 2>&1 || msg+=" the unfinished run: $(tail -n 1 "$tmp/x-unfinished.log");"
+        cp "$camp_x/water/seed-1/cross_score.csv" "$camp_x/land/seed-1/cross_score.csv"
+        sums=$(md5sum "$camp_x"/*/seed-1/cross_score.* "$camp_x"/figures/*)
+        exports=$(grep -cx export "$tmp/xbin/calls")
+        if x_run; then
+            [ "$(job_field "$s" JobState)" = FAILED ] || msg+=" second summary: $(job_field "$s" JobState), not FAILED;"
+            for p in '^summary: water seed 2: not finished \(no COMPLETE\): no cross score$' \
+                "^cross: $camp_x/water/seed-1/cross_score.csv: scores generation 1's champion \\(genome [0-9]+\\): kept\$" \
+                "^cross_score.py: $camp_x/land/seed-1/cross_score.csv: scores water generation 1 of config [0-9a-f]+, not this checkpoint \\(land, .*\\): left as it is\$" \
+                '^summary: land seed 1: no cross score \(the line above says why\)$' '^summary: no figures: '; do
+                [ "$(grep -cE "$p" "$log")" = 1 ] || msg+=" not one line '$p' in the summary's log;"
+            done
+            [ -z "$(find "$u" -name 'cross_score.*')" ] || msg+=" a cross score in the unfinished run;"
+            [ "$(md5sum "$camp_x"/*/seed-1/cross_score.* "$camp_x"/figures/*)" = "$sums" ] ||
+                msg+=" a cross score or a figure changed;"
+            [ "$(grep -cx export "$tmp/xbin/calls")" = "$exports" ] || msg+=" a kept cross score was scored again;"
+        fi
+    fi
+fi
+if [ -z "$msg" ]; then ok test_slurm_methods_summary_cross_scores; elif [ "$msg" != skip ]; then
+    bad test_slurm_methods_summary_cross_scores "$msg"
+    tail -n 20 "$camp_x"/logs/summary-*.out 2>/dev/null
 fi
 
 # ---- a requeued attempt whose launch fails --------------------------------
