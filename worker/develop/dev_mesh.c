@@ -63,46 +63,49 @@ static int outside_ok(const double *x, const double *y, int a, int b, int c, int
 
 /* ---- budgets ----------------------------------------------------------------
  * How far every point of a passing test may move (Euclidean distance eps
- * each) before its exact sign could change. A test is a polynomial f of
- * the points; f(p + e) - f(p) is at most G eps (G: the sum of the norms of
- * f's gradient at each point, bounded here by the sum of the absolute
- * components) plus a bound C eps^2 on the higher-order rest:
- *   orientation X(b - a, c - a) (bilinear): rest |X(e_b - e_a, e_c - e_a)|
- *     <= 4 eps^2;
- *   in-circle, the sum over (u, v, w) cyclic of |u|^2 X(v, w), u = a - d,
- *     ...: for one term, with |u|, |v|, |w| <= L and each difference
- *     moving by at most dl = 2 eps, the rest l X(e_v, e_w) + |e_u|^2 X' +
- *     dl(u) dX is at most dl^2 (L^2 + L^2 + (2L + dl)^2), so with
- *     eps <= L/4 the three terms stay below 99 L^2 eps^2.
- * The test keeps its sign while G eps + C eps^2 < R = |f| minus its
- * margin (which covers the rounding of f); both terms below R/2 is
- * enough: eps^2 = min(R^2 / (4 G^2), R / (2C)) (squared: no roots).
+ * each) before its exact sign could change; by angles. An orientation
+ * X(b - a, c - a) is |v| |w| sin(g), v = b - a, w = c - a, g the signed
+ * angle from v to w; an in-circle determinant of d against (a, p, q) is
+ * |a - p| |a - q| |d - p| |d - q| sin(A + B), A the signed angle at a
+ * from q - a to p - a, B the one at d from p - d to q - d (an identity).
+ * Either sign holds while the angle (sum) stays off the multiples of pi,
+ * and it is at least |sin| = R / K away from them (R = |f| minus its
+ * margin, which covers the rounding of f; K the product of the lengths).
+ * A vector between two points that each move by eps or less turns by at
+ * most asin(2 eps / l) (l its length), which is at most (pi/3) 2 eps / l
+ * while 2 eps <= l/2; so the angle sum moves by at most
+ * (2 pi / 3) eps sum(1 / l_i) <= (2 pi / 3) eps sqrt(k sum(1 / l_i^2))
+ * over its k vectors (Cauchy-Schwarz). The sign holds for
+ *   eps^2 <= 9 R^2 / (4 pi^2 k K^2 sum(1 / l_i^2)), eps <= min l_i / 4:
+ *   orientation (k = 2): 9 R^2 / (8 pi^2 (|v|^2 + |w|^2));
+ *   in-circle (k = 4): 9 R^2 / (16 pi^2 P3), P3 the sum of the products
+ *     of three of the four squared lengths;
+ * no roots needed. Nothing in this asks the points to have been where
+ * they are at one time: a test's slack is taken at its centres'
+ * references, each set when that centre was last budgeted, and holds
+ * while every one of them is within eps of its own.
  * A link-length test (is |b - a|^2 <= link_len^2?) keeps its answer while
  * 2 eps < ||b - a| - link_len| - 1e-9 link_len (the computed length is
  * within 1e-15 of the exact one); ||b-a| - l| = ||b-a|^2 - l^2| / (|b-a| + l)
  * and |b-a| <= (|b-a|^2 + 1) / 2. The budgets are shrunk by 1e-6 of
- * themselves for the rounding of these formulas and of the
- * displacements. */
+ * themselves for the rounding of these formulas (a few units in the last
+ * place each) and of the displacements. */
 #define BUDGET_SHRINK (1.0 - 1e-6)
+#define SLACK_ORIENT 0.11398   /* 9 / (8 pi^2) = 0.113986..., rounded down */
+#define SLACK_INCIRCLE 0.05699 /* 9 / (16 pi^2) = 0.056993... */
 
-static double eps2_of(double r, double g, double c)
-{
-    double a = r * r / (4.0 * g * g), b = r / (2.0 * c);
-    return a < b ? a : b;
-}
-
-static double slack2_orient(const double *x, const double *y, int a, int b, int c)
+static inline __attribute__((always_inline)) double slack2_orient(const double *x, const double *y, int a, int b, int c)
 {
     double vx = x[b] - x[a], vy = y[b] - y[a], wx = x[c] - x[a], wy = y[c] - y[a];
     double l = vx * wy, rr = vy * wx, r = (l - rr) - CERT_MARGIN * (fabs(l) + fabs(rr));
     if (!(r > 0))
         return 0.0;
-    /* gradients: b (wy, -wx), c (-vy, vx), a minus their sum */
-    double g = fabs(wx) + fabs(wy) + fabs(vx) + fabs(vy) + fabs(wy - vy) + fabs(vx - wx);
-    return eps2_of(r, g, 4.0);
+    double lv = vx * vx + vy * vy, lw = wx * wx + wy * wy;
+    double e2 = SLACK_ORIENT * r * r / (lv + lw), cap = (lv < lw ? lv : lw) / 16.0;
+    return e2 < cap ? e2 : cap;
 }
 
-static double slack2_incircle(const double *x, const double *y, int a, int b, int c, int d)
+static inline __attribute__((always_inline)) double slack2_incircle(const double *x, const double *y, int a, int b, int c, int d)
 {
     double ux = x[a] - x[d], uy = y[a] - y[d];
     double vx = x[b] - x[d], vy = y[b] - y[d];
@@ -114,15 +117,12 @@ static double slack2_incircle(const double *x, const double *y, int a, int b, in
     double r = -det - CERT_MARGIN * perm;
     if (!(r > 0))
         return 0.0;
-    double xvw = t1 - t2, xwu = t3 - t4, xuv = t5 - t6;
-    double gux = 2 * ux * xvw - lv * wy + lw * vy, guy = 2 * uy * xvw + lv * wx - lw * vx;
-    double gvx = 2 * vx * xwu - lw * uy + lu * wy, gvy = 2 * vy * xwu + lw * ux - lu * wx;
-    double gwx = 2 * wx * xuv - lu * vy + lv * uy, gwy = 2 * wy * xuv + lu * vx - lv * ux;
-    double g = fabs(gux) + fabs(guy) + fabs(gvx) + fabs(gvy) + fabs(gwx) + fabs(gwy) +
-               fabs(gux + gvx + gwx) + fabs(guy + gvy + gwy);
-    double l2 = lu > lv ? lu : lv;
-    l2 = l2 > lw ? l2 : lw;
-    double e2 = eps2_of(r, g, 99.0 * l2), cap = l2 / 16.0;
+    /* the quad's sides: a-b, a-c (u - v, u - w) and d-b, d-c (v, w) */
+    double pvx = ux - vx, pvy = uy - vy, pwx = ux - wx, pwy = uy - wy;
+    double l1 = pvx * pvx + pvy * pvy, l2 = pwx * pwx + pwy * pwy;
+    double p3 = l1 * l2 * (lv + lw) + lv * lw * (l1 + l2);
+    double e2 = SLACK_INCIRCLE * r * r / p3;
+    double m12 = l1 < l2 ? l1 : l2, m34 = lv < lw ? lv : lw, cap = (m12 < m34 ? m12 : m34) / 16.0;
     return e2 < cap ? e2 : cap;
 }
 
@@ -131,12 +131,6 @@ static double slack2_link(const double *x, const double *y, int p, int q, double
     double ex = x[q] - x[p], ey = y[q] - y[p], d2 = ex * ex + ey * ey;
     double gap = fabs(d2 - lk * lk) / (0.5 * (d2 + 1.0) + lk) - 1e-9 * lk;
     return gap > 0 ? 0.25 * gap * gap : 0.0;
-}
-
-static void spend(double *b, int v, double e2)
-{
-    if (e2 < b[v])
-        b[v] = e2;
 }
 
 /* ---- adjacency helpers ------------------------------------------------------ */
@@ -156,6 +150,10 @@ static void clear_dirty(DevMesh *m)
         m->isdirty[m->dirty[i]] = 0;
     m->n_dirty = 0;
 }
+
+/* (j + 1) % 3 and (j + 2) % 3 for j in 0..2, without the division */
+static inline int next3(int j) { return j == 2 ? 0 : j + 1; }
+static inline int prev3(int j) { return j == 0 ? 2 : j - 1; }
 
 static int index_in(const int32_t *t, int v)
 {
@@ -221,6 +219,7 @@ static int hull_prev(const DevMesh *m, int t, int k, int *ks)
 
 static void rebuild_vtri(DevMesh *m)
 {
+    m->vtri_ok = 1;
     for (int v = 0; v < m->n_vert; v++)
         m->vtri[v] = -1;
     for (int t = 0; t < m->n_tri; t++)
@@ -242,6 +241,7 @@ static int new_tri(DevMesh *m)
 static void kill_tri(DevMesh *m, int t)
 {
     m->tri[3 * t] = -1;
+    m->vtri_ok = 0; /* its centres may still name it */
     m->freet[m->n_free++] = t;
     m->n_live--;
     mark_dirty(m, t);
@@ -256,6 +256,7 @@ static void set_tri(DevMesh *m, int t, int a, int b, int c, int na, int nb, int 
     m->nb[3 * t] = na;
     m->nb[3 * t + 1] = nb;
     m->nb[3 * t + 2] = nc;
+    m->vtri[a] = m->vtri[b] = m->vtri[c] = t;
 }
 
 /* ---- the sorted edge list, kept through flips ---------------------------------
@@ -419,8 +420,8 @@ static int link_short(const DevMesh *m, const double *x, const double *y, int p,
 static int side_points(const DevMesh *m, int t, int k, int *a, int *p, int *q, int *d, int *hull)
 {
     *a = m->tri[3 * t + k];
-    *p = m->tri[3 * t + (k + 1) % 3];
-    *q = m->tri[3 * t + (k + 2) % 3];
+    *p = m->tri[3 * t + next3(k)];
+    *q = m->tri[3 * t + prev3(k)];
     int o = m->nb[3 * t + k];
     if (o >= 0) {
         int j = side_facing(m, o, t);
@@ -438,7 +439,7 @@ static int side_points(const DevMesh *m, int t, int k, int *a, int *p, int *q, i
     return 0;
 }
 
-enum { WATCH_NONE, WATCH_TRI, WATCH_QUAD, WATCH_HULL };
+enum { WATCH_NONE, WATCH_TRI, WATCH_QUAD, WATCH_HULL, WATCH_BROKEN };
 
 /* Watches test id, or refreshes what its slot remembers of it (the kind
  * and the centres, so that a step does not look them up again). */
@@ -460,10 +461,12 @@ static void watch(DevMesh *m, int id)
         return;
     }
     int sd = id - m->tri_cap, t = sd / 3, k = sd % 3, hull;
-    if (t >= m->n_tri || m->tri[3 * t] < 0 || !owns_side(m, t, k) ||
-        side_points(m, t, k, &v[0], &v[1], &v[2], &v[3], &hull) != 0)
-        return; /* no test there now (a failed walk: the next full check decides) */
-    m->wkind[w] = hull ? WATCH_HULL : WATCH_QUAD;
+    if (t >= m->n_tri || m->tri[3 * t] < 0 || !owns_side(m, t, k))
+        return; /* no test there now */
+    if (side_points(m, t, k, &v[0], &v[1], &v[2], &v[3], &hull) != 0)
+        m->wkind[w] = WATCH_BROKEN; /* the hull cannot be walked: a full check decides */
+    else
+        m->wkind[w] = hull ? WATCH_HULL : WATCH_QUAD;
 }
 
 /* The tests a changed triangle touches: its own, the sides its neighbours
@@ -543,91 +546,249 @@ static int check_all(DevMesh *m, const double *x, const double *y, int *top, int
     return EVAL_OK;
 }
 
-/* Budgets of every centre at (x, y) for a certified mesh; (x, y) becomes
- * the reference. A test whose slack is below watch_slack (near-degenerate
- * quads, straight hull corners, sides near the link length) spends no
- * budget: it is watched, evaluated at every step. So are, from the step
- * a centre leaves its budget on, all the tests of that centre (the
- * incidence lists vstart/vtests), and the tests of every triangle a mend
- * changes. */
+/* Test id is no longer watched: the last slot takes its place. */
+static void unwatch(DevMesh *m, int id)
+{
+    int w = m->wslot[id], last = --m->n_watch;
+    if (w != last) {
+        int moved = m->watch[last];
+        m->watch[w] = moved;
+        m->wslot[moved] = w;
+        memcpy(&m->wv[4 * w], &m->wv[4 * last], 4 * sizeof *m->wv);
+        m->wkind[w] = m->wkind[last];
+    }
+    m->watched[id] = 0;
+}
+
+static inline int out_of_budget(const DevMesh *m, const double *x, const double *y, int v)
+{
+    double dx = x[v] - m->x0[v], dy = y[v] - m->y0[v];
+    return dx * dx + dy * dy > m->budget2[v];
+}
+
+/* Centre v may move e2 (squared, shrunk) at most: its budget shrinks to
+ * that, and v is queued to be budgeted again when it is beyond already. */
+static inline void spend(DevMesh *m, const double *x, const double *y, int v, double e2)
+{
+    if (!(e2 < m->budget2[v]))
+        return;
+    m->budget2[v] = e2;
+    if (!m->inq[v] && out_of_budget(m, x, y, v)) {
+        int q = m->qhead + m->qlen++;
+        m->queue[q < m->cap ? q : q - m->cap] = v;
+        m->inq[v] = 1;
+    }
+}
+
+/* Test id has squared slack e2 at its centres' references (a, b, c and d,
+ * d < 0 for a triangle or a hull corner): watched when that is less than
+ * watch_slack (near-degenerate quads, straight hull corners, sides near
+ * the link length) or when it fails there; otherwise it bounds each of
+ * their budgets. */
+static inline void settle(DevMesh *m, const double *x, const double *y, int id, double e2, int a, int b,
+                          int c, int d)
+{
+    if (!(e2 > 0.0) || e2 < m->watch_slack * m->watch_slack) {
+        watch(m, id);
+        return;
+    }
+    if (m->watched[id])
+        unwatch(m, id);
+    e2 *= BUDGET_SHRINK; /* the rounding of the slack and of the displacements */
+    spend(m, x, y, a, e2);
+    spend(m, x, y, b, e2);
+    spend(m, x, y, c, e2);
+    if (d >= 0)
+        spend(m, x, y, d, e2);
+}
+
+/* A side's answer to "shorter than link_len?" at (x, y); *links is set
+ * when it differs from the one last seen. */
+static inline void see_link(DevMesh *m, const double *x, const double *y, int sd, int p, int q, int *links)
+{
+    uint8_t ls = (uint8_t)link_short(m, x, y, p, q);
+    if (ls != m->lstat[sd]) {
+        m->lstat[sd] = ls;
+        *links = 1;
+    }
+}
+
+/* The side test that side k of triangle t belongs to (its owner's). */
+static int side_test(const DevMesh *m, int t, int k)
+{
+    int o = m->nb[3 * t + k];
+    if (o < 0 || o > t)
+        return SIDE_ID(m, t, k);
+    int j = side_facing(m, o, t);
+    return j < 0 ? -1 : SIDE_ID(m, o, j);
+}
+
+/* Budgets test id at its centres' references (once per epoch: a walk may
+ * meet a test twice); a side's link answer is taken at (x, y). 0, or -1
+ * when the hull cannot be walked. */
+static int budget_test(DevMesh *m, const double *x, const double *y, int id, int *links)
+{
+    if (id < 0)
+        return -1;
+    if (m->stamp[id] == m->epoch)
+        return 0;
+    m->stamp[id] = m->epoch;
+    const double *rx = m->x0, *ry = m->y0;
+    if (id < m->tri_cap) {
+        const int32_t *v = &m->tri[3 * id];
+        settle(m, x, y, id, slack2_orient(rx, ry, v[0], v[1], v[2]), v[0], v[1], v[2], -1);
+        return 0;
+    }
+    int sd = id - m->tri_cap, a, p, q, d, hull;
+    if (side_points(m, sd / 3, sd % 3, &a, &p, &q, &d, &hull) != 0)
+        return -1;
+    double e2 = hull ? slack2_orient(rx, ry, p, q, d) : slack2_incircle(rx, ry, a, p, q, d);
+    if (m->link_len > 0) {
+        double l2 = slack2_link(rx, ry, p, q, m->link_len);
+        e2 = l2 < e2 ? l2 : e2;
+    }
+    see_link(m, x, y, sd, p, q, links);
+    settle(m, x, y, id, e2, p, q, d, hull ? -1 : a); /* a hull corner: p, q, r */
+    return 0;
+}
+
+static void new_epoch(DevMesh *m)
+{
+    if (++m->epoch == 0) {
+        memset(m->stamp, 0, (size_t)(4 * m->tri_cap) * sizeof *m->stamp);
+        m->epoch = 1;
+    }
+}
+
+/* Every centre's reference becomes (x, y) and every test of the certified
+ * mesh is budgeted there (none watched before). */
 static void rereference(DevMesh *m, const double *x, const double *y)
 {
     const int n = m->n_vert;
-    double *b = m->budget2;
     for (int i = 0; i < n; i++)
-        b[i] = HUGE_VAL;
-    const double lk = m->link_len, tau2 = m->watch_slack * m->watch_slack;
+        m->budget2[i] = HUGE_VAL;
     m->n_watch = 0;
     memset(m->watched, 0, (size_t)(4 * m->tri_cap));
-    int32_t *cnt = m->vstart;
-    for (int i = 0; i <= n; i++)
-        cnt[i] = 0;
-    /* pass 1: slacks, budgets, watches, counts */
-    for (int t = 0; t < m->n_tri; t++) {
-        const int32_t *v = &m->tri[3 * t];
-        if (v[0] < 0)
-            continue;
-        double e2 = slack2_orient(x, y, v[0], v[1], v[2]);
-        m->tslack[t] = e2;
-        if (e2 < tau2)
-            watch(m, t);
-        else
-            for (int k = 0; k < 3; k++) {
-                spend(b, v[k], e2);
-                cnt[v[k] + 1]++;
-            }
-        for (int k = 0; k < 3; k++) {
-            if (!owns_side(m, t, k))
-                continue;
-            int a, p, q, d, hull, id = SIDE_ID(m, t, k);
-            side_points(m, t, k, &a, &p, &q, &d, &hull); /* certified: cannot fail */
-            int32_t *sp = &m->spts[4 * (3 * t + k)]; /* for pass 2 (the mesh does not change) */
-            sp[0] = hull ? -1 : a, sp[1] = p, sp[2] = q, sp[3] = d;
-            double s2 = hull ? slack2_orient(x, y, p, q, d) : slack2_incircle(x, y, a, p, q, d);
-            if (lk > 0) {
-                double l2 = slack2_link(x, y, p, q, lk);
-                s2 = l2 < s2 ? l2 : s2;
-            }
-            m->lstat[3 * t + k] = (uint8_t)link_short(m, x, y, p, q);
-            m->tslack[id] = s2;
-            if (s2 < tau2) {
-                watch(m, id);
-                continue;
-            }
-            int w[4] = {a, p, q, d}, k0 = hull ? 1 : 0; /* a hull corner: p, q, r */
-            for (int i = k0; i < 4; i++) {
-                spend(b, w[i], s2);
-                cnt[w[i] + 1]++;
-            }
-        }
-    }
-    for (int i = 0; i < n; i++)
-        cnt[i + 1] += cnt[i];
-    /* pass 2: the incidence lists of the budgeted tests */
-    int32_t *cur = m->cur;
-    for (int i = 0; i < n; i++)
-        cur[i] = m->vstart[i];
-    for (int t = 0; t < m->n_tri; t++) {
-        const int32_t *v = &m->tri[3 * t];
-        if (v[0] < 0)
-            continue;
-        if (!m->watched[t])
-            for (int k = 0; k < 3; k++)
-                m->vtests[cur[v[k]]++] = t;
-        for (int k = 0; k < 3; k++) {
-            int id = SIDE_ID(m, t, k);
-            if (!owns_side(m, t, k) || m->watched[id])
-                continue;
-            const int32_t *sp = &m->spts[4 * (3 * t + k)]; /* pass 1's side_points */
-            for (int i = sp[0] < 0 ? 1 : 0; i < 4; i++)
-                m->vtests[cur[sp[i]]++] = id;
-        }
-    }
-    for (int i = 0; i < n; i++)
-        b[i] *= BUDGET_SHRINK;
     memcpy(m->x0, x, (size_t)n * sizeof *x);
     memcpy(m->y0, y, (size_t)n * sizeof *y);
+    memcpy(m->xp, x, (size_t)n * sizeof *x);
+    memcpy(m->yp, y, (size_t)n * sizeof *y);
+    new_epoch(m);
+    int links = 0;
+    for (int t = 0; t < m->n_tri; t++) {
+        if (m->tri[3 * t] < 0)
+            continue;
+        budget_test(m, x, y, t, &links);
+        for (int k = 0; k < 3; k++)
+            if (owns_side(m, t, k))
+                budget_test(m, x, y, SIDE_ID(m, t, k), &links); /* certified: cannot fail */
+    }
     m->budgets_valid = 1;
+}
+
+/* rebudget() of a centre on the hull: every test met walking around it
+ * (budget_test tells the ones met twice), and the corner whose far end
+ * it is. star_t[0..d-1]: its triangles from the one after the hull side
+ * leaving it, counter-clockwise. */
+static int rebudget_hull(DevMesh *m, const double *x, const double *y, int c, int *links)
+{
+    new_epoch(m);
+    /* clockwise to the start of the fan (a hull side) */
+    int t = m->vtri[c];
+    for (int guard = 0;; guard++) {
+        int j = index_in(&m->tri[3 * t], c);
+        if (j < 0 || guard > m->n_tri)
+            return -1;
+        int o = m->nb[3 * t + (j + 2) % 3];
+        if (o < 0)
+            break;
+        t = o;
+    }
+    for (int guard = 0;; guard++) {
+        int j = index_in(&m->tri[3 * t], c);
+        if (j < 0 || guard > m->n_tri || budget_test(m, x, y, t, links) != 0)
+            return -1;
+        for (int k = 0; k < 3; k++)
+            if (budget_test(m, x, y, side_test(m, t, k), links) != 0)
+                return -1;
+        int o = m->nb[3 * t + (j + 1) % 3]; /* counter-clockwise, across (w, c) */
+        if (o < 0) {
+            /* w -> c is a hull side: the corner before it ends at c */
+            int kp, tp = hull_prev(m, t, (j + 1) % 3, &kp);
+            if (tp < 0)
+                return -1;
+            return budget_test(m, x, y, SIDE_ID(m, tp, kp), links);
+        }
+        t = o;
+    }
+}
+
+/* Centre c left its budget: its reference becomes (x[c], y[c]) and its
+ * tests are budgeted again: the triangles around it and their sides (on
+ * the hull also the corner whose far end it is). Inside, each triangle
+ * (c, u, w) of its star (u, w its ring, counter-clockwise) holds three of
+ * them: its orientation, the spoke c-u (the apex across is the ring's
+ * previous centre) and the ring side u-w (its link answer does not
+ * depend on c: budgeted, it keeps its part of the budgets). 0, or -1 when
+ * the mesh cannot be walked around c. */
+static int rebudget(DevMesh *m, const double *x, const double *y, int c, int *links)
+{
+    m->x0[c] = x[c];
+    m->y0[c] = y[c];
+    m->budget2[c] = HUGE_VAL;
+    m->n_rebudgets++;
+    if (!m->vtri_ok)
+        rebuild_vtri(m);
+    int t0 = m->vtri[c], d = 0;
+    if (t0 < 0)
+        return -1;
+    int32_t *st = m->star_t, *sj = m->star;
+    for (int t = t0;;) {
+        int j = index_in(&m->tri[3 * t], c);
+        if (j < 0 || d >= m->cap)
+            return -1;
+        st[d] = t;
+        sj[d++] = j;
+        t = m->nb[3 * t + next3(j)]; /* counter-clockwise, across (w, c) */
+        if (t < 0)
+            return rebudget_hull(m, x, y, c, links);
+        if (t == t0)
+            break;
+    }
+    const double *rx = m->x0, *ry = m->y0, lk = m->link_len;
+    int tp = st[d - 1], jp = sj[d - 1];
+    for (int i = 0; i < d; tp = st[i], jp = sj[i], i++) {
+        int t = st[i], j = sj[i];
+        const int32_t *v = &m->tri[3 * t];
+        int u = v[next3(j)], w = v[prev3(j)], up = m->tri[3 * tp + next3(jp)];
+        settle(m, x, y, t, slack2_orient(rx, ry, c, u, w), c, u, w, -1);
+        /* the spoke c -> u: side (j + 2) of t, (jp + 1) of tp */
+        int ks = prev3(j), id = tp > t ? SIDE_ID(m, t, ks) : SIDE_ID(m, tp, next3(jp));
+        double e2 = slack2_incircle(rx, ry, w, c, u, up);
+        if (lk > 0) {
+            double l2 = slack2_link(rx, ry, c, u, lk);
+            e2 = l2 < e2 ? l2 : e2;
+        }
+        see_link(m, x, y, id - m->tri_cap, c, u, links);
+        settle(m, x, y, id, e2, w, c, u, up);
+        /* the ring side u -> w: side j of t (on the hull its corner
+         * test is not c's) */
+        int o = m->nb[3 * t + j];
+        if (o < 0)
+            continue;
+        int jo = side_facing(m, o, t);
+        if (jo < 0)
+            return -1;
+        id = o > t ? SIDE_ID(m, t, j) : SIDE_ID(m, o, jo);
+        e2 = slack2_incircle(rx, ry, c, u, w, m->tri[3 * o + jo]);
+        if (m->watched[id] && lk > 0) {
+            double l2 = slack2_link(rx, ry, u, w, lk);
+            e2 = l2 < e2 ? l2 : e2;
+            see_link(m, x, y, id - m->tri_cap, u, w, links);
+        }
+        settle(m, x, y, id, e2, c, u, w, m->tri[3 * o + jo]);
+    }
+    return 0;
 }
 
 /* The watched tests at (x, y). EVAL_OK; EVAL_MEND: sides that want a flip
@@ -649,8 +810,13 @@ static int check_watched(DevMesh *m, const double *x, const double *y, int *top,
             }
             continue;
         }
-        if (kind == WATCH_NONE)
+        if (kind == WATCH_NONE) {
+            unwatch(m, id); /* gone: the last slot comes here */
+            w--;
             continue;
+        }
+        if (kind == WATCH_BROKEN)
+            return EVAL_FAIL;
         int s = id - m->tri_cap, a = v[0], p = v[1], q = v[2], d = v[3];
         uint8_t ls = (uint8_t)link_short(m, x, y, p, q);
         if (ls != m->lstat[s]) {
@@ -873,41 +1039,59 @@ static int hull_winds_once(const DevMesh *m, const double *x, const double *y)
     return wraps == 1 && m->n_live == 2 * m->n_vert - 2 - n_hull;
 }
 
+/* The mesh is certified at (x, y): the positions an unfold takes a
+ * centre back to. Returns r. */
+static int settled(DevMesh *m, const double *x, const double *y, int r)
+{
+    memcpy(m->xp, x, (size_t)m->n_vert * sizeof *x);
+    memcpy(m->yp, y, (size_t)m->n_vert * sizeof *y);
+    return r;
+}
+
 int dev_mesh_follow(DevMesh *m, const double *x, const double *y, int n)
 {
     if (!m->tracked || n != m->n_vert)
         return -1;
     int links = 0;
     if (m->budgets_valid) {
-        /* centres out of their budget: all their tests are watched from now */
-        const double *x0 = m->x0, *y0 = m->y0;
-        double *b2 = m->budget2;
-        for (int i = 0; i < n; i++) {
+        /* centres out of their budget are budgeted again where they are
+         * now, and so are the neighbours that pushes out of theirs */
+        const double *x0 = m->x0, *y0 = m->y0, *b2 = m->budget2;
+        int bad = 0;
+        for (int i = 0; i < n && !bad; i++) {
             double dx = x[i] - x0[i], dy = y[i] - y0[i];
             if (dx * dx + dy * dy <= b2[i])
                 continue;
-            for (int k = m->vstart[i]; k < m->vstart[i + 1]; k++)
-                watch(m, m->vtests[k]);
-            b2[i] = HUGE_VAL;
+            bad = rebudget(m, x, y, i, &links) != 0;
+            while (m->qlen > 0) {
+                int v = m->queue[m->qhead];
+                m->qhead = m->qhead + 1 < m->cap ? m->qhead + 1 : 0;
+                m->qlen--;
+                m->inq[v] = 0;
+                if (!bad && out_of_budget(m, x, y, v))
+                    bad = rebudget(m, x, y, v, &links) != 0;
+            }
         }
+        if (bad)
+            m->budgets_valid = 0;
         int64_t flips = m->n_flips, unfolds = m->n_unfolds, ears = m->n_ears;
         /* while fewer tests are watched than about four fifths of all
          * (2.5 per triangle): past that a new reference is cheaper */
-        for (int round = 0; round < 8 && m->n_watch <= 2 * m->n_live; round++) {
+        for (int round = 0; round < 8 && !bad && m->n_watch <= 2 * m->n_live; round++) {
             int top = 0, reflex = 0;
             int r = check_watched(m, x, y, &top, &reflex, &links);
             if (r == EVAL_FAIL)
                 break;
             if (r == EVAL_OK) {
                 if (m->n_flips == flips && m->n_unfolds == unfolds && m->n_ears == ears)
-                    return links;
+                    return settled(m, x, y, links);
                 /* mended here: the changed triangles' tests were watched
                  * and pass; what no single test holds is checked whole */
                 if (!hull_winds_once(m, x, y))
                     break;
                 if (m->edges_stale)
                     list_edges(m);
-                return 1;
+                return settled(m, x, y, 1);
             }
             clear_dirty(m);
             if (mend(m, x, y, top, reflex) != 0) {
@@ -996,6 +1180,7 @@ int dev_mesh_triangulate(DevMesh *m, const double *x, const double *y, int n, St
     m->n_edges = r.n_edges;
     m->n_vert = n;
     m->edges_stale = 0;
+    m->vtri_ok = 0;
     m->tracked = 0;
     if (r.n_dropped > 0 || n < 3 || r.n_tri == 0 || build_adjacency(m, n) != 0)
         return 0; /* collinear, duplicates: triangulated every step */
@@ -1295,12 +1480,13 @@ static void compact_triangles(DevMesh *m)
     }
     m->n_tri = m->n_live = k;
     m->n_free = 0;
+    m->vtri_ok = 0;
 }
 
 /* A centre that moved across a side of its star folds the mesh (triangle
  * t is no longer positive): of t's centres, the one that moved most since
- * the reference (where the mesh was certified) is taken out with its old
- * position, then inserted at its new one. 0, or -1 when that cannot be
+ * the mesh was last certified (xp, yp) is taken out with its position
+ * then, and inserted at its new one. 0, or -1 when that cannot be
  * done here (CGAL then). */
 static int unfold(DevMesh *m, const double *x, const double *y, int t)
 {
@@ -1309,7 +1495,7 @@ static int unfold(DevMesh *m, const double *x, const double *y, int t)
     double most = -1.0;
     for (int k = 0; k < 3; k++) {
         int c = m->tri[3 * t + k];
-        double dx = x[c] - m->x0[c], dy = y[c] - m->y0[c], d2 = dx * dx + dy * dy;
+        double dx = x[c] - m->xp[c], dy = y[c] - m->yp[c], d2 = dx * dx + dy * dy;
         if (d2 > most) {
             most = d2;
             v = c;
@@ -1318,8 +1504,8 @@ static int unfold(DevMesh *m, const double *x, const double *y, int t)
     double *xs = m->tslack, *ys = m->tslack + m->cap;
     memcpy(xs, x, (size_t)n * sizeof *x);
     memcpy(ys, y, (size_t)n * sizeof *y);
-    xs[v] = m->x0[v];
-    ys[v] = m->y0[v];
+    xs[v] = m->xp[v];
+    ys[v] = m->yp[v];
     rebuild_vtri(m);
     int top = 0;
     if (n <= 4 || remove_vertex(m, xs, ys, v, &top) != 0 || lawson(m, xs, ys, top) != 0)
@@ -1392,12 +1578,13 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
         {(void **)&m->estart, c + 1, sizeof(int32_t)},    {(void **)&m->pairs, 3 * tc * 2, sizeof(int32_t)},
         {(void **)&m->rowb, 3 * tc, sizeof(int32_t)},     {(void **)&m->cur, c + 1, sizeof(int32_t)},
         {(void **)&m->watched, nt, 1},                    {(void **)&m->watch, nt, sizeof(int32_t)},
-        {(void **)&m->vstart, c + 1, sizeof(int32_t)},    {(void **)&m->vtests, 4 * nt, sizeof(int32_t)},
+        {(void **)&m->xp, c, sizeof(double)},             {(void **)&m->yp, c, sizeof(double)},
         {(void **)&m->lstat, 3 * tc, 1},                  {(void **)&m->tslack, nt, sizeof(double)},
         {(void **)&m->freet, tc, sizeof(int32_t)},        {(void **)&m->dirty, tc, sizeof(int32_t)},
         {(void **)&m->isdirty, tc, 1},                    {(void **)&m->wslot, nt, sizeof(int32_t)},
         {(void **)&m->wv, 4 * nt, sizeof(int32_t)},       {(void **)&m->wkind, nt, 1},
-        {(void **)&m->spts, 4 * 3 * tc, sizeof(int32_t)},
+        {(void **)&m->stamp, nt, sizeof(uint32_t)},       {(void **)&m->queue, c, sizeof(int32_t)},
+        {(void **)&m->inq, c, 1},
     };
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) {
         *arrays[i].p = calloc(arrays[i].n ? arrays[i].n : 1, arrays[i].size);
@@ -1415,9 +1602,9 @@ void dev_mesh_free(DevMesh *m)
     void *arrays[] = {m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
                       m->budget2, m->stack, m->vtri, m->star,  m->star_t, m->remap,
                       m->estart, m->pairs,  m->rowb, m->cur,
-                      m->watched, m->watch, m->vstart, m->vtests, m->lstat, m->tslack,
+                      m->watched, m->watch, m->xp, m->yp, m->lstat, m->tslack,
                       m->freet,  m->dirty,  m->isdirty, m->wslot, m->wv,  m->wkind,
-                      m->spts};
+                      m->stamp, m->queue, m->inq};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++)
         free(arrays[i]);
     memset(m, 0, sizeof *m);
@@ -1429,4 +1616,5 @@ void dev_mesh_clear(DevMesh *m)
     m->tracked = 0;
     m->edges_stale = 0;
     m->budgets_valid = 0;
+    m->vtri_ok = 0;
 }

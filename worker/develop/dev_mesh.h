@@ -16,19 +16,26 @@
  * The life of the mesh:
  * - dev_mesh_triangulate: CGAL, then the triangle adjacency and the
  *   certificate (the start of a development, a resume, the fallback);
- * - dev_mesh_follow, after each physics step: each centre has a budget, a
- *   distance it may move from where the certificate was last evaluated
- *   (the reference) without any test changing sign nor any edge crossing
- *   the link length (the bound is derived in dev_mesh.c at "budgets").
- *   Tests with little slack, and every test of a centre once it left its
- *   budget, are watched: evaluated at every step. A step costs one pass
- *   over the centres and the watched tests. A watched test that fails is
- *   mended where it is: Lawson's flips, hull ears (a boundary centre
- *   moved inward), or a centre that folded the mesh taken out at its old
- *   position and put in at its new one; the tests of every triangle a
- *   mend changed are watched from then on. When about four fifths of the
- *   tests are watched, everything is evaluated again and the budgets are
- *   set anew (a new reference);
+ * - dev_mesh_follow, after each physics step: each centre has a
+ *   reference (where it was when its tests were last budgeted) and a
+ *   budget, a distance it may move from there; every test that is not
+ *   watched keeps its sign and every side its answer to "shorter than the
+ *   link length?" while each of its centres stays within its budget,
+ *   wherever the others are within theirs (the bound is derived in
+ *   dev_mesh.c at "budgets": a test's slack is taken at its centres'
+ *   references). A step costs one pass over the centres; a centre that
+ *   left its budget is budgeted again where it is now: its tests (the
+ *   triangles around it and their sides) get their slacks at the new
+ *   references, which may shrink its neighbours' budgets (a neighbour
+ *   pushed out of its own is budgeted again in the same step). Tests with
+ *   little slack are watched: evaluated at every step, until a new budget
+ *   finds them slack enough. A watched test that fails is mended where it
+ *   is: Lawson's flips, hull ears (a boundary centre moved inward), or a
+ *   centre that folded the mesh taken out at its last position and put in
+ *   at its new one; the tests of every triangle a mend changed are
+ *   watched from then on. When more than about four fifths of the tests
+ *   are watched, everything is evaluated again and every centre gets a
+ *   new reference;
  * - dev_mesh_remove, dev_mesh_insert (deaths and births, at the GRN
  *   updates): the vertex's star is emptied by flips and the hole closed,
  *   or the new centre splits the triangle it falls in (or is joined to the
@@ -58,8 +65,9 @@ typedef struct DevMesh {
     int tracked;                  /* 1: the mesh is certified (the budgets below hold) */
     int edges_stale;              /* the triangles changed since ea/eb were listed */
     double link_len;              /* edges crossing this length spend budgets too (0: none) */
-    double *x0, *y0;              /* where each centre was when its budget was set */
+    double *x0, *y0;              /* each centre's reference: where its budget was set */
     double *budget2;              /* squared distance each centre may move from (x0, y0) */
+    double *xp, *yp;              /* the centres where the mesh was last certified */
     int budgets_valid;            /* 0: no budgets (the next follow sets them) */
     double watch_slack;           /* tests with less slack are watched, not budgeted */
     int n_watch;                  /* tests evaluated at every step: */
@@ -68,22 +76,25 @@ typedef struct DevMesh {
     int32_t *wslot;               /* per watched test id, its slot in watch */
     int32_t *wv;                  /* per slot, the test's centres (4) */
     uint8_t *wkind;               /* per slot: none, triangle, quad, hull corner */
-    int32_t *vstart, *vtests;     /* per centre, its budgeted tests (CSR) */
+    uint32_t *stamp, epoch;       /* per test id: the budgeting that last saw it */
+    int32_t *queue;               /* centres to budget again (this step), circular: */
+    int qhead, qlen;
+    uint8_t *inq;                 /* per centre: in queue */
     uint8_t *lstat;               /* per side 3t + k, shorter than link_len when last seen */
-    double *tslack;               /* per test, its squared slack (scratch) */
-    int32_t *spts;                /* per side 3t + k, its test's centres a (-1 on the hull),
-                                   * p, q, d (rereference's scratch) */
+    double *tslack;               /* scratch (unfold's positions) */
     int n_live, n_free;           /* live triangles; free slots (tri[3t] < 0) below n_tri */
     int32_t *freet;               /* the free slots */
     int n_dirty;                  /* triangles a mend changed (their tests get watched) */
     int32_t *dirty;
     uint8_t *isdirty;
     int32_t *stack;               /* Lawson's flips: triangle sides still to test */
-    int32_t *vtri;                /* a triangle of each vertex (rebuilt on demand) */
+    int32_t *vtri;                /* a triangle of each vertex (kept by set_tri) */
+    int vtri_ok;                  /* 0: a triangle died since vtri was rebuilt */
     int32_t *star, *star_t;       /* vertex removal: the link and its triangles */
     int32_t *remap;               /* vertex removal: old index -> new (-1 removed) */
     int32_t *estart, *pairs, *rowb, *cur; /* edge listing scratch */
-    int64_t n_follow_checks;      /* steps where some centre left its budget */
+    int64_t n_follow_checks;      /* steps where everything was evaluated again */
+    int64_t n_rebudgets;          /* centres budgeted again after leaving their budget */
     int64_t n_flips;              /* Lawson flips done, all paths */
     int64_t n_unfolds;            /* folded meshes mended by taking a centre out and in */
     int64_t n_ears;               /* hull ears glued */
