@@ -44,7 +44,10 @@ const CfgKey eval_cfg_keys[] = {
      "(1e-9 L) moves evolved champions' land distances by a median ~1e-9 (bench convergence "
      "--nudges), so one run scores the gait. At k_collide 2000 a median of 3 had cut the median "
      "change between the run's step and a quarter of it from 14 % to 5 % (worst 191 % to 42 %), "
-     "at 3x the land scene's cost"},
+     "at 3x the land scene's cost. Runs evolved with 1, 2 and 3 (seed 11, generation 99, bench "
+     "convergence): land2water's worst change at a quarter of the step 106 %, 40 % and 20 %, a "
+     "256-cell life 1.20x, 1.88x and 2.60x d52cd49's; 3 meets the convergence bound at that "
+     "cost (docs/physics.md, land convergence)"},
     {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
      "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
      "does, about the size of the trajectory's own step error. paper: not stated"},
