@@ -907,7 +907,6 @@ static int glue_hull_ears(DevMesh *m, const double *x, const double *y, int *top
         mark_dirty(m, t2);
         used[u] = used[v] = used[w] = 1;
         m->n_ears++;
-        m->edges_stale = 1;
         if (push(m, top, T, 0) || push(m, top, T, 1))
             return -1;
         added++;
@@ -1255,7 +1254,6 @@ static int visible_chain(DevMesh *m, const double *x, const double *y, int p, in
 static int insert_vertex(DevMesh *m, const double *x, const double *y, int p)
 {
     int t = 0, top = 0;
-    m->edges_stale = 1; /* listed again after it */
     while (t < m->n_tri && m->tri[3 * t] < 0)
         t++; /* the walk starts in a live triangle */
     if (t >= m->n_tri)
@@ -1300,11 +1298,13 @@ static int insert_vertex(DevMesh *m, const double *x, const double *y, int p)
             set_tri(m, T, v, u, p, i > 0 ? fan[i - 1] : -1, i + 1 < n ? fan[i + 1] : -1, ht);
             m->nb[3 * ht + hk] = T;
             mark_dirty(m, ht);
+            if (i == 0)
+                edge_add(m, u, p);
+            edge_add(m, v, p);
             if (push(m, &top, T, 2)) {
                 return -1;
             }
         }
-        m->edges_stale = 1;
         return lawson(m, x, y, top);
     }
     if (m->n_free + (m->tri_cap - m->n_tri) < 2) {
@@ -1318,7 +1318,9 @@ static int insert_vertex(DevMesh *m, const double *x, const double *y, int p)
     set_tri(m, t2, c, a, p, t, t1, n_ca);
     replace_nb(m, n_bc, t, t1);
     replace_nb(m, n_ca, t, t2);
-    m->edges_stale = 1;
+    edge_add(m, a, p);
+    edge_add(m, b, p);
+    edge_add(m, c, p);
     if (push(m, &top, t, 2) || push(m, &top, t1, 2) || push(m, &top, t2, 2))
         return -1;
     return lawson(m, x, y, top);
@@ -1347,7 +1349,6 @@ void dev_mesh_insert(DevMesh *m, const double *x, const double *y, int p)
  * then runs along the link). 0, or -1 when it cannot be done here. */
 static int remove_vertex(DevMesh *m, const double *x, const double *y, int v, int *top)
 {
-    m->edges_stale = 1; /* listed again after it */
     int t0 = m->vtri[v];
     if (t0 < 0)
         return -1;
@@ -1445,6 +1446,8 @@ static int remove_vertex(DevMesh *m, const double *x, const double *y, int v, in
         replace_nb(m, n20, T2, T0);
         kill_tri(m, T1);
         kill_tri(m, T2);
+        for (int i = 0; i < 3; i++)
+            edge_remove(m, v, u[i]);
         if (push(m, top, T0, 0) || push(m, top, T0, 1) || push(m, top, T0, 2))
             return -1;
     } else {
@@ -1456,8 +1459,9 @@ static int remove_vertex(DevMesh *m, const double *x, const double *y, int v, in
             replace_nb(m, o, T, -1);
             kill_tri(m, T);
         }
+        for (int i = 0; i <= d; i++)
+            edge_remove(m, v, u[i]);
     }
-    m->edges_stale = 1;
     return 0;
 }
 
@@ -1551,8 +1555,16 @@ void dev_mesh_remove(DevMesh *m, const double *x, const double *y, int n, const 
         }
         m->tri[i] = r;
     }
+    /* the removals took their edges out of the list; the renumbering
+     * keeps the order */
+    for (int i = 0; i < m->n_edges && !m->edges_stale; i++) {
+        int a = m->remap[m->ea[i]], b = m->remap[m->eb[i]];
+        if (a < 0 || b < 0)
+            m->edges_stale = 1;
+        m->ea[i] = a;
+        m->eb[i] = b;
+    }
     m->n_vert = k;
-    m->edges_stale = 1;
 }
 
 /* ---- life of the mesh --------------------------------------------------- */
