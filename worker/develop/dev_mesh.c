@@ -640,8 +640,10 @@ static int budget_test(DevMesh *m, const double *x, const double *y, int id, int
         return 0;
     }
     int sd = id - m->tri_cap, a, p, q, d, hull;
-    if (side_points(m, sd / 3, sd % 3, &a, &p, &q, &d, &hull) != 0)
+    if (side_points(m, sd / 3, sd % 3, &a, &p, &q, &d, &hull) != 0) {
+        watch(m, id); /* WATCH_BROKEN: the next check gives up */
         return -1;
+    }
     double e2 = hull ? slack2_orient(rx, ry, p, q, d) : slack2_incircle(rx, ry, a, p, q, d);
     if (m->link_len > 0) {
         double l2 = slack2_link(rx, ry, p, q, m->link_len);
@@ -675,13 +677,34 @@ static void rereference(DevMesh *m, const double *x, const double *y)
     memcpy(m->yp, y, (size_t)n * sizeof *y);
     new_epoch(m);
     int links = 0;
+    const double lk = m->link_len;
     for (int t = 0; t < m->n_tri; t++) {
-        if (m->tri[3 * t] < 0)
+        const int32_t *v = &m->tri[3 * t];
+        if (v[0] < 0)
             continue;
-        budget_test(m, x, y, t, &links);
-        for (int k = 0; k < 3; k++)
-            if (owns_side(m, t, k))
+        settle(m, x, y, t, slack2_orient(x, y, v[0], v[1], v[2]), v[0], v[1], v[2], -1);
+        for (int k = 0; k < 3; k++) {
+            int o = m->nb[3 * t + k];
+            if (o < 0) {
                 budget_test(m, x, y, SIDE_ID(m, t, k), &links); /* certified: cannot fail */
+                continue;
+            }
+            if (o < t)
+                continue; /* o's */
+            int j = side_facing(m, o, t);
+            if (j < 0) {
+                watch(m, SIDE_ID(m, t, k)); /* WATCH_BROKEN: the next check gives up */
+                continue;
+            }
+            int a = v[k], p = v[next3(k)], q = v[prev3(k)], d = m->tri[3 * o + j];
+            double e2 = slack2_incircle(x, y, a, p, q, d);
+            if (lk > 0) {
+                double l2 = slack2_link(x, y, p, q, lk);
+                e2 = l2 < e2 ? l2 : e2;
+            }
+            m->lstat[3 * t + k] = (uint8_t)link_short(m, x, y, p, q);
+            settle(m, x, y, SIDE_ID(m, t, k), e2, p, q, d, a);
+        }
     }
     m->budgets_valid = 1;
 }
@@ -723,7 +746,7 @@ static int rebudget_hull(DevMesh *m, const double *x, const double *y, int c, in
     }
 }
 
-/* Centre c left its budget: its reference becomes (x[c], y[c]) and its
+/* Centre c left its budget: its reference becomes (rx0, ry0) and its
  * tests are budgeted again: the triangles around it and their sides (on
  * the hull also the corner whose far end it is). Inside, each triangle
  * (c, u, w) of its star (u, w its ring, counter-clockwise) holds three of
@@ -731,10 +754,11 @@ static int rebudget_hull(DevMesh *m, const double *x, const double *y, int c, in
  * previous centre) and the ring side u-w (its link answer does not
  * depend on c: budgeted, it keeps its part of the budgets). 0, or -1 when
  * the mesh cannot be walked around c. */
-static int rebudget(DevMesh *m, const double *x, const double *y, int c, int *links)
+static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int *links, double rx0,
+                       double ry0)
 {
-    m->x0[c] = x[c];
-    m->y0[c] = y[c];
+    m->x0[c] = rx0;
+    m->y0[c] = ry0;
     m->budget2[c] = HUGE_VAL;
     m->n_rebudgets++;
     if (!m->vtri_ok)
@@ -789,6 +813,21 @@ static int rebudget(DevMesh *m, const double *x, const double *y, int c, int *li
         settle(m, x, y, id, e2, c, u, w, m->tri[3 * o + jo]);
     }
     return 0;
+}
+
+/* Centre c left its budget. Its new reference is put ahead of it, along
+ * the way it went since the last one (a third of that: most cells drift
+ * for a while), so that it crosses its budget's disc rather than starting
+ * from its centre; when the budget found there does not reach where c is
+ * now, the reference is c's position. 0, or -1 (rebudget_at). */
+static int rebudget(DevMesh *m, const double *x, const double *y, int c, int *links)
+{
+    double rx = x[c] + 0.3 * (x[c] - m->x0[c]), ry = y[c] + 0.3 * (y[c] - m->y0[c]);
+    int r = rebudget_at(m, x, y, c, links, rx, ry);
+    if (r != 0 || !out_of_budget(m, x, y, c))
+        return r;
+    m->n_rebudgets--;
+    return rebudget_at(m, x, y, c, links, x[c], y[c]);
 }
 
 /* The watched tests at (x, y). EVAL_OK; EVAL_MEND: sides that want a flip
