@@ -105,7 +105,7 @@ DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st)
     /* tests with less slack than 5 % of a diameter are watched at every
      * step (cells move ~3e-3 diameters a step, new daughters up to 0.05),
      * the others budgeted: on bench develop's 256-cell genome 3 % cost
-     * 5 % more instructions, 6 % the same, 9 % 14 % more */
+     * 5 % more instructions than 4.5 %, 6 % the same, 9 % 14 % more */
     e->mesh.watch_slack = 0.05 * 2.0 * p->radius;
     size_t c = (size_t)cap, ec = (size_t)e->mesh.edge_cap;
     e->theta = xcalloc(c, sizeof(double), &f);

@@ -24,7 +24,8 @@
  *   wherever the others are within theirs (the bound is derived in
  *   dev_mesh.c at "budgets": a test's slack is taken at its centres'
  *   references). A step costs one pass over the centres; a centre that
- *   left its budget is budgeted again where it is now: its tests (the
+ *   left its budget is budgeted again: its reference moves (to a third of
+ *   its last net move ahead of it, or to where it is) and its tests (the
  *   triangles around it and their sides) get their slacks at the new
  *   references, which may shrink its neighbours' budgets (a neighbour
  *   pushed out of its own is budgeted again in the same step). Tests with
@@ -75,7 +76,7 @@ typedef struct DevMesh {
     uint8_t *watched;             /* per test id */
     int32_t *wslot;               /* per watched test id, its slot in watch */
     int32_t *wv;                  /* per slot, the test's centres (4) */
-    uint8_t *wkind;               /* per slot: none, triangle, quad, hull corner */
+    uint8_t *wkind;               /* per slot: none, triangle, quad, hull corner, broken */
     uint32_t *stamp, epoch;       /* per test id: the budgeting that last saw it */
     int32_t *queue;               /* centres to budget again (this step), circular: */
     int qhead, qlen;
@@ -90,7 +91,8 @@ typedef struct DevMesh {
     int32_t *stack;               /* Lawson's flips: triangle sides still to test */
     int32_t *vtri;                /* a triangle of each vertex (kept by set_tri) */
     int vtri_ok;                  /* 0: a triangle died since vtri was rebuilt */
-    int32_t *star, *star_t;       /* vertex removal: the link and its triangles */
+    int32_t *star, *star_t;       /* vertex removal: the link and its triangles;
+                                   * budgeting again: the star's triangles */
     int32_t *remap;               /* vertex removal: old index -> new (-1 removed) */
     int32_t *estart, *pairs, *rowb, *cur; /* edge listing scratch */
     int64_t n_follow_checks;      /* steps where everything was evaluated again */
