@@ -133,6 +133,16 @@ static double slack2_link(const double *x, const double *y, int p, int q, double
     return gap > 0 ? 0.25 * gap * gap : 0.0;
 }
 
+/* A side test's squared slack e2 with its link-length test p-q folded in
+ * (lk > 0: the smaller of the two). */
+static inline double with_link(const double *x, const double *y, int p, int q, double lk, double e2)
+{
+    if (!(lk > 0))
+        return e2;
+    double l2 = slack2_link(x, y, p, q, lk);
+    return l2 < e2 ? l2 : e2;
+}
+
 /* ---- adjacency helpers ------------------------------------------------------ */
 
 /* A triangle changed by a mend: its tests are watched afterwards. */
@@ -644,11 +654,8 @@ static int budget_test(DevMesh *m, const double *x, const double *y, int id, int
         watch(m, id); /* WATCH_BROKEN: the next check gives up */
         return -1;
     }
-    double e2 = hull ? slack2_orient(rx, ry, p, q, d) : slack2_incircle(rx, ry, a, p, q, d);
-    if (m->link_len > 0) {
-        double l2 = slack2_link(rx, ry, p, q, m->link_len);
-        e2 = l2 < e2 ? l2 : e2;
-    }
+    double e2 = with_link(rx, ry, p, q, m->link_len,
+                          hull ? slack2_orient(rx, ry, p, q, d) : slack2_incircle(rx, ry, a, p, q, d));
     see_link(m, x, y, sd, p, q, links);
     settle(m, x, y, id, e2, p, q, d, hull ? -1 : a); /* a hull corner: p, q, r */
     return 0;
@@ -697,11 +704,7 @@ static void rereference(DevMesh *m, const double *x, const double *y)
                 continue;
             }
             int a = v[k], p = v[next3(k)], q = v[prev3(k)], d = m->tri[3 * o + j];
-            double e2 = slack2_incircle(x, y, a, p, q, d);
-            if (lk > 0) {
-                double l2 = slack2_link(x, y, p, q, lk);
-                e2 = l2 < e2 ? l2 : e2;
-            }
+            double e2 = with_link(x, y, p, q, lk, slack2_incircle(x, y, a, p, q, d));
             m->lstat[3 * t + k] = (uint8_t)link_short(m, x, y, p, q);
             settle(m, x, y, SIDE_ID(m, t, k), e2, p, q, d, a);
         }
@@ -788,11 +791,7 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
         settle(m, x, y, t, slack2_orient(rx, ry, c, u, w), c, u, w, -1);
         /* the spoke c -> u: side (j + 2) of t, (jp + 1) of tp */
         int ks = prev3(j), id = tp > t ? SIDE_ID(m, t, ks) : SIDE_ID(m, tp, next3(jp));
-        double e2 = slack2_incircle(rx, ry, w, c, u, up);
-        if (lk > 0) {
-            double l2 = slack2_link(rx, ry, c, u, lk);
-            e2 = l2 < e2 ? l2 : e2;
-        }
+        double e2 = with_link(rx, ry, c, u, lk, slack2_incircle(rx, ry, w, c, u, up));
         see_link(m, x, y, id - m->tri_cap, c, u, links);
         settle(m, x, y, id, e2, w, c, u, up);
         /* the ring side u -> w: side j of t (on the hull its corner
@@ -806,8 +805,7 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
         id = o > t ? SIDE_ID(m, t, j) : SIDE_ID(m, o, jo);
         e2 = slack2_incircle(rx, ry, c, u, w, m->tri[3 * o + jo]);
         if (m->watched[id] && lk > 0) {
-            double l2 = slack2_link(rx, ry, u, w, lk);
-            e2 = l2 < e2 ? l2 : e2;
+            e2 = with_link(rx, ry, u, w, lk, e2);
             see_link(m, x, y, id - m->tri_cap, u, w, links);
         }
         settle(m, x, y, id, e2, c, u, w, m->tri[3 * o + jo]);
@@ -816,7 +814,7 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
 }
 
 /* Centre c left its budget. Its new reference is put ahead of it, along
- * the way it went since the last one (a third of that: most cells drift
+ * the way it went since the last one (0.3 of that: most cells drift
  * for a while), so that it crosses its budget's disc rather than starting
  * from its centre; when the budget found there does not reach where c is
  * now, the reference is c's position. 0, or -1 (rebudget_at). */
@@ -1094,11 +1092,9 @@ int dev_mesh_follow(DevMesh *m, const double *x, const double *y, int n)
     if (m->budgets_valid) {
         /* centres out of their budget are budgeted again where they are
          * now, and so are the neighbours that pushes out of theirs */
-        const double *x0 = m->x0, *y0 = m->y0, *b2 = m->budget2;
         int bad = 0;
         for (int i = 0; i < n && !bad; i++) {
-            double dx = x[i] - x0[i], dy = y[i] - y0[i];
-            if (dx * dx + dy * dy <= b2[i])
+            if (!out_of_budget(m, x, y, i))
                 continue;
             bad = rebudget(m, x, y, i, &links) != 0;
             while (m->qlen > 0) {

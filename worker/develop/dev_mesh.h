@@ -24,7 +24,7 @@
  *   wherever the others are within theirs (the bound is derived in
  *   dev_mesh.c at "budgets": a test's slack is taken at its centres'
  *   references). A step costs one pass over the centres; a centre that
- *   left its budget is budgeted again: its reference moves (to a third of
+ *   left its budget is budgeted again: its reference moves (to 0.3 of
  *   its last net move ahead of it, or to where it is) and its tests (the
  *   triangles around it and their sides) get their slacks at the new
  *   references, which may shrink its neighbours' budgets (a neighbour
