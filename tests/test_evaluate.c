@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "common/rng.h"
+#include "common/stats.h"
 #include "master/neat/neat.h"
 #include "worker/evaluate/eval.h"
 
@@ -821,10 +822,70 @@ static void test_evaluate_stage_runs_and_median(void **state)
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &again, &st), 0);
     assert_same_result(&nudged, &again);
     assert_true(nudged.d1 == one.d1); /* stage 1 untouched */
+    /* agreeing runs stop early: fewer simulated seconds, a distance within
+       half of agree of the three-run median (land_agree) */
+    EvalResult agreed;
+    plan.stage[1].agree = 0.5;
+    assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &agreed, &st), 0);
+    assert_true(agreed.sim_seconds < nudged.sim_seconds);
+    assert_true(fabs(agreed.d2 - nudged.d2) <= 0.25 * fmax(agreed.d2, nudged.d2) / 0.75);
+    assert_true(agreed.d1 == one.d1);
+    plan.stage[1].agree = 0.0;
     plan.stage[1].runs = EVAL_MAX_RUNS + 1;
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &again, &st), ST_INVALID);
     genome_free(&g);
     eval_setup_destroy(s);
+}
+
+/* eval_runs_median: all n runs give the median; fewer settle only when
+ * the median of n is pinned within agree whatever the other runs give,
+ * and the answer is then within half of that of the median of any
+ * completion (checked against random completions, values drawn from two
+ * close clusters so that some k < n settle and some do not). */
+static void test_evaluate_runs_median_bounds(void **state)
+{
+    (void)state;
+    double out = -1.0;
+    const double two[3] = {10.0, 10.05, 99.0};
+    assert_int_equal(eval_runs_median(two, 2, 3, 0.01, &out), 1); /* 0.05 <= 0.01 x 10.05 */
+    assert_true(out == 0.5 * (10.0 + 10.05));
+    assert_int_equal(eval_runs_median(two, 2, 3, 0.004, &out), 0);
+    assert_int_equal(eval_runs_median(two, 2, 3, 0.0, &out), 0); /* 0: every run */
+    assert_int_equal(eval_runs_median(two, 1, 3, 0.5, &out), 0);  /* one run pins nothing */
+    assert_int_equal(eval_runs_median(two, 3, 3, 0.0, &out), 1);
+    assert_true(out == 10.05);
+    const double apart[2] = {10.0, 20.0};
+    assert_int_equal(eval_runs_median(apart, 2, 3, 0.01, &out), 0);
+    const double five[5] = {7.0, 7.0, 7.0, 1.0, 2.0};
+    assert_int_equal(eval_runs_median(five, 2, 5, 0.01, &out), 0); /* three unknown of five */
+    assert_int_equal(eval_runs_median(five, 3, 5, 0.01, &out), 1);
+    assert_true(out == 7.0);
+    Rng r;
+    rng_stream(&r, 17, 0, 0, RNG_PURPOSE_TEST);
+    int settled = 0, open = 0;
+    for (int trial = 0; trial < 4000; trial++) {
+        int n = 2 + (int)(rng_next(&r) % 6);
+        double d[EVAL_MAX_RUNS], agree = rng_range(&r, 0.001, 0.05);
+        for (int i = 0; i < n; i++)
+            d[i] = (rng_uniform(&r) < 0.7 ? 20.0 : 30.0) * (1.0 + rng_range(&r, -0.01, 0.01));
+        for (int k = 1; k < n; k++) {
+            if (!eval_runs_median(d, k, n, agree, &out)) {
+                open++;
+                continue;
+            }
+            settled++;
+            for (int c = 0; c < 20; c++) { /* any completion of the n - k others */
+                double all[EVAL_MAX_RUNS];
+                memcpy(all, d, (size_t)k * sizeof *all);
+                for (int i = k; i < n; i++)
+                    all[i] = rng_range(&r, -100.0, 100.0);
+                double m = stats_median(all, n);
+                /* m in [lo, hi], hi - lo <= agree hi, out = (lo + hi) / 2 > 0 */
+                assert_true(fabs(out - m) <= 0.5 * agree * out / (1.0 - 0.5 * agree) * (1.0 + 1e-12));
+            }
+        }
+    }
+    assert_true(settled > 100 && open > 100);
 }
 
 int main(void)
@@ -834,6 +895,7 @@ int main(void)
         cmocka_unit_test(test_evaluate_plan_of_each_scenario),
         cmocka_unit_test(test_evaluate_observer_sees_the_same_life),
         cmocka_unit_test(test_evaluate_stage_runs_and_median),
+        cmocka_unit_test(test_evaluate_runs_median_bounds),
         cmocka_unit_test(test_evaluate_stages_parse_and_refuse),
         cmocka_unit_test(test_evaluate_stages_equal_their_scenarios),
         cmocka_unit_test(test_evaluate_three_stages_resume_exactly),

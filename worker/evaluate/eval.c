@@ -51,6 +51,13 @@ const CfgKey eval_cfg_keys[] = {
     {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
      "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
      "does, about the size of the trajectory's own step error. paper: not stated"},
+    {"land_agree", CFG_DOUBLE, "", "0", 0, 0.5, NULL, F(land_agree), 0,
+     "land_runs' runs stop as soon as the runs made pin the median of all land_runs runs to "
+     "within this fraction of it, whatever the others would give (with 3: the first two agree "
+     "within it); the distance is then the middle of that interval, within half of it of the "
+     "median. 0: every run is made. A smooth gait answers a 1e-3 L nudge by ~0.2 % and stops "
+     "after 2 of 3 runs; a gait with two branches runs all 3, and the scheme keeps the median's "
+     "odds of scoring its better branch. paper: not stated (one run)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -61,6 +68,7 @@ void eval_params_default(EvalParams *p)
     p->specialist_stage = EVAL_STAGE_ADULT;
     p->land_runs = 1;
     p->land_nudge = 1e-3;
+    p->land_agree = 0.0;
     p->stages[0] = '\0';
 }
 
@@ -282,6 +290,7 @@ void eval_stage_runs(const EvalParams *p, EvalStage *g)
     int land = g->scene != EVAL_NO_SCENE && sim_scene_has_ground((SimScene)g->scene);
     g->runs = land ? p->land_runs : 1;
     g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
+    g->agree = land && p->land_runs > 1 ? p->land_agree : 0.0;
 }
 
 /* One stage per item; the scored ones numbered in order; the first scored
@@ -297,7 +306,7 @@ static void plan_of_specs(const EvalStageSpec *spec, int n, EvalPlan *plan)
     plan->specialist = scored == 1;
     for (int k = 0, slot = 0; k < n; k++) {
         EvalStage *g = &plan->stage[k];
-        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0};
+        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0, 0.0};
         plan->life_steps += spec[k].dev_steps;
         if (spec[k].scene == EVAL_NO_SCENE)
             continue;
@@ -314,15 +323,15 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
     memset(plan, 0, sizeof *plan);
     int L = dp->larva_steps, A = dp->adult_steps;
     const unsigned LARVA = EVAL_FLAG_INVALID_LARVA, ADULT = EVAL_FLAG_INVALID_ADULT;
-    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0};
+    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0, 0.0};
     plan->life_steps = L + A;
     switch (p->scenario) {
     case EVAL_WATER2LAND:
     case EVAL_LAND2WATER: {
         int w2l = p->scenario == EVAL_WATER2LAND;
         plan->n_stages = 2;
-        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0};
-        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0};
+        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0, 0.0};
+        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0, 0.0};
         break;
     }
     case EVAL_WATER:
@@ -331,11 +340,11 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
         plan->specialist = 1;
         if (p->specialist_stage == EVAL_STAGE_LARVA) {
             plan->n_stages = 1;
-            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0};
+            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0, 0.0};
         } else { /* the larva is counted, not scored; the adult scored as both */
             plan->n_stages = 2;
             plan->stage[0] = none;
-            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0};
+            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0, 0.0};
         }
         break;
     }
@@ -373,7 +382,8 @@ static int same_plan(const EvalPlan *a, const EvalPlan *b)
     for (int k = 0; k < a->n_stages; k++) {
         const EvalStage *x = &a->stage[k], *y = &b->stage[k];
         if (x->dev_steps != y->dev_steps || x->scene != y->scene || x->slot != y->slot ||
-            x->invalid_flag != y->invalid_flag || x->runs != y->runs || x->nudge != y->nudge)
+            x->invalid_flag != y->invalid_flag || x->runs != y->runs || x->nudge != y->nudge ||
+            x->agree != y->agree)
             return 0;
     }
     return 1;
@@ -425,7 +435,7 @@ static int plan_check(const EvalPlan *plan, Status *st)
     for (int k = 0; ok && k < plan->n_stages; k++) {
         const EvalStage *g = &plan->stage[k];
         ok = g->dev_steps >= 0 && g->slot >= 0 && g->slot < EVAL_MAX_STAGES && g->runs >= 1 &&
-             g->runs <= EVAL_MAX_RUNS && g->nudge >= 0.0 &&
+             g->runs <= EVAL_MAX_RUNS && g->nudge >= 0.0 && g->agree >= 0.0 &&
              (g->scene == EVAL_NO_SCENE || g->scene == SIM_SCENE_WATER ||
               sim_scene_has_ground((SimScene)g->scene));
     }
@@ -485,6 +495,45 @@ static int scene_run(const EvalSetup *s, const EvalStage *g, int run, EvalStageR
 
 static int score_runs(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st);
 
+/* The j-th smallest (0-based) of n values lies in [y[j - (n - k)], y[j]]
+ * of any k of them sorted (y); out of range: unbounded (+-HUGE_VAL). */
+static double order_low(const double *y, int k, int n, int j)
+{
+    int i = j - (n - k);
+    return i >= 0 ? y[i] : -HUGE_VAL;
+}
+
+static double order_high(const double *y, int k, int j)
+{
+    return j < k ? y[j] : HUGE_VAL;
+}
+
+int eval_runs_median(const double *d, int k, int n, double agree, double *out)
+{
+    double y[EVAL_MAX_RUNS];
+    memcpy(y, d, (size_t)k * sizeof *y);
+    if (k == n) {
+        *out = k == 1 ? y[0] : stats_median(y, k);
+        return 1;
+    }
+    if (!(agree > 0.0) || k < 2)
+        return 0;
+    /* insertion sort: k <= EVAL_MAX_RUNS */
+    for (int i = 1; i < k; i++)
+        for (int j = i; j > 0 && y[j - 1] > y[j]; j--) {
+            double t = y[j];
+            y[j] = y[j - 1];
+            y[j - 1] = t;
+        }
+    int a = (n - 1) / 2, b = n / 2; /* the median is the mean of the a-th and b-th smallest */
+    double lo = 0.5 * (order_low(y, k, n, a) + order_low(y, k, n, b));
+    double hi = 0.5 * (order_high(y, k, a) + order_high(y, k, b));
+    if (!isfinite(lo) || !isfinite(hi) || hi - lo > agree * fmax(fabs(lo), fabs(hi)))
+        return 0;
+    *out = 0.5 * (lo + hi);
+    return 1;
+}
+
 /* The stage's scene on the embryo's current state: body, runs, distance.
  * Returns 0, or a StatusCode for a programming error. */
 static int stage_scene(const EvalSetup *s, Net *net, const EvalStage *g, EvalStageRecord *rec,
@@ -515,12 +564,16 @@ static int score_runs(const EvalSetup *s, const EvalStage *g, EvalStageRecord *r
     rec->body = EVAL_BODY_RUN;
     rec->masses = s->mesh->n_nodes;
     double d[EVAL_MAX_RUNS];
-    int rc = 0;
-    for (int r = 0; r < g->runs && !rc; r++)
-        rc = scene_run(s, g, r, rec, &d[r], st);
-    if (!rc)
-        rec->distance = g->runs == 1 ? d[0] : stats_median(d, g->runs);
-    return rc;
+    for (int r = 0; r < g->runs; r++) {
+        int rc = scene_run(s, g, r, rec, &d[r], st);
+        if (rc)
+            return rc;
+        rec->runs = r + 1;
+        /* once a run is flagged, all the runs are made, as without land_agree */
+        if (eval_runs_median(d, r + 1, g->runs, rec->flags ? 0.0 : g->agree, &rec->distance))
+            return 0;
+    }
+    return 0;
 }
 
 int eval_score_mesh(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st)

@@ -82,6 +82,8 @@ typedef struct EvalParams {
     int specialist_stage; /* EvalSpecialistStage */
     int land_runs;        /* a land stage's distance: the median of this many runs */
     double land_nudge;    /* L: runs 1.. of a land stage move every node by up to this */
+    double land_agree;    /* stop a land stage's runs once the median is known within this
+                             (relative); 0: always land_runs runs */
     char stages[CFG_STRING_MAX]; /* the life cycle "SCENE:STEPS, ..." ("": scenario's) */
 } EvalParams;
 
@@ -215,6 +217,9 @@ typedef struct EvalStage {
     double nudge;          /* L: runs 1.. move every node by up to +-nudge (uniform, from
                               rng_stream(run_seed, slot, run, RNG_PURPOSE_EVAL)) before
                               the scene; run 0 is never moved by it */
+    double agree;          /* stop once the runs so far pin the median of `runs` to an
+                              interval of at most agree x its larger end; the distance is
+                              then the interval's middle (eval_runs_median); 0: all runs */
 } EvalStage;
 
 typedef struct EvalPlan {
@@ -241,6 +246,7 @@ typedef struct EvalStageRecord {
     unsigned flags;      /* EVAL_FLAG_* of the scene */
     double distance;     /* the median of the runs' distances (0 for a flagged run) */
     double sim_seconds;  /* simulated, all runs */
+    int runs;            /* scene runs made (fewer than the stage's runs when they agreed) */
     SimRunResult run;    /* run 0's own result (unflagged distance, dx, dy, flags) */
 } EvalStageRecord;
 
@@ -294,6 +300,16 @@ int eval_genome_plan(const EvalSetup *setup, const EvalPlan *plan, const EvalObs
 /* The runs and nudge [eval] gives a stage of g->scene (a scene with a
  * ground: land_runs, nudged by land_nudge past the first; water: one run). */
 void eval_stage_runs(const EvalParams *p, EvalStage *g);
+
+/* After k of n runs with distances d[0..k-1]: 1 when they settle the
+ * median of all n, with *out the distance to score; 0 when another run is
+ * needed. k = n: the median (stats_median). k < n, agree > 0: the median
+ * of n lies in [lo, hi], whatever the other n - k runs give (the j-th
+ * smallest of n is between the (j - (n - k))-th and the j-th smallest of
+ * any k of them); settled when hi - lo <= agree * max(|lo|, |hi|), and
+ * *out = (lo + hi) / 2, within half that width of the median of n. d is
+ * not changed. */
+int eval_runs_median(const double *d, int k, int n, double agree, double *out);
 
 /* Scores the body in s->mesh (a caller's, e.g. a benchmark's; the
  * world is filled from it) in stage g's scene exactly as an evaluation
