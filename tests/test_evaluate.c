@@ -124,14 +124,20 @@ static void test_evaluate_same_genome_same_bits(void **state)
     assert_true(a.cells_adult <= a.cells_larva + a.cells_added);
     assert_true(a.masses_larva <= a.cells_larva && a.masses_adult <= a.cells_adult);
     assert_true(a.size_ratio == (double)a.cells_adult / (double)a.cells_larva);
-    /* the water scene once and the land scene land_runs times, each of
-     * warm-up + evaluation, each phase rounded up to whole steps of at most
-     * dt_max: within 2 dt_max per run above the nominal time */
+    /* the water scene once and the land scene 2..land_runs times (land_agree
+     * stops at 2 when the first two agree, a flagged run makes them all),
+     * each of warm-up + evaluation, each phase rounded up to whole steps of
+     * at most dt_max: within 2 dt_max per run above the nominal time */
     assert_int_equal(f.eval.scenario, EVAL_WATER2LAND);
-    int runs = 1 + f.eval.land_runs;
-    double nominal = runs * (f.sim.warmup + f.sim.eval_time);
-    assert_true(a.flags != 0 ||
-                (a.sim_seconds >= nominal - 1e-9 && a.sim_seconds <= nominal + 2.0 * runs * f.sim.dt_max));
+    assert_true(f.eval.land_runs == 3 && f.eval.land_agree > 0.0);
+    int made = 0;
+    for (int land = 2; land <= f.eval.land_runs; land++) {
+        int runs = 1 + land;
+        double nominal = runs * (f.sim.warmup + f.sim.eval_time);
+        if (a.sim_seconds >= nominal - 1e-9 && a.sim_seconds <= nominal + 2.0 * runs * f.sim.dt_max)
+            made = land;
+    }
+    assert_true(made >= 2 && (a.flags == 0 || made == f.eval.land_runs));
     genome_free(&g);
     genome_free(&h);
     eval_setup_destroy(s1);
@@ -809,6 +815,8 @@ static void test_evaluate_stage_runs_and_median(void **state)
     st_clear(&st);
     assert_int_equal(eval_plan_make(&f.eval, &f.dev, &plan, &st), 0);
     EvalResult one, three, nudged, again;
+    assert_true(plan.stage[1].runs == f.eval.land_runs && plan.stage[1].agree == f.eval.land_agree);
+    plan.stage[1].agree = 0.0; /* every run, until the early stop below */
     plan.stage[1].runs = 1;
     plan.stage[1].nudge = 0.0;
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &one, &st), 0);

@@ -33,31 +33,31 @@ const CfgKey eval_cfg_keys[] = {
      "development length of a specialist: adult = dev.larva_steps + dev.adult_steps, larva = "
      "dev.larva_steps. paper: not stated; adult gives a specialist the growth time of the "
      "metamorph's adult"},
-    {"land_runs", CFG_INT, "", "1", 1, 15, NULL, F(land_runs), 0,
+    {"land_runs", CFG_INT, "", "3", 1, 15, NULL, F(land_runs), 0,
      "a land stage's (any stage with a ground: land, uphill, shore) distance is the median of "
      "this many runs of the same body: the first as developed, the others with every node moved "
      "by up to land_nudge (streams of the run seed and the development step the body was taken "
-     "at). Land gaits can be chaotic, and selection keeps the lucky trajectory of a chaotic "
-     "gait; the median scores the gait, not the luck (docs/physics.md, bench convergence). paper: "
-     "not stated (one run); 1: the chaos came mostly from self-collisions that let nodes through "
-     "edges (k_collide 2000); with collisions that hold (k_collide 32000) the perturbation test "
-     "(1e-9 L) moves evolved champions' land distances by a median ~1e-9 (bench convergence "
-     "--nudges), so one run scores the gait. At k_collide 2000 a median of 3 had cut the median "
-     "change between the run's step and a quarter of it from 14 % to 5 % (worst 191 % to 42 %), "
-     "at 3x the land scene's cost. Runs evolved with 1, 2 and 3 (seed 11, generation 99, bench "
-     "convergence): land2water's worst change at a quarter of the step 106 %, 40 % and 20 %, a "
-     "256-cell life 1.20x, 1.88x and 2.60x d52cd49's; 3 meets the convergence bound at that "
-     "cost (docs/physics.md, land convergence)"},
+     "at), stopped early by land_agree. Some land gaits are bistable at the scale of the step's "
+     "own error (~1e-3 L): a 1e-3 L nudge moves them between two branches tens of percent "
+     "apart, and selection on one run keeps the lucky branch; the median scores the gait, not "
+     "the luck (docs/physics.md, land convergence; bench convergence). paper: not stated (one "
+     "run); 3: runs evolved with 1, 2 and 3 (seed 11, generation 99, bench convergence) change "
+     "land2water's land distance between the run's step and a quarter of it by at worst 106 %, "
+     "40 % and 20 %; 3 (with land_agree 0.01) is the fewest that meets the bound of 30 % in "
+     "both orders (seeds 11 and 12)"},
     {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
      "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
      "does, about the size of the trajectory's own step error. paper: not stated"},
-    {"land_agree", CFG_DOUBLE, "", "0", 0, 0.5, NULL, F(land_agree), 0,
+    {"land_agree", CFG_DOUBLE, "", "0.01", 0, 0.5, NULL, F(land_agree), 0,
      "land_runs' runs stop as soon as the runs made pin the median of all land_runs runs to "
-     "within this fraction of it, whatever the others would give (with 3: the first two agree "
-     "within it); the distance is then the middle of that interval, within half of it of the "
-     "median. 0: every run is made. A smooth gait answers a 1e-3 L nudge by ~0.2 % and stops "
-     "after 2 of 3 runs; a gait with two branches runs all 3, and the scheme keeps the median's "
-     "odds of scoring its better branch. paper: not stated (one run)"},
+     "within this fraction of it, whatever the others would give (with 3: once the first two "
+     "agree within it); the distance is then the middle of that interval, within half of it "
+     "of the median. 0: every run is made. paper: not stated; 0.01: 5x the median change a "
+     "1e-3 L nudge makes in evolved champions' land distances (0.2 %), a tenth of the "
+     "convergence bound's 10 %; a "
+     "smooth gait stops after 2 of 3 runs, a gait with two branches runs all 3 and keeps the "
+     "median's odds of scoring its better branch. A 256-cell life costs 1.83x d52cd49's "
+     "against 2.54x with every run (docs/physics.md)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -66,9 +66,9 @@ void eval_params_default(EvalParams *p)
 {
     p->scenario = EVAL_WATER2LAND;
     p->specialist_stage = EVAL_STAGE_ADULT;
-    p->land_runs = 1;
+    p->land_runs = 3;
     p->land_nudge = 1e-3;
-    p->land_agree = 0.0;
+    p->land_agree = 0.01;
     p->stages[0] = '\0';
 }
 
