@@ -172,7 +172,11 @@ EOF
 }
 
 echo "ab: OLD = $rev (${sha:0:12}) $old_bin"
-echo "ab: NEW = working tree $(git rev-parse --short=12 HEAD)$(git diff --quiet HEAD -- 2>/dev/null || echo '+changes') $new_bin"
+if [ "$make_new" = 1 ]; then
+    echo "ab: NEW = working tree $(git rev-parse --short=12 HEAD)$(git diff --quiet HEAD -- 2>/dev/null || echo '+changes') $new_bin"
+else # --no-make: the binary may be older than the tree
+    echo "ab: NEW = $new_bin as it is (--no-make: not rebuilt, built $(date -u -r "$new_bin" +%Y-%m-%dT%H:%M:%SZ); the tree is at $(git rev-parse --short=12 HEAD)$(git diff --quiet HEAD -- 2>/dev/null || echo '+changes'))"
+fi
 line_for '{bin}'
 echo "ab: command: ${argv[*]}   ($runs runs each, alternating OLD NEW)"
 : >"$work/old"

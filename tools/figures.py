@@ -743,10 +743,12 @@ def write_comparison(table, cross, out, n_boot, rng, plt):
         hs.append(Patch(facecolor="white", edgecolor="black", hatch="///", linewidth=0.6))
         ls.append("hatched: cross score, a specialist's champion in the other environment ("
                   + ", ".join(f"{scene_where(r['environment'])} n={r['n_runs']}" for r in crossed) + ")")
-    ax.legend(hs, ls, fontsize=7)
+    # below the axes, so that no entry covers a bar or a whisker
+    leg = ax.legend(hs, ls, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1,
+                    frameon=False)
     png = os.path.join(out, "compare_distances.png")
     fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    fig.savefig(png, dpi=110, bbox_extra_artists=[leg], bbox_inches="tight")
     plt.close(fig)
     return [png, csv, md]
 
