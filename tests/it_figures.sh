@@ -311,6 +311,14 @@ got += [F.stage_label("generalist (water, land) (n=4)", k, [0, 1], gen) for k in
 want += ["generalist (water, land) (n=4): in water", "generalist (water, land) (n=4): on land"]
 got.append(F.stage_label("land specialist (n=4)", 1, [1], [("grow", 600), ("land", 600)]))
 want.append("land specialist (n=4): on land")
+# Figs. 8-9: a specialist's census -> scene is growth, not metamorphosis
+got += [F.transition_label("land specialist (n=4)", 1, [("grow", 600), ("land", 600)]),
+        F.transition_label("water -> land (n=5)", 1, w2l),
+        F.transition_label("w-l-w (n=2)", 2, cyc),
+        F.transition_label("generalist (water, land) (n=4)", 1, gen)]
+want += ["land specialist (n=4): grown on before its land stage (no change of scene)",
+         "water -> land (n=5)", "w-l-w (n=2) stage 2 -> 3",
+         "generalist (water, land) (n=4): water -> land, the same body (no development)"]
 bad = [f"{g!r} != {w!r}" for g, w in zip(got, want) if g != w]
 # figures.py draws its lines in sorted order, wherever the two scenarios fall in it:
 # the baselines study's seven methods, and six lines besides the scenarios

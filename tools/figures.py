@@ -135,6 +135,20 @@ def stage_label(line_label, k, scored, stages):
     return f"{line_label}: stage {k + 1} {where}"
 
 
+def transition_label(line_label, k, stages):
+    """Figs. 8-9's legend entry of the development between stages k - 1 and
+    k of a line: a two-stage life's metamorphosis by the line alone, a
+    longer life's "stage k -> k + 1"; a generalist's scenes are one body
+    (no development between them); after an unscored census (grow, as a
+    specialist's) the body only grows on, with no change of scene."""
+    before, after = stages[k - 1][0], stages[k][0]
+    if is_generalist(stages):
+        return f"{line_label}: {before} -> {after}, the same body (no development)"
+    if before == "grow":
+        return f"{line_label}: grown on before its {after} stage (no change of scene)"
+    return line_label if len(stages) == 2 else f"{line_label} stage {k} -> {k + 1}"
+
+
 class FigError(Exception):
     """One line for the user: which file, what was expected, what was found."""
 
@@ -419,11 +433,7 @@ def main(argv):
                 key = (s, f"{m}_{k + 1}")
                 if key not in stats:
                     continue
-                if is_generalist(table[s]["stages"]):  # one body: no metamorphosis between its scenes
-                    lab = (f"{label_of(s)}: {table[s]['stages'][k - 1][0]} -> {table[s]['stages'][k][0]}, "
-                           "the same body (no development)")
-                else:
-                    lab = label_of(s) if n_st == 2 else f"{label_of(s)} stage {k} -> {k + 1}"
+                lab = transition_label(label_of(s), k, table[s]["stages"])
                 plot_metric(ax, table[s]["gens"], stats[key], colour[s], lab,
                             style=stage_style(k - 1, n_st - 1) if n_st > 2 else "-")
         ax.set_xlabel(GEN_AXIS)
