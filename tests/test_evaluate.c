@@ -137,7 +137,7 @@ static void test_evaluate_same_genome_same_bits(void **state)
         if (a.sim_seconds >= nominal - 1e-9 && a.sim_seconds <= nominal + 2.0 * runs * f.sim.dt_max)
             made = land;
     }
-    assert_true(made >= 2 && (a.flags == 0 || made == f.eval.land_runs));
+    assert_true(made >= 2 && (a.stage_flags[1] == 0 || made == f.eval.land_runs));
     genome_free(&g);
     genome_free(&h);
     eval_setup_destroy(s1);
@@ -188,7 +188,8 @@ static void test_evaluate_both_orders_match_specialists(void **state)
     (void)state;
     Fix f;
     fix_default(&f);
-    f.eval.land_runs = 3; /* the nudged land runs too (the default is one run) */
+    f.eval.land_runs = 3; /* the nudged land runs (the default) */
+    f.eval.land_agree = 0.0; /* every one of them */
     Genome g;
     make_patterned(&g, 9);
     EvalResult r[2], spec_larva[2], spec_adult[2];
@@ -896,6 +897,61 @@ static void test_evaluate_runs_median_bounds(void **state)
     assert_true(settled > 100 && open > 100);
 }
 
+/* The land runs a stage makes (land_agree): the first two agreeing stop
+ * it at 2, a flagged run makes them all (with land_agree 0 a flagged pair
+ * of zeros would otherwise "agree"), and land_agree 0 makes every run. */
+typedef struct RunsSeen {
+    int runs[EVAL_MAX_STAGES];
+    unsigned flags[EVAL_MAX_STAGES];
+} RunsSeen;
+
+static int runs_seen(void *user, const EvalSetup *s, Net *net, int k, const EvalStage *stage,
+                     const EvalStageRecord *rec, Status *st)
+{
+    (void)s, (void)net, (void)stage, (void)st;
+    RunsSeen *seen = user;
+    seen->runs[k] = rec->runs;
+    seen->flags[k] = rec->flags;
+    return 0;
+}
+
+static void test_evaluate_land_agree_runs_made(void **state)
+{
+    (void)state;
+    Genome g;
+    make_patterned(&g, 32);
+    const double strain[3] = {10.0, 10.0, 1e-3}; /* the default; every run torn at once */
+    const double agree[3] = {0.5, 0.0, 0.5};
+    for (int c = 0; c < 3; c++) {
+        Fix f;
+        fix_default(&f);
+        f.sim.strain_max = strain[c];
+        f.eval.land_agree = agree[c];
+        EvalSetup *s = setup_of(&f);
+        EvalPlan plan;
+        Status st;
+        st_clear(&st);
+        assert_int_equal(eval_plan_make(&f.eval, &f.dev, &plan, &st), 0);
+        RunsSeen seen;
+        memset(&seen, 0, sizeof seen);
+        EvalObserver obs = {.user = &seen, .stage_done = runs_seen};
+        EvalResult r;
+        assert_int_equal(eval_genome_plan(s, &plan, &obs, &g, 0, &r, &st), 0);
+        assert_int_equal(seen.runs[0], 1); /* water: one run */
+        if (c == 0) {                      /* loose agreement: two runs */
+            assert_int_equal(seen.flags[1], 0);
+            assert_int_equal(seen.runs[1], 2);
+        } else if (c == 1) { /* every run */
+            assert_int_equal(seen.runs[1], f.eval.land_runs);
+        } else { /* torn: every run, each scored 0 */
+            assert_true(seen.flags[1] & EVAL_FLAG_STRAIN);
+            assert_int_equal(seen.runs[1], f.eval.land_runs);
+        }
+        eval_setup_destroy(s);
+    }
+    genome_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -904,6 +960,7 @@ int main(void)
         cmocka_unit_test(test_evaluate_observer_sees_the_same_life),
         cmocka_unit_test(test_evaluate_stage_runs_and_median),
         cmocka_unit_test(test_evaluate_runs_median_bounds),
+        cmocka_unit_test(test_evaluate_land_agree_runs_made),
         cmocka_unit_test(test_evaluate_stages_parse_and_refuse),
         cmocka_unit_test(test_evaluate_stages_equal_their_scenarios),
         cmocka_unit_test(test_evaluate_three_stages_resume_exactly),

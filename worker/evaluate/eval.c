@@ -43,8 +43,8 @@ const CfgKey eval_cfg_keys[] = {
      "the luck (docs/physics.md, land convergence; bench convergence). paper: not stated (one "
      "run); 3: runs evolved with 1, 2 and 3 (seed 11, generation 99, bench convergence) change "
      "land2water's land distance between the run's step and a quarter of it by at worst 106 %, "
-     "40 % and 20 %; 3 (with land_agree 0.01) is the fewest that meets the bound of 30 % in "
-     "both orders (seeds 11 and 12)"},
+     "40 % and 20 %; with land_agree 0.01, runs of seeds 11-13 by at worst 4.4-13.6 % in 5 of "
+     "6 runs and 50.6 % in one (docs/physics.md, land convergence)"},
     {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
      "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
      "does, about the size of the trajectory's own step error. paper: not stated"},
@@ -52,12 +52,13 @@ const CfgKey eval_cfg_keys[] = {
      "land_runs' runs stop as soon as the runs made pin the median of all land_runs runs to "
      "within this fraction of it, whatever the others would give (with 3: once the first two "
      "agree within it); the distance is then the middle of that interval, within half of it "
-     "of the median. 0: every run is made. paper: not stated; 0.01: 5x the median change a "
-     "1e-3 L nudge makes in evolved champions' land distances (0.2 %), a tenth of the "
-     "convergence bound's 10 %; a "
-     "smooth gait stops after 2 of 3 runs, a gait with two branches runs all 3 and keeps the "
-     "median's odds of scoring its better branch. A 256-cell life costs 1.83x d52cd49's "
-     "against 2.54x with every run (docs/physics.md)"},
+     "of the median. It bounds the median, not the flags: once a run is flagged every run is "
+     "made, but a run not made cannot flag. 0: every run is made. paper: not stated; 0.01: "
+     "4-13x the median change a 1e-3 L nudge makes in evolved champions' land distances "
+     "(0.08-0.23 %), a tenth of the convergence bound's 10 %; a smooth gait stops after 2 of "
+     "3 runs, a gait with two branches runs all 3 and keeps the median's odds of scoring its "
+     "better branch. A 256-cell life costs 1.83x d52cd49's when its first two runs agree, "
+     "2.54x when not; in evolved populations 35-47 % need the third run (docs/physics.md)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);

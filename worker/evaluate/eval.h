@@ -80,7 +80,8 @@ typedef enum EvalSpecialistStage { EVAL_STAGE_ADULT = 0, EVAL_STAGE_LARVA = 1 } 
 typedef struct EvalParams {
     int scenario;         /* EvalScenario */
     int specialist_stage; /* EvalSpecialistStage */
-    int land_runs;        /* a land stage's distance: the median of this many runs */
+    int land_runs;        /* a land stage's distance: the median of this many runs (land_agree
+                             may stop them early) */
     double land_nudge;    /* L: runs 1.. of a land stage move every node by up to this */
     double land_agree;    /* stop a land stage's runs once the median is known within this
                              (relative); 0: always land_runs runs */
@@ -213,7 +214,8 @@ typedef struct EvalStage {
     int scene;             /* SimScene, or EVAL_NO_SCENE (a census only) */
     int slot;              /* result slot of the distance: 0..EVAL_MAX_STAGES - 1 */
     unsigned invalid_flag; /* EVAL_FLAG_INVALID_* ORed in when no body or run is valid */
-    int runs;              /* scene runs, 1..EVAL_MAX_RUNS; distance = their median */
+    int runs;              /* scene runs, 1..EVAL_MAX_RUNS; distance = their median, or
+                              eval_runs_median's once `agree` stops them */
     double nudge;          /* L: runs 1.. move every node by up to +-nudge (uniform, from
                               rng_stream(run_seed, slot, run, RNG_PURPOSE_EVAL)) before
                               the scene; run 0 is never moved by it */
@@ -297,8 +299,9 @@ int eval_genome(const EvalSetup *setup, const Genome *g, int32_t generation, Eva
 int eval_genome_plan(const EvalSetup *setup, const EvalPlan *plan, const EvalObserver *obs,
                      const Genome *g, int32_t generation, EvalResult *out, Status *st);
 
-/* The runs and nudge [eval] gives a stage of g->scene (a scene with a
- * ground: land_runs, nudged by land_nudge past the first; water: one run). */
+/* The runs, nudge and agreement [eval] gives a stage of g->scene (a scene
+ * with a ground: land_runs, nudged by land_nudge past the first, stopped by
+ * land_agree; water: one run). */
 void eval_stage_runs(const EvalParams *p, EvalStage *g);
 
 /* After k of n runs with distances d[0..k-1]: 1 when they settle the
