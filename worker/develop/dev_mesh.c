@@ -10,6 +10,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "worker/delaunay.h"
 
@@ -1084,6 +1087,37 @@ static int settled(DevMesh *m, const double *x, const double *y, int r)
     return r;
 }
 
+/* The centres out of their budget (out_of_budget's test, the same IEEE
+ * operations, two at a time with SSE2), in index order into out; their
+ * count. dev_mesh_follow takes them in that order and tests each again
+ * when it comes to it: a centre in its budget here can leave it only by
+ * a spend() (which queues it), and one out of it here can be budgeted
+ * again before its turn, so the centres budgeted again and their order
+ * are the one-by-one loop's. */
+static int scan_budgets(const DevMesh *m, const double *x, const double *y, int n, int32_t *out)
+{
+    const double *x0 = m->x0, *y0 = m->y0, *b2 = m->budget2;
+    int k = 0, i = 0;
+#ifdef __SSE2__
+    for (; i + 2 <= n; i += 2) {
+        __m128d dx = _mm_sub_pd(_mm_loadu_pd(x + i), _mm_loadu_pd(x0 + i));
+        __m128d dy = _mm_sub_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(y0 + i));
+        __m128d d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
+        int mask = _mm_movemask_pd(_mm_cmpgt_pd(d2, _mm_loadu_pd(b2 + i)));
+        if (mask) {
+            out[k] = i;
+            k += mask & 1;
+            out[k] = i + 1;
+            k += mask >> 1;
+        }
+    }
+#endif
+    for (; i < n; i++)
+        if (out_of_budget(m, x, y, i))
+            out[k++] = i;
+    return k;
+}
+
 int dev_mesh_follow(DevMesh *m, const double *x, const double *y, int n)
 {
     if (!m->tracked || n != m->n_vert)
@@ -1092,10 +1126,11 @@ int dev_mesh_follow(DevMesh *m, const double *x, const double *y, int n)
     if (m->budgets_valid) {
         /* centres out of their budget are budgeted again where they are
          * now, and so are the neighbours that pushes out of theirs */
-        int bad = 0;
-        for (int i = 0; i < n && !bad; i++) {
+        int bad = 0, n_out = scan_budgets(m, x, y, n, m->outl);
+        for (int k = 0; k < n_out && !bad; k++) {
+            int i = m->outl[k];
             if (!out_of_budget(m, x, y, i))
-                continue;
+                continue; /* budgeted again meanwhile (a neighbour's pushed it out) */
             bad = rebudget(m, x, y, i, &links) != 0;
             while (m->qlen > 0) {
                 int v = m->queue[m->qhead];
@@ -1631,7 +1666,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
         {(void **)&m->isdirty, tc, 1},                    {(void **)&m->wslot, nt, sizeof(int32_t)},
         {(void **)&m->wv, 4 * nt, sizeof(int32_t)},       {(void **)&m->wkind, nt, 1},
         {(void **)&m->stamp, nt, sizeof(uint32_t)},       {(void **)&m->queue, c, sizeof(int32_t)},
-        {(void **)&m->inq, c, 1},
+        {(void **)&m->inq, c, 1},                         {(void **)&m->outl, c, sizeof(int32_t)},
     };
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) {
         *arrays[i].p = calloc(arrays[i].n ? arrays[i].n : 1, arrays[i].size);
@@ -1646,7 +1681,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
 
 void dev_mesh_free(DevMesh *m)
 {
-    void *arrays[] = {m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
+    void *arrays[] = {m->outl, m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
                       m->budget2, m->stack, m->vtri, m->star,  m->star_t, m->remap,
                       m->estart, m->pairs,  m->rowb, m->cur,
                       m->watched, m->watch, m->xp, m->yp, m->lstat, m->tslack,

@@ -81,6 +81,7 @@ typedef struct DevMesh {
     int32_t *queue;               /* centres to budget again (this step), circular: */
     int qhead, qlen;
     uint8_t *inq;                 /* per centre: in queue */
+    int32_t *outl;                /* the centres a step found out of their budget */
     uint8_t *lstat;               /* per side 3t + k, shorter than link_len when last seen */
     double *tslack;               /* scratch (unfold's positions) */
     int n_live, n_free;           /* live triangles; free slots (tri[3t] < 0) below n_tri */
