@@ -4,6 +4,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 double net_activate(int act, double slope, double x)
 {
@@ -285,7 +288,15 @@ void net_eval_batch(Net *net, int n, const double *in, double *out)
         for (int k = net->in_start[p]; k < net->in_start[p + 1]; k++) {
             const double w = net->in_w[k];
             const double *s = val + (size_t)net->in_src[k] * cap;
-            for (int c = 0; c < n; c++)
+            int c = 0;
+#ifdef __SSE2__
+            /* two cells at a time: the same v + w s per cell (no fused
+             * multiply-add), so the same bits as the scalar loop below */
+            const __m128d wv = _mm_set1_pd(w);
+            for (; c + 2 <= n; c += 2)
+                _mm_storeu_pd(v + c, _mm_add_pd(_mm_loadu_pd(v + c), _mm_mul_pd(wv, _mm_loadu_pd(s + c))));
+#endif
+            for (; c < n; c++)
                 v[c] += w * s[c];
         }
         switch (net->act[node]) {

@@ -174,6 +174,8 @@ static void test_net_one_pass_equals_longest_path_propagation(void **state)
     assert_true(deep_seen > 50);
 }
 
+/* the batch (two cells at a time with SSE2) and one cell (the scalar loop)
+ * give the same bits */
 static void test_net_batch_equals_single(void **state)
 {
     (void)state;
