@@ -19,6 +19,7 @@
 #include "common/rng.h"
 #include "worker/delaunay.h"
 #include "worker/develop/dev.h"
+#include "worker/develop/dev_internal.h" /* the kept cos and sin (thc) */
 #include "worker/sim/sim.h"
 
 #define OUT(j) (DEV_N_INPUTS + (j)) /* node id of output j */
@@ -563,6 +564,46 @@ static void test_develop_resume_at_600_equals_not_stopping(void **state)
     dev_destroy(NULL);
 }
 
+/* After every update: no slot's cos and sin are kept for the next one. */
+static void forget_cos_sin(const DevEmbryo *e, int step, void *user)
+{
+    (void)e;
+    (void)step;
+    DevEmbryo *m = user;
+    for (int i = 0; i < m->cap; i++)
+        m->thc[i] = ~m->thc[i];
+}
+
+/* division_directions keeps each slot's cos and sin of theta from one
+ * update to the next while theta keeps its bits: a development that
+ * takes them afresh at every update has the same bits. */
+static void test_develop_kept_cos_sin_equal_fresh_ones(void **state)
+{
+    (void)state;
+    Rng r;
+    rng_stream(&r, 15, 0, 0, RNG_PURPOSE_TEST);
+    for (int k = 0; k < 3; k++) {
+        Genome g;
+        assert_true(next_interesting(&r, &g, 40, k == 2));
+        Fixture a, b;
+        fixture_open(&a, &g, 256);
+        fixture_open(&b, &g, 256);
+        dev_set_observer(b.e, forget_cos_sin, b.e);
+        run(&a, 1200);
+        run(&b, 1200);
+        uint64_t ha = CFG_FNV_OFFSET, hb = CFG_FNV_OFFSET;
+        hash_state(a.e, &ha);
+        hash_state(b.e, &hb);
+        assert_true(ha == hb);
+        assert_true(dev_divisions_tried(a.e) > 0);
+        assert_int_equal(dev_divisions_tried(a.e), dev_divisions_tried(b.e));
+        assert_int_equal(dev_divisions_refused(a.e), dev_divisions_refused(b.e));
+        fixture_close(&a);
+        fixture_close(&b);
+        genome_free(&g);
+    }
+}
+
 static void test_develop_refuses_a_grn_of_the_wrong_shape(void **state)
 {
     (void)state;
@@ -603,6 +644,7 @@ int main(void)
         cmocka_unit_test(test_develop_lazy_triangulation_is_bit_identical_and_deterministic),
         cmocka_unit_test(test_develop_cap_holds_for_random_genomes),
         cmocka_unit_test(test_develop_resume_at_600_equals_not_stopping),
+        cmocka_unit_test(test_develop_kept_cos_sin_equal_fresh_ones),
         cmocka_unit_test(test_develop_refuses_a_grn_of_the_wrong_shape),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

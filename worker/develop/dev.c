@@ -128,6 +128,7 @@ DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st)
     e->new_theta = xcalloc(c, sizeof(double), &f);
     e->cth = xcalloc(c, sizeof(double), &f);
     e->sth = xcalloc(c, sizeof(double), &f);
+    e->thc = xcalloc(c, sizeof(uint64_t), &f);
     e->dx = xcalloc(c, sizeof(double), &f);
     e->dy = xcalloc(c, sizeof(double), &f);
     e->dvx = xcalloc(c, sizeof(double), &f);
@@ -145,6 +146,8 @@ DevEmbryo *dev_create(const DevParams *p, const SimParams *sp, Status *st)
     for (size_t i = 0; i < ec; i++)
         e->rest[i] = 2.0 * p->radius; /* the sum of two radii */
     for (int i = 0; i < cap; i++) {
+        e->cth[i] = 1.0; /* cos and sin of theta +0 (thc's zero bits) */
+        e->sth[i] = 0.0;
         e->w->mass[i] = sp->node_mass;
         e->w->inv_mass[i] = 1.0 / sp->node_mass;
     }
@@ -162,7 +165,7 @@ void dev_destroy(DevEmbryo *e)
                       e->la2,   e->lb2,   e->rest,      e->in,  e->out,  e->adj_start, e->adj,
                       e->comp,  e->queue, e->dying,     e->new_theta, e->dx, e->dy, e->dvx,
                       e->dvy,   e->dth,   e->dm1,       e->dm2, e->did,   e->grid_next, e->cth,
-                      e->sth};
+                      e->sth,   e->thc};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++)
         free(arrays[i]);
     free(e);

@@ -7,6 +7,7 @@
 #include "dev_internal.h"
 
 #include <math.h>
+#include <string.h>
 
 static double finite_or_zero(double v) { return isfinite(v) ? v : 0.0; }
 
@@ -70,10 +71,18 @@ static int apoptosis(DevEmbryo *e, int n)
 /* Division directions from the orientations at the update's start: the
  * angle output relative to the neighbours' mean orientation (the cell's
  * own when they cancel). Each cell's cos and sin once, not once per
- * neighbour (the same values: they were taken at every link). */
+ * neighbour (the same values: they were taken at every link), and kept
+ * from one update to the next while the slot's theta keeps its bits
+ * (most cells neither divide nor move to another slot between updates;
+ * cos and sin of the same bits are the same bits). */
 static void division_directions(DevEmbryo *e, int n)
 {
     for (int j = 0; j < n; j++) {
+        uint64_t b;
+        memcpy(&b, &e->theta[j], sizeof b);
+        if (b == e->thc[j])
+            continue;
+        e->thc[j] = b;
         e->cth[j] = cos(e->theta[j]);
         e->sth[j] = sin(e->theta[j]);
     }

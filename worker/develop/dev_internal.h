@@ -43,7 +43,8 @@ struct DevEmbryo {
     int32_t *adj_start, *adj, *comp, *queue;
     uint8_t *dying;
     double *new_theta;
-    double *cth, *sth; /* cos, sin of each cell's theta (division directions) */
+    double *cth, *sth; /* cos, sin of each slot's thc (division directions) */
+    uint64_t *thc;     /* per slot, the bits of the theta cth and sth are of */
     double *dx, *dy, *dvx, *dvy, *dth, *dm1, *dm2;
     int32_t *did;
     /* divisions: a hash grid of the cells and daughters (dev_grn.c) */
