@@ -1195,6 +1195,62 @@ static void test_sim_simd_kernel_bit_identical(void **state)
     sim_world_destroy(v);
 }
 
+/* check_finite's shortcut (sim_bounded_avx2: magnitudes summing below
+ * 1e300 mean a finite sum) against the sum alone, through
+ * sim_check_state with a strain bound nothing reaches: the same flag on
+ * finite states of every node count's remainder, on values near the
+ * bound and past it (1e299 each: a finite sum the shortcut cannot vouch
+ * for; 1e308 pairs: one that overflows, or cancels), and on NaN and
+ * infinities anywhere. */
+static void test_sim_simd_finite_check_matches_the_sum(void **state)
+{
+    (void)state;
+    if (!sim_cpu_has_avx2()) {
+        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
+        skip();
+    }
+    SimParams p = P;
+    p.strain_max = 1e300;
+    static const double odd[] = {1e299, -1e299, 1e308, -1e308, 3e299, NAN, INFINITY, -INFINITY};
+    int n_flagged = 0, n_cases = 0;
+    for (int rows = 2; rows <= 4; rows++)
+        for (int cols = 2; cols <= 5; cols++) {
+            random_body(W, rows, cols, (uint64_t)(rows * 7 + cols));
+            int n = W->n_nodes;
+            for (int i = 0; i < n; i++) {
+                W->vx[i] = 0.3 * sin(1.3 * i);
+                W->vy[i] = -0.2 * cos(0.7 * i);
+            }
+            double *arr[4] = {W->px, W->py, W->vx, W->vy};
+            for (int c = -1; c < (int)(sizeof odd / sizeof odd[0]); c++)
+                for (int k = 0; k < (c < 0 ? 1 : 4); k++)
+                    for (int at = 0; at < (c < 0 ? 1 : n); at++) {
+                        double *a = arr[k], *b = arr[(k + 1) % 4], keep = 0.0, keep2 = 0.0;
+                        int at2 = (at + 1) % n;
+                        if (c >= 0) {
+                            keep = a[at];
+                            keep2 = b[at2];
+                            a[at] = odd[c];
+                            b[at2] = odd[c]; /* a pair: sums that overflow or grow */
+                        }
+                        W->simd = 0;
+                        unsigned fs = sim_check_state(W, &p);
+                        W->simd = 1;
+                        unsigned fv = sim_check_state(W, &p);
+                        assert_int_equal(fs, fv);
+                        n_flagged += fs != 0;
+                        n_cases++;
+                        if (c >= 0) {
+                            a[at] = keep;
+                            b[at2] = keep2;
+                        }
+                    }
+        }
+    W->simd = sim_cpu_has_avx2();
+    print_message("%d states, %d flagged\n", n_cases, n_flagged);
+    assert_true(n_flagged > 0 && n_flagged < n_cases); /* both answers were compared */
+}
+
 /* The collision list as it is defined, by brute force: for each outline
  * edge in order, every outline node in the order of the sweep (sorted by
  * the coordinate the edge runs along, as the last rebuild left them), not
@@ -1488,6 +1544,7 @@ int main(void)
         cmocka_unit_test(test_sim_shore_drag_and_friction_together),
         cmocka_unit_test(test_sim_uphill_and_shore_steps_bit_identical_to_general),
         cmocka_unit_test(test_sim_simd_kernel_bit_identical),
+        cmocka_unit_test(test_sim_simd_finite_check_matches_the_sum),
         cmocka_unit_test(test_sim_collision_list_is_brute_force_list),
         cmocka_unit_test(test_sim_golden_lattice_runs),
     };

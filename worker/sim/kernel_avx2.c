@@ -543,6 +543,33 @@ AVX2 void sim_osc_rotate_act_avx2(SimWorld *w, double amp)
     }
 }
 
+/* 1 when sum |x| + |y| + |vx| + |vy| over the nodes, summed in any
+ * order, is below 1e300 (so every value is finite and no partial sum of
+ * check_finite's can overflow: step.c's check_finite then knows its
+ * answer), 0 otherwise (not finite, or too large to tell). Four nodes a
+ * lane, no chain of additions longer than a quarter of the nodes. */
+AVX2 int sim_bounded_avx2(const SimWorld *w)
+{
+    const double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy;
+    const int n = w->n_nodes;
+    const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    __m256d acc = _mm256_setzero_pd();
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        __m256d a = _mm256_add_pd(_mm256_and_pd(_mm256_loadu_pd(px + i), mag),
+                                  _mm256_and_pd(_mm256_loadu_pd(py + i), mag));
+        __m256d b = _mm256_add_pd(_mm256_and_pd(_mm256_loadu_pd(vx + i), mag),
+                                  _mm256_and_pd(_mm256_loadu_pd(vy + i), mag));
+        acc = _mm256_add_pd(acc, _mm256_add_pd(a, b));
+    }
+    double l[4], sum = 0.0;
+    _mm256_storeu_pd(l, acc);
+    for (; i < n; i++)
+        sum += fabs(px[i]) + fabs(py[i]) + fabs(vx[i]) + fabs(vy[i]);
+    sum += (l[0] + l[1]) + (l[2] + l[3]);
+    return sum < 1e300;
+}
+
 /* collide.c's strip_scalar four nodes at a time: the same distance
  * arithmetic lane by lane (the clamp of s to [0, 1] as max and min, whose
  * definitions are the scalar code's selects, NaN and signed zeros
@@ -623,6 +650,12 @@ void sim_sums_avx2(const SimWorld *w, const double *px, const double *py, const 
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp)
 {
     (void)w, (void)amp;
+}
+
+int sim_bounded_avx2(const SimWorld *w)
+{
+    (void)w;
+    return 0;
 }
 
 int sim_strip_avx2(const SimStrip *st, int lo, int end, int32_t *pn, int32_t *pe, int np, int cap)

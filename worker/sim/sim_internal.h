@@ -91,6 +91,11 @@ void sim_moments_avx2(const SimWorld *w, const double *px, const double *py, con
 #define SIM_NODES_RELAX 16u  /* body_relax towards rigid (before the ground) */
 void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu, const SimRigid *rigid);
 
+/* 1 when the nodes' sum |x| + |y| + |vx| + |vy| (any order) is below
+ * 1e300: every value finite and check_finite's sum bound to be; 0 when
+ * not finite or too large to tell. Cannot fail. */
+int sim_bounded_avx2(const SimWorld *w);
+
 /* step.c's osc_rotate_act four nodes at a time (the same bits). */
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp);
 

@@ -80,6 +80,11 @@ static void osc_rotate_act(SimWorld *w, double amp)
 
 static unsigned check_finite(const SimWorld *w)
 {
+    /* the sum below of values whose magnitudes sum to less than 1e300
+     * cannot overflow: finite (its partial sums stay within 1 + 1e-12 of
+     * that); otherwise the sum decides, as always */
+    if (SIM_HAVE_AVX2 && w->simd && sim_bounded_avx2(w))
+        return 0u;
     double sum = 0.0;
     for (int i = 0; i < w->n_nodes; i++)
         sum += w->px[i] + w->py[i] + w->vx[i] + w->vy[i];
