@@ -147,6 +147,54 @@ static void test_dev_mesh_follow_gives_cgals_edges(void **state)
     dev_mesh_free(&m);
 }
 
+/* The slacks of a star's tests (and of a full budgeting) taken two at a
+ * time (SSE2) give the same bits as one at a time: two meshes that follow
+ * the same moves, one with m->scalar_slacks, have the same references,
+ * budgets and watched tests after every step, and the same answers. */
+static void test_dev_mesh_batched_slacks_equal_scalar_ones(void **state)
+{
+    (void)state;
+    DevMesh a, b;
+    init_as_development(&a);
+    init_as_development(&b);
+    b.scalar_slacks = 1;
+    Rng r;
+    rng_stream(&r, 1, 0, 6, RNG_PURPOSE_TEST);
+    int64_t rebudgets = 0;
+    for (int trial = 0; trial < 40; trial++) {
+        int n = 8 + (int)rng_below(&r, CAP - 8);
+        hex_patch(&r, n);
+        triangulate(&a, n);
+        triangulate(&b, n);
+        const double steps[] = {1e-3, 3e-3, 0.01, 0.03};
+        double step = steps[trial % 4];
+        for (int s = 0; s < 40 && a.tracked; s++) {
+            for (int i = 0; i < n; i++) {
+                x[i] += rng_range(&r, -step, step) + 0.3 * step; /* a drift, as cells have */
+                y[i] += rng_range(&r, -step, step);
+            }
+            int ga = dev_mesh_follow(&a, x, y, n), gb = dev_mesh_follow(&b, x, y, n);
+            assert_int_equal(ga, gb);
+            assert_int_equal(a.tracked, b.tracked);
+            if (!a.tracked)
+                break;
+            size_t nd = (size_t)n * sizeof(double);
+            assert_int_equal(a.n_rebudgets, b.n_rebudgets);
+            assert_int_equal(a.n_watch, b.n_watch);
+            assert_memory_equal(a.x0, b.x0, nd);
+            assert_memory_equal(a.y0, b.y0, nd);
+            assert_memory_equal(a.budget2, b.budget2, nd);
+            assert_memory_equal(a.watched, b.watched, (size_t)(4 * a.tri_cap));
+            assert_memory_equal(a.watch, b.watch, (size_t)a.n_watch * sizeof *a.watch);
+        }
+        rebudgets = a.n_rebudgets;
+    }
+    print_message("%lld centres budgeted again\n", (long long)rebudgets);
+    assert_true(rebudgets > 1000);
+    dev_mesh_free(&a);
+    dev_mesh_free(&b);
+}
+
 /* A hull cell that moved inward makes a reflex hull corner: the mesh
  * glues the ear (one more triangle) and the result is CGAL's. */
 static void test_dev_mesh_hull_ear_repair_gives_cgals_edges(void **state)
@@ -280,6 +328,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_dev_mesh_triangulation_is_cgals_and_tracked),
         cmocka_unit_test(test_dev_mesh_follow_gives_cgals_edges),
+        cmocka_unit_test(test_dev_mesh_batched_slacks_equal_scalar_ones),
         cmocka_unit_test(test_dev_mesh_hull_ear_repair_gives_cgals_edges),
         cmocka_unit_test(test_dev_mesh_births_and_deaths_give_cgals_edges),
         cmocka_unit_test(test_dev_mesh_degenerate_inputs_are_untracked),

@@ -146,6 +146,121 @@ static inline double with_link(const double *x, const double *y, int p, int q, d
     return l2 < e2 ? l2 : e2;
 }
 
+/* ---- the slacks of many tests ----------------------------------------------
+ * slack2_orient, slack2_incircle and slack2_link of the tests k < n
+ * (centre indices a[k], b[k], ...) into out[k]: two tests at a time with
+ * SSE2 (unless m->scalar_slacks), each lane doing the scalar function's
+ * IEEE operations in its order (no fused multiply-add: -ffp-contract=off,
+ * SSE2 has none), its selects as min (MINPD returns the second operand
+ * unless the first is smaller: the scalar "p < q ? p : q") and its early
+ * return 0 as a mask, so the same bits as the scalar functions, which
+ * take the rest (test_dev_mesh_batched_slacks_equal_scalar_ones). */
+#ifdef __SSE2__
+static inline __m128d ld2(const double *v, const int32_t *i) { return _mm_set_pd(v[i[1]], v[i[0]]); }
+static inline __m128d abs2(__m128d v) { return _mm_andnot_pd(_mm_set1_pd(-0.0), v); }
+static inline __m128d sq2(__m128d a, __m128d b) { return _mm_add_pd(_mm_mul_pd(a, a), _mm_mul_pd(b, b)); }
+
+static inline void slack2_orient2(const double *x, const double *y, const int32_t *a, const int32_t *b,
+                                  const int32_t *c, double *out)
+{
+    __m128d xa = ld2(x, a), ya = ld2(y, a);
+    __m128d vx = _mm_sub_pd(ld2(x, b), xa), vy = _mm_sub_pd(ld2(y, b), ya);
+    __m128d wx = _mm_sub_pd(ld2(x, c), xa), wy = _mm_sub_pd(ld2(y, c), ya);
+    __m128d l = _mm_mul_pd(vx, wy), rr = _mm_mul_pd(vy, wx);
+    __m128d r = _mm_sub_pd(_mm_sub_pd(l, rr), _mm_mul_pd(_mm_set1_pd(CERT_MARGIN), _mm_add_pd(abs2(l), abs2(rr))));
+    __m128d lv = sq2(vx, vy), lw = sq2(wx, wy);
+    __m128d e2 = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(_mm_set1_pd(SLACK_ORIENT), r), r), _mm_add_pd(lv, lw));
+    __m128d cap = _mm_div_pd(_mm_min_pd(lv, lw), _mm_set1_pd(16.0));
+    __m128d res = _mm_and_pd(_mm_cmpgt_pd(r, _mm_setzero_pd()), _mm_min_pd(e2, cap));
+    _mm_storeu_pd(out, res);
+}
+
+static inline void slack2_incircle2(const double *x, const double *y, const int32_t *a, const int32_t *b,
+                                    const int32_t *c, const int32_t *d, double *out)
+{
+    __m128d xd = ld2(x, d), yd = ld2(y, d);
+    __m128d ux = _mm_sub_pd(ld2(x, a), xd), uy = _mm_sub_pd(ld2(y, a), yd);
+    __m128d vx = _mm_sub_pd(ld2(x, b), xd), vy = _mm_sub_pd(ld2(y, b), yd);
+    __m128d wx = _mm_sub_pd(ld2(x, c), xd), wy = _mm_sub_pd(ld2(y, c), yd);
+    __m128d lu = sq2(ux, uy), lv = sq2(vx, vy), lw = sq2(wx, wy);
+    __m128d t1 = _mm_mul_pd(vx, wy), t2 = _mm_mul_pd(wx, vy), t3 = _mm_mul_pd(wx, uy);
+    __m128d t4 = _mm_mul_pd(ux, wy), t5 = _mm_mul_pd(ux, vy), t6 = _mm_mul_pd(vx, uy);
+    __m128d det = _mm_add_pd(_mm_add_pd(_mm_mul_pd(lu, _mm_sub_pd(t1, t2)), _mm_mul_pd(lv, _mm_sub_pd(t3, t4))),
+                             _mm_mul_pd(lw, _mm_sub_pd(t5, t6)));
+    __m128d perm = _mm_add_pd(_mm_add_pd(_mm_mul_pd(lu, _mm_add_pd(abs2(t1), abs2(t2))),
+                                         _mm_mul_pd(lv, _mm_add_pd(abs2(t3), abs2(t4)))),
+                              _mm_mul_pd(lw, _mm_add_pd(abs2(t5), abs2(t6))));
+    __m128d r = _mm_sub_pd(_mm_xor_pd(det, _mm_set1_pd(-0.0)), _mm_mul_pd(_mm_set1_pd(CERT_MARGIN), perm));
+    __m128d l1 = sq2(_mm_sub_pd(ux, vx), _mm_sub_pd(uy, vy)), l2 = sq2(_mm_sub_pd(ux, wx), _mm_sub_pd(uy, wy));
+    __m128d p3 = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(l1, l2), _mm_add_pd(lv, lw)),
+                            _mm_mul_pd(_mm_mul_pd(lv, lw), _mm_add_pd(l1, l2)));
+    __m128d e2 = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(_mm_set1_pd(SLACK_INCIRCLE), r), r), p3);
+    __m128d cap = _mm_div_pd(_mm_min_pd(_mm_min_pd(l1, l2), _mm_min_pd(lv, lw)), _mm_set1_pd(16.0));
+    __m128d res = _mm_and_pd(_mm_cmpgt_pd(r, _mm_setzero_pd()), _mm_min_pd(e2, cap));
+    _mm_storeu_pd(out, res);
+}
+
+static inline void slack2_link2(const double *x, const double *y, const int32_t *p, const int32_t *q, double lk,
+                                double *out)
+{
+    __m128d ex = _mm_sub_pd(ld2(x, q), ld2(x, p)), ey = _mm_sub_pd(ld2(y, q), ld2(y, p)), d2 = sq2(ex, ey);
+    __m128d vl = _mm_set1_pd(lk);
+    __m128d gap = _mm_sub_pd(_mm_div_pd(abs2(_mm_sub_pd(d2, _mm_set1_pd(lk * lk))),
+                                        _mm_add_pd(_mm_mul_pd(_mm_set1_pd(0.5), _mm_add_pd(d2, _mm_set1_pd(1.0))), vl)),
+                             _mm_set1_pd(1e-9 * lk));
+    __m128d res = _mm_and_pd(_mm_cmpgt_pd(gap, _mm_setzero_pd()),
+                             _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(0.25), gap), gap));
+    _mm_storeu_pd(out, res);
+}
+#endif
+
+static void slack2_orient_n(const DevMesh *m, const double *x, const double *y, const int32_t *a, const int32_t *b,
+                            const int32_t *c, int n, double *out)
+{
+    int k = 0;
+#ifdef __SSE2__
+    if (!m->scalar_slacks)
+        for (; k + 2 <= n; k += 2)
+            slack2_orient2(x, y, a + k, b + k, c + k, out + k);
+#endif
+    (void)m;
+    for (; k < n; k++)
+        out[k] = slack2_orient(x, y, a[k], b[k], c[k]);
+}
+
+static void slack2_incircle_n(const DevMesh *m, const double *x, const double *y, const int32_t *a,
+                              const int32_t *b, const int32_t *c, const int32_t *d, int n, double *out)
+{
+    int k = 0;
+#ifdef __SSE2__
+    if (!m->scalar_slacks)
+        for (; k + 2 <= n; k += 2)
+            slack2_incircle2(x, y, a + k, b + k, c + k, d + k, out + k);
+#endif
+    (void)m;
+    for (; k < n; k++)
+        out[k] = slack2_incircle(x, y, a[k], b[k], c[k], d[k]);
+}
+
+/* out[k] = with_link(p[k], q[k], lk, out[k]) */
+static void with_link_n(const DevMesh *m, const double *x, const double *y, const int32_t *p, const int32_t *q,
+                        double lk, int n, double *out, double *scratch)
+{
+    if (!(lk > 0))
+        return;
+    int k = 0;
+#ifdef __SSE2__
+    if (!m->scalar_slacks)
+        for (; k + 2 <= n; k += 2)
+            slack2_link2(x, y, p + k, q + k, lk, scratch + k);
+#endif
+    (void)m;
+    for (; k < n; k++)
+        scratch[k] = slack2_link(x, y, p[k], q[k], lk);
+    for (k = 0; k < n; k++)
+        out[k] = scratch[k] < out[k] ? scratch[k] : out[k];
+}
+
 /* ---- adjacency helpers ------------------------------------------------------ */
 
 /* A triangle changed by a mend: its tests are watched afterwards. */
@@ -786,17 +901,24 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
             break;
     }
     const double *rx = m->x0, *ry = m->y0, lk = m->link_len;
-    int tp = st[d - 1], jp = sj[d - 1];
+    /* the star's tests, gathered (triangle i = (c, u, w), the previous
+     * ring centre up; the ring sides that are not on the hull with the
+     * apex ao across), their slacks at the references taken together,
+     * then spent in the order of the star */
+    const int cs = m->cap + 1;
+    int32_t *cc = m->sq, *su = cc + cs, *sw = su + cs, *sup = sw + cs, *sid = sup + cs;
+    int32_t *gu = sid + cs, *gw = gu + cs, *gao = gw + cs, *gid = gao + cs;
+    double *so = m->sv, *ss = so + cs, *sr = ss + cs, *tmp = sr + cs;
+    int tp = st[d - 1], jp = sj[d - 1], nr = 0;
     for (int i = 0; i < d; tp = st[i], jp = sj[i], i++) {
         int t = st[i], j = sj[i];
         const int32_t *v = &m->tri[3 * t];
-        int u = v[next3(j)], w = v[prev3(j)], up = m->tri[3 * tp + next3(jp)];
-        settle(m, x, y, t, slack2_orient(rx, ry, c, u, w), c, u, w, -1);
+        cc[i] = c;
+        su[i] = v[next3(j)];
+        sw[i] = v[prev3(j)];
+        sup[i] = m->tri[3 * tp + next3(jp)];
         /* the spoke c -> u: side (j + 2) of t, (jp + 1) of tp */
-        int ks = prev3(j), id = tp > t ? SIDE_ID(m, t, ks) : SIDE_ID(m, tp, next3(jp));
-        double e2 = with_link(rx, ry, c, u, lk, slack2_incircle(rx, ry, w, c, u, up));
-        see_link(m, x, y, id - m->tri_cap, c, u, links);
-        settle(m, x, y, id, e2, w, c, u, up);
+        sid[i] = tp > t ? SIDE_ID(m, t, prev3(j)) : SIDE_ID(m, tp, next3(jp));
         /* the ring side u -> w: side j of t (on the hull its corner
          * test is not c's) */
         int o = m->nb[3 * t + j];
@@ -805,13 +927,30 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
         int jo = side_facing(m, o, t);
         if (jo < 0)
             return -1;
-        id = o > t ? SIDE_ID(m, t, j) : SIDE_ID(m, o, jo);
-        e2 = slack2_incircle(rx, ry, c, u, w, m->tri[3 * o + jo]);
+        gu[nr] = su[i];
+        gw[nr] = sw[i];
+        gao[nr] = m->tri[3 * o + jo];
+        gid[nr++] = o > t ? SIDE_ID(m, t, j) : SIDE_ID(m, o, jo);
+    }
+    slack2_orient_n(m, rx, ry, cc, su, sw, d, so);
+    slack2_incircle_n(m, rx, ry, sw, cc, su, sup, d, ss);
+    with_link_n(m, rx, ry, cc, su, lk, d, ss, tmp);
+    slack2_incircle_n(m, rx, ry, cc, gu, gw, gao, nr, sr);
+    for (int i = 0, k = 0; i < d; i++) {
+        int t = st[i], u = su[i], w = sw[i];
+        settle(m, x, y, t, so[i], c, u, w, -1);
+        see_link(m, x, y, sid[i] - m->tri_cap, c, u, links);
+        settle(m, x, y, sid[i], ss[i], w, c, u, sup[i]);
+        if (m->nb[3 * t + sj[i]] < 0)
+            continue; /* a hull side: not gathered */
+        int id = gid[k];
+        double e2 = sr[k];
         if (m->watched[id] && lk > 0) {
             e2 = with_link(rx, ry, u, w, lk, e2);
             see_link(m, x, y, id - m->tri_cap, u, w, links);
         }
-        settle(m, x, y, id, e2, c, u, w, m->tri[3 * o + jo]);
+        settle(m, x, y, id, e2, c, u, w, gao[k]);
+        k++;
     }
     return 0;
 }
@@ -1667,6 +1806,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
         {(void **)&m->wv, 4 * nt, sizeof(int32_t)},       {(void **)&m->wkind, nt, 1},
         {(void **)&m->stamp, nt, sizeof(uint32_t)},       {(void **)&m->queue, c, sizeof(int32_t)},
         {(void **)&m->inq, c, 1},                         {(void **)&m->outl, c, sizeof(int32_t)},
+        {(void **)&m->sq, 9 * (c + 1), sizeof(int32_t)},   {(void **)&m->sv, 4 * (c + 1), sizeof(double)},
     };
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) {
         *arrays[i].p = calloc(arrays[i].n ? arrays[i].n : 1, arrays[i].size);
@@ -1681,7 +1821,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
 
 void dev_mesh_free(DevMesh *m)
 {
-    void *arrays[] = {m->outl, m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
+    void *arrays[] = {m->sq, m->sv, m->outl, m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
                       m->budget2, m->stack, m->vtri, m->star,  m->star_t, m->remap,
                       m->estart, m->pairs,  m->rowb, m->cur,
                       m->watched, m->watch, m->xp, m->yp, m->lstat, m->tslack,

@@ -82,6 +82,9 @@ typedef struct DevMesh {
     int qhead, qlen;
     uint8_t *inq;                 /* per centre: in queue */
     int32_t *outl;                /* the centres a step found out of their budget */
+    int32_t *sq;                  /* budgeting a star again: its tests' centres and ids */
+    double *sv;                   /* and their slacks */
+    int scalar_slacks;            /* 1: slacks one test at a time (tests compare the paths) */
     uint8_t *lstat;               /* per side 3t + k, shorter than link_len when last seen */
     double *tslack;               /* scratch (unfold's positions) */
     int n_live, n_free;           /* live triangles; free slots (tri[3t] < 0) below n_tri */
