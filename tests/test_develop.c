@@ -604,6 +604,100 @@ static void test_develop_kept_cos_sin_equal_fresh_ones(void **state)
     }
 }
 
+static void forget_one_piece(const DevEmbryo *e, int step, void *user)
+{
+    (void)e;
+    (void)step;
+    ((DevEmbryo *)user)->one_piece = 0;
+}
+
+/* The one-piece rule's shortcut (dev_links.c: each lost link bridged by a
+ * common neighbour) answers as the full check does: developments that
+ * never take it (e->one_piece cleared before every step and after every
+ * update) have the same
+ * bits, and the shortcut was taken. */
+static void test_develop_one_piece_shortcut_equals_the_full_check(void **state)
+{
+    (void)state;
+    Rng r;
+    rng_stream(&r, 16, 0, 0, RNG_PURPOSE_TEST);
+    int64_t shortcuts = 0;
+    for (int k = 0; k < 3; k++) {
+        Genome g;
+        assert_true(next_interesting(&r, &g, 60, k == 2));
+        Fixture a, b;
+        fixture_open(&a, &g, 256);
+        fixture_open(&b, &g, 256);
+        run(&a, 1200);
+        dev_set_observer(b.e, forget_one_piece, b.e); /* after an update's full check */
+        for (int s = 0; s < 1200; s++) {
+            b.e->one_piece = 0;
+            run(&b, 1);
+            assert_true(connected(b.e));
+        }
+        uint64_t ha = CFG_FNV_OFFSET, hb = CFG_FNV_OFFSET;
+        hash_state(a.e, &ha);
+        hash_state(b.e, &hb);
+        assert_true(ha == hb);
+        assert_int_equal(b.e->n_piece_shortcuts, 0);
+        assert_int_equal(dev_cells_detached(a.e), dev_cells_detached(b.e));
+        shortcuts += a.e->n_piece_shortcuts;
+        fixture_close(&a);
+        fixture_close(&b);
+        genome_free(&g);
+    }
+    print_message("%lld one-piece checks answered by the shortcut\n", (long long)shortcuts);
+    assert_true(shortcuts > 0);
+}
+
+/* Three cells and a fourth linked to one of them only, thrown away from
+ * it: when that link breaks, the cells its ends share in the mesh have no
+ * short links to the far one, so the shortcut leaves the check to the
+ * full rule, which detaches it; as without the shortcut, and one piece at
+ * every step. */
+static void test_develop_a_cell_thrown_off_detaches_with_the_shortcut(void **state)
+{
+    (void)state;
+    Genome g;
+    empty_grn(&g);
+    link(&g, DEV_IN_BIAS, OUT(DEV_OUT_INHIBIT), 5.0); /* no births, no deaths */
+    Fixture f[2];
+    for (int v = 0; v < 2; v++) {
+        fixture_open(&f[v], &g, 16);
+        DevEmbryo *e = f[v].e;
+        dev_put_cell(e, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, 0);
+        dev_put_cell(e, 1, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1, 0);
+        dev_put_cell(e, 2, 0.5, 0.8660254, 0.0, 0.0, 0.0, 0.0, 0.0, 2, 0);
+        dev_put_cell(e, 3, 0.5, 0.8660254 + 1.45, 0.0, 40.0, 0.0, 0.0, 0.0, 3, 0); /* link 2-3 only */
+        e->w->n_nodes = 4;
+        e->next_id = 4;
+        e->topo_dirty = 1;
+        e->springs_dirty = 1;
+        if (v == 1)
+            dev_set_observer(e, forget_one_piece, e);
+    }
+    int when = -1;
+    for (int s = 0; s < 60; s++) {
+        f[1].e->one_piece = 0;
+        run(&f[0], 1);
+        run(&f[1], 1);
+        assert_true(connected(f[0].e));
+        assert_int_equal(dev_cells_detached(f[0].e), dev_cells_detached(f[1].e));
+        if (when < 0 && dev_cells_detached(f[0].e) > 0)
+            when = s;
+    }
+    print_message("detached at step %d\n", when);
+    assert_true(when >= 0);
+    assert_int_equal(dev_n_cells(f[0].e), 3);
+    uint64_t h0 = CFG_FNV_OFFSET, h1 = CFG_FNV_OFFSET;
+    hash_state(f[0].e, &h0);
+    hash_state(f[1].e, &h1);
+    assert_true(h0 == h1);
+    fixture_close(&f[0]);
+    fixture_close(&f[1]);
+    genome_free(&g);
+}
+
 static void test_develop_refuses_a_grn_of_the_wrong_shape(void **state)
 {
     (void)state;
@@ -645,6 +739,8 @@ int main(void)
         cmocka_unit_test(test_develop_cap_holds_for_random_genomes),
         cmocka_unit_test(test_develop_resume_at_600_equals_not_stopping),
         cmocka_unit_test(test_develop_kept_cos_sin_equal_fresh_ones),
+        cmocka_unit_test(test_develop_one_piece_shortcut_equals_the_full_check),
+        cmocka_unit_test(test_develop_a_cell_thrown_off_detaches_with_the_shortcut),
         cmocka_unit_test(test_develop_refuses_a_grn_of_the_wrong_shape),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

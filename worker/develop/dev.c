@@ -189,6 +189,8 @@ void dev_reset(DevEmbryo *e)
     e->first_alive = 1;
     e->ax = e->ay = 0.0;
     e->n_links = 0;
+    e->one_piece = 0;
+    e->n_piece_shortcuts = 0;
     dev_mesh_clear(&e->mesh);
     e->topo_dirty = 1;
     e->springs_dirty = 1;
@@ -351,6 +353,7 @@ void dev_restore(DevEmbryo *e, const DevState *s)
      * dev_run: the same links the uninterrupted run has (the certificate
      * only skips triangulations whose result is known) */
     e->n_links = 0;
+    e->one_piece = 0;
     e->mesh.tracked = 0;
     e->topo_dirty = 1;
     e->springs_dirty = 1;

@@ -15,6 +15,8 @@
 #define DEV_PI 3.14159265358979323846
 #define DEV_GRID_BUCKETS 1024 /* a power of two */
 
+#define DEV_GONE_MAX 16
+
 struct DevEmbryo {
     DevParams p;
     SimParams sp;
@@ -35,6 +37,12 @@ struct DevEmbryo {
     double *rest;
     int springs_dirty, topo_dirty;
     int links_changed; /* since the last one-piece check */
+    /* the one-piece rule's shortcut (dev_links.c): the links were found
+     * one piece and only moves changed them since; the links the last
+     * change took away (n_gone -1: more than DEV_GONE_MAX) */
+    int one_piece, n_gone;
+    int32_t gone[2 * DEV_GONE_MAX];
+    int64_t n_piece_shortcuts; /* one-piece checks the shortcut answered */
 
     DevMesh mesh; /* last triangulation and what proves it still Delaunay */
 

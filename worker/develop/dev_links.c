@@ -31,9 +31,38 @@ static int triangulate(DevEmbryo *e, Status *st)
     return 0;
 }
 
+/* The links in the old sorted list (oa, ob) and not in the new one
+ * (na, nb) into e->gone; n_gone -1 when they are more than DEV_GONE_MAX. */
+static void note_gone(DevEmbryo *e, const int32_t *oa, const int32_t *ob, int n_old, const int32_t *na,
+                      const int32_t *nb, int n)
+{
+    /* the common ends first (a change moves the entries between its
+     * ends by one at most), then a merge of the middles */
+    int lo = 0, ho = n_old, hn = n;
+    while (lo < n_old && lo < n && oa[lo] == na[lo] && ob[lo] == nb[lo])
+        lo++;
+    while (ho > lo && hn > lo && oa[ho - 1] == na[hn - 1] && ob[ho - 1] == nb[hn - 1])
+        ho--, hn--;
+    int k = 0, j = lo;
+    for (int i = lo; i < ho; i++) {
+        while (j < hn && (na[j] < oa[i] || (na[j] == oa[i] && nb[j] < ob[i])))
+            j++;
+        if (j < hn && na[j] == oa[i] && nb[j] == ob[i])
+            continue;
+        if (k == DEV_GONE_MAX) {
+            e->n_gone = -1;
+            return;
+        }
+        e->gone[2 * k] = oa[i];
+        e->gone[2 * k + 1] = ob[i];
+        k++;
+    }
+    e->n_gone = k;
+}
+
 /* Links = triangulation edges no longer than link_factor diameters (the
  * edge list is sorted, so the links are too). Marks the springs dirty when
- * the set changed. */
+ * the set changed, and notes the links it lost (e->gone). */
 static void compute_links(DevEmbryo *e)
 {
     const double *x = e->w->px, *y = e->w->py;
@@ -50,6 +79,7 @@ static void compute_links(DevEmbryo *e)
     }
     if (n != e->n_links || memcmp(e->la, e->la2, (size_t)n * sizeof *e->la) != 0 ||
         memcmp(e->lb, e->lb2, (size_t)n * sizeof *e->lb) != 0) {
+        note_gone(e, e->la, e->lb, e->n_links, e->la2, e->lb2, n);
         int32_t *t = e->la;
         e->la = e->la2;
         e->la2 = t;
@@ -107,6 +137,40 @@ int dev_reach_count(DevEmbryo *e, const uint8_t *skip, int start)
 }
 
 
+/* The short link between c and p (p, c in any order): compute_links'
+ * test (the squared difference is the same either way round). */
+static int short_link(const DevEmbryo *e, int p, int q, double lmax2)
+{
+    const double *x = e->w->px, *y = e->w->py;
+    double ddx = x[q] - x[p], ddy = y[q] - y[p];
+    return ddx * ddx + ddy * ddy <= lmax2;
+}
+
+/* The one-piece rule's shortcut: links that were one piece stay one piece
+ * when each link they lost (a, b) is bridged by a centre c with links
+ * a-c and c-b (every old path then has a new one). The candidates are a's
+ * and b's common neighbours in the mesh, whose edges are the links' (a
+ * flip that takes a-b away puts in the quad's diagonal, whose ends are
+ * both; a side grown too long keeps its two apexes). 1 when that shows
+ * the links one piece, 0 when the full check must tell. */
+static int still_one_piece(DevEmbryo *e)
+{
+    if (!e->one_piece || e->n_gone < 0 || !e->mesh.tracked || e->mesh.n_vert != e->w->n_nodes)
+        return 0;
+    const double lmax = e->p.link_factor * 2.0 * e->p.radius, lmax2 = lmax * lmax;
+    int32_t common[64];
+    for (int g = 0; g < e->n_gone; g++) {
+        int a = e->gone[2 * g], b = e->gone[2 * g + 1], bridged = 0;
+        int nc = dev_mesh_common(&e->mesh, a, b, common, 64);
+        for (int k = 0; k < nc && !bridged; k++)
+            bridged = short_link(e, a, common[k], lmax2) && short_link(e, common[k], b, lmax2);
+        if (!bridged)
+            return 0;
+    }
+    e->n_piece_shortcuts++;
+    return 1;
+}
+
 /* The one-piece rule's second half: if the links split the embryo, keep
  * the largest piece (ties: the one holding the oldest cell, i.e. the
  * lowest slot) and triangulate again. Removing whole pieces keeps the rest
@@ -114,13 +178,13 @@ int dev_reach_count(DevEmbryo *e, const uint8_t *skip, int start)
  * suffices; the loop is a guard. */
 static int keep_one_piece(DevEmbryo *e, Status *st)
 {
+    e->one_piece = 0;
     for (int round = 0; round < 4; round++) {
         int n = e->w->n_nodes;
-        if (n <= 1)
+        if (n <= 1 || (dev_build_adjacency(e), dev_reach_count(e, NULL, 0) == n)) {
+            e->one_piece = 1;
             return 0;
-        dev_build_adjacency(e);
-        if (dev_reach_count(e, NULL, 0) == n)
-            return 0;
+        }
         /* label pieces in order of their lowest slot */
         int32_t *label = e->did; /* scratch of capacity cap */
         for (int i = 0; i < n; i++)
@@ -195,5 +259,7 @@ int dev_refresh_neighbours(DevEmbryo *e, int force, Status *st)
     if (!force && !e->links_changed)
         return 0;
     e->links_changed = 0;
+    if (!force && still_one_piece(e))
+        return 0;
     return keep_one_piece(e, st);
 }

@@ -1328,6 +1328,58 @@ int dev_mesh_holds(const DevMesh *m, const double *x, const double *y, int n)
     return check_all((DevMesh *)m, x, y, &top, &reflex) == EVAL_OK;
 }
 
+/* The centres joined to c by an edge of the mesh into out (at most max,
+ * each once); their count, -1 when the walk fails or they are more. */
+static int ring_of(DevMesh *m, int c, int32_t *out, int max)
+{
+    if (!m->vtri_ok)
+        rebuild_vtri(m);
+    int t0 = m->vtri[c], k = 0;
+    if (t0 < 0)
+        return -1;
+    for (int dir = 0; dir < 2; dir++) {
+        /* counter-clockwise (across (w, c)), then clockwise (across (c,
+         * u)) when the first way met the hull */
+        for (int t = t0, guard = 0;; guard++) {
+            int j = index_in(&m->tri[3 * t], c);
+            if (j < 0 || guard > m->n_tri)
+                return -1;
+            int uw[2] = {m->tri[3 * t + next3(j)], m->tri[3 * t + prev3(j)]};
+            for (int h = 0; h < 2; h++) {
+                int i = 0;
+                while (i < k && out[i] != uw[h])
+                    i++;
+                if (i == k) {
+                    if (k >= max)
+                        return -1;
+                    out[k++] = uw[h];
+                }
+            }
+            t = m->nb[3 * t + (dir == 0 ? next3(j) : prev3(j))];
+            if (t < 0)
+                break;
+            if (t == t0)
+                return k;
+        }
+    }
+    return k;
+}
+
+int dev_mesh_common(DevMesh *m, int u, int v, int32_t *out, int max)
+{
+    int32_t ru[64], rv[64];
+    if (!m->tracked || u < 0 || v < 0 || u >= m->n_vert || v >= m->n_vert)
+        return -1;
+    int nu = ring_of(m, u, ru, 64), nv = nu < 0 ? -1 : ring_of(m, v, rv, 64), k = 0;
+    if (nv < 0)
+        return -1;
+    for (int i = 0; i < nu; i++)
+        for (int j = 0; j < nv; j++)
+            if (ru[i] == rv[j] && k < max)
+                out[k++] = ru[i];
+    return k;
+}
+
 /* ---- CGAL's triangulation and its adjacency ------------------------------ */
 
 static int find_edge(const DevMesh *m, int u, int v)

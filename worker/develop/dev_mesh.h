@@ -142,6 +142,10 @@ void dev_mesh_insert(DevMesh *m, const double *x, const double *y, int k);
  * edges. 1: the mesh is the Delaunay triangulation; 0: it is untracked and
  * the caller triangulates. Cannot fail otherwise. */
 int dev_mesh_certify(DevMesh *m, const double *x, const double *y, int n);
+/* The centres joined by an edge of the tracked mesh to both u and v, into
+ * out (at most max); their count, or -1 when the mesh is not tracked or
+ * cannot be walked around them. Cannot fail otherwise. */
+int dev_mesh_common(DevMesh *m, int u, int v, int32_t *out, int max);
 /* 1 when the tracked mesh is, as it stands, the Delaunay triangulation of
  * the n centres (every test of the certificate passes; nothing changed).
  * For tests. Cannot fail. */
