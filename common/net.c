@@ -31,6 +31,7 @@ void net_free(Net *net)
     free(net->in_w);
     free(net->out_slot);
     free(net->val);
+    free(net->need);
     memset(net, 0, sizeof *net);
 }
 
@@ -107,7 +108,8 @@ static int build_alloc(Build *b, Net *net, int cap, Status *st)
     net->in_w = malloc(((size_t)g->n_conns + 1) * sizeof *net->in_w);
     net->out_slot = malloc((size_t)no * sizeof *net->out_slot);
     net->val = calloc((size_t)nn * (size_t)cap, sizeof *net->val);
-    if (!b->map || !b->src || !b->dst || !b->indeg || !b->outdeg_start || !b->out_adj || !b->pos_of ||
+    net->need = calloc((size_t)nn, 1);
+    if (!net->need || !b->map || !b->src || !b->dst || !b->indeg || !b->outdeg_start || !b->out_adj || !b->pos_of ||
         !b->depth || !b->queue || !net->order || !net->act || !net->in_start || !net->in_src ||
         !net->in_w || !net->out_slot || !net->val)
         return st_fail(st, ST_NOMEM, "net: out of memory building genome %lld (%d nodes, %d links)",
@@ -268,10 +270,35 @@ int net_build(Net *net, const Genome *g, double slope, int cap, Status *st)
     return rc;
 }
 
+/* need[] for the outputs in want: marked, then every source of a marked
+ * node, in reverse evaluation order (a node's consumers come after it) */
+static void mark_needed(Net *net, uint64_t want)
+{
+    memset(net->need, 0, (size_t)net->n_nodes);
+    for (int j = 0; j < net->n_outputs; j++)
+        if (want >> j & 1u)
+            net->need[net->out_slot[j]] = 1;
+    for (int p = net->n_eval - 1; p >= 0; p--)
+        if (net->need[net->order[p]])
+            for (int k = net->in_start[p]; k < net->in_start[p + 1]; k++)
+                net->need[net->in_src[k]] = 1;
+    net->need_for = want;
+}
+
 void net_eval_batch(Net *net, int n, const double *in, double *out)
+{
+    net_eval_batch_some(net, n, in, out, ~(uint64_t)0);
+}
+
+void net_eval_batch_some(Net *net, int n, const double *in, double *out, uint64_t want)
 {
     if (n > net->cap)
         n = net->cap;
+    const uint64_t every = net->n_outputs >= 64 ? ~(uint64_t)0 : ((uint64_t)1 << net->n_outputs) - 1;
+    want &= every;
+    const int all = net->n_outputs > 64 || want == every;
+    if (!all && net->need_for != want)
+        mark_needed(net, want);
     const int cap = net->cap, ni = net->n_inputs, no = net->n_outputs;
     double *val = net->val;
     for (int i = 0; i < ni; i++) {
@@ -282,6 +309,8 @@ void net_eval_batch(Net *net, int n, const double *in, double *out)
     const double a = net->slope;
     for (int p = 0; p < net->n_eval; p++) {
         int node = net->order[p];
+        if (!all && !net->need[node])
+            continue; /* feeds none of the outputs wanted */
         double *v = val + (size_t)node * cap;
         for (int c = 0; c < n; c++)
             v[c] = 0.0;
@@ -314,8 +343,12 @@ void net_eval_batch(Net *net, int n, const double *in, double *out)
     }
     for (int j = 0; j < no; j++) {
         const double *v = val + (size_t)net->out_slot[j] * cap;
-        for (int c = 0; c < n; c++)
-            out[(size_t)c * no + j] = v[c];
+        if (!all && !(want >> j & 1u))
+            for (int c = 0; c < n; c++)
+                out[(size_t)c * no + j] = 0.0;
+        else
+            for (int c = 0; c < n; c++)
+                out[(size_t)c * no + j] = v[c];
     }
 }
 

@@ -47,6 +47,8 @@ typedef struct Net {
     double *in_w;      /* weight per link */
     int32_t *out_slot; /* slot of output j */
     double *val;       /* n_nodes * cap scratch */
+    uint8_t *need;     /* per slot: feeds an output of need_for (net_eval_batch_some) */
+    uint64_t need_for; /* the outputs need was worked out for (0: not yet) */
 } Net;
 
 /* Builds net from g (copied: g may change or go afterwards). cap = most
@@ -59,6 +61,11 @@ int net_build(Net *net, const Genome *g, double slope, int cap, Status *st);
 void net_free(Net *net);
 /* Evaluates n <= cap input vectors (layout above). Cannot fail. */
 void net_eval_batch(Net *net, int n, const double *in, double *out);
+/* net_eval_batch for the outputs j with bit j of want set (n_outputs <=
+ * 64; more: all of them): only the nodes they depend on are evaluated,
+ * in the same order, so those outputs have the same bits as
+ * net_eval_batch's; the others are 0. Cannot fail. */
+void net_eval_batch_some(Net *net, int n, const double *in, double *out, uint64_t want);
 /* One input vector. Cannot fail. */
 void net_eval(Net *net, const double *in, double *out);
 /* The activation function itself (exposed for tests). */

@@ -202,6 +202,48 @@ static void test_net_batch_equals_single(void **state)
     genome_free(&g);
 }
 
+/* Some outputs only (net_eval_batch_some): those have the bits of the
+ * whole evaluation, the others are 0, whatever masks came before (the
+ * needed nodes are worked out again when the mask changes); random DAGs
+ * whose outputs also feed other nodes. */
+static void test_net_some_outputs_equal_all_outputs(void **state)
+{
+    (void)state;
+    Rng r;
+    rng_stream(&r, 9, 0, 0, RNG_PURPOSE_TEST);
+    enum { N = 37 };
+    static double in[N * 6], all[N * 7], some[N * 7];
+    int skipped = 0;
+    for (int k = 0; k < 40; k++) {
+        Genome g;
+        random_dag(&g, &r, 6, 7, 1 + k % 9, 10 + 3 * k);
+        Net net;
+        assert_int_equal(net_build(&net, &g, 1.0, N, NULL), 0);
+        for (int c = 0; c < N; c++) {
+            in[c * 6] = 1.0;
+            for (int i = 1; i < 6; i++)
+                in[c * 6 + i] = rng_range(&r, -2, 2);
+        }
+        net_eval_batch(&net, N, in, all);
+        for (int m = 0; m < 6; m++) {
+            uint64_t want = m == 0 ? 0x7f : m == 1 ? 0 : rng_below(&r, 128);
+            net_eval_batch_some(&net, N, in, some, want);
+            for (int c = 0; c < N; c++)
+                for (int j = 0; j < 7; j++) {
+                    if (want >> j & 1u)
+                        assert_memory_equal(&some[c * 7 + j], &all[c * 7 + j], sizeof(double));
+                    else
+                        assert_true(some[c * 7 + j] == 0.0);
+                }
+        }
+        for (int i = 0; i < net.n_nodes; i++)
+            skipped += !net.need[i];
+        net_free(&net);
+        genome_free(&g);
+    }
+    assert_true(skipped > 0); /* some masks left nodes out */
+}
+
 static void test_net_disabled_links_are_ignored(void **state)
 {
     (void)state;
@@ -252,6 +294,7 @@ int main(void)
         cmocka_unit_test(test_net_single_link_matches_closed_form),
         cmocka_unit_test(test_net_one_pass_equals_longest_path_propagation),
         cmocka_unit_test(test_net_batch_equals_single),
+        cmocka_unit_test(test_net_some_outputs_equal_all_outputs),
         cmocka_unit_test(test_net_disabled_links_are_ignored),
         cmocka_unit_test(test_net_refuses_cycles_and_broken_links),
     };

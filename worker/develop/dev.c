@@ -386,7 +386,7 @@ int dev_cells(DevEmbryo *e, Net *net, DevCell *out, int cap)
         return 0;
     double ax = e->ax, ay = e->ay; /* grn_eval may move the anchor: keep state unchanged */
     dev_build_adjacency(e);
-    dev_grn_eval(e, net);
+    dev_grn_eval(e, net, ~(uint64_t)0);
     e->ax = ax;
     e->ay = ay;
     int k = 0;

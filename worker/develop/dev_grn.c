@@ -11,7 +11,7 @@
 
 static double finite_or_zero(double v) { return isfinite(v) ? v : 0.0; }
 
-void dev_grn_eval(DevEmbryo *e, Net *net)
+void dev_grn_eval(DevEmbryo *e, Net *net, uint64_t want)
 {
     SimWorld *w = e->w;
     int n = w->n_nodes;
@@ -37,7 +37,7 @@ void dev_grn_eval(DevEmbryo *e, Net *net)
         in[DEV_IN_MORPH1] = deg ? s1 / deg : 0.0;
         in[DEV_IN_MORPH2] = deg ? s2 / deg : 0.0;
     }
-    net_eval_batch(net, n, e->in, e->out);
+    net_eval_batch_some(net, n, e->in, e->out, want);
     for (int i = 0; i < n * DEV_N_OUTPUTS; i++)
         e->out[i] = finite_or_zero(e->out[i]);
 }
@@ -211,7 +211,11 @@ int dev_grn_update(DevEmbryo *e, Net *net)
     if (n == 0)
         return 0;
     dev_build_adjacency(e);
-    DEV_TIMED(e, network, dev_grn_eval(e, net));
+    /* the update's rules read every output but the oscillator's (period,
+     * phase: read at the end, by dev_cells) */
+    const uint64_t rules = ((uint64_t)1 << DEV_N_OUTPUTS) - 1 - ((uint64_t)1 << DEV_OUT_PERIOD) -
+                           ((uint64_t)1 << DEV_OUT_PHASE);
+    DEV_TIMED(e, network, dev_grn_eval(e, net, rules));
     const double *out = e->out;
     for (int i = 0; i < n; i++) {
         e->m1[i] = out[i * DEV_N_OUTPUTS + DEV_OUT_MORPH1];

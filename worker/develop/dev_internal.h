@@ -97,8 +97,10 @@ int dev_reach_count(DevEmbryo *e, const uint8_t *skip, int start);
 int dev_refresh_neighbours(DevEmbryo *e, int force, Status *st);
 
 /* dev_grn.c: the GRN. Inputs of every live cell at the current state,
- * then one batch into e->out. Needs the adjacency of the current links. */
-void dev_grn_eval(DevEmbryo *e, Net *net);
+ * then one batch into e->out of the outputs j with bit j of want set (the
+ * others 0: net_eval_batch_some). Needs the adjacency of the current
+ * links. */
+void dev_grn_eval(DevEmbryo *e, Net *net, uint64_t want);
 /* One update: morphogens, apoptosis, then divisions; 1 when the cell set
  * changed. */
 int dev_grn_update(DevEmbryo *e, Net *net);
