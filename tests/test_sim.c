@@ -1061,6 +1061,38 @@ static void copy_world(SimWorld *c, const SimWorld *w)
     c->t = w->t;
 }
 
+/* sim_world_put_springs (unchecked, development's) sets what
+ * sim_world_set_springs sets from the same valid arrays. */
+static void test_sim_put_springs_equals_set_springs(void **state)
+{
+    (void)state;
+    SimWorld *v = sim_world_create(SIM_MAX_NODES, NULL);
+    assert_non_null(v);
+    for (int z = 2; z <= 9; z += 7) {
+        random_body(W, z, z + 1, (uint64_t)z);
+        copy_world(v, W);
+        int n = W->n_springs;
+        static int32_t a[SIM_CAP_SPRINGS(SIM_MAX_NODES)], b[SIM_CAP_SPRINGS(SIM_MAX_NODES)];
+        static double rest[SIM_CAP_SPRINGS(SIM_MAX_NODES)];
+        for (int i = 0; i < n - 1; i++) { /* another valid set */
+            a[i] = W->sb[i + 1];
+            b[i] = W->sa[i];
+            rest[i] = 0.5 + 0.1 * i;
+        }
+        sim_world_put_springs(v, a, b, rest, n - 1);
+        assert_int_equal(sim_world_set_springs(W, a, b, rest, n - 1, NULL), 0);
+        assert_int_equal(v->n_springs, W->n_springs);
+        assert_memory_equal(v->sa, W->sa, (size_t)(n - 1) * sizeof *v->sa);
+        assert_memory_equal(v->sb, W->sb, (size_t)(n - 1) * sizeof *v->sb);
+        assert_memory_equal(v->rest, W->rest, (size_t)(n - 1) * sizeof *v->rest);
+        for (int i = 0; i < n - 1; i++) {
+            assert_true(v->ko_sa[i] - v->kr == W->ko_sa[i] - W->kr);
+            assert_true(v->ko_sb[i] - v->kr == W->ko_sb[i] - W->kr);
+        }
+    }
+    sim_world_destroy(v);
+}
+
 /* The AVX2 force kernel, node pass, oscillators and collision strips
  * (kernel_avx2.c) against the scalar loops: scalar world s (simd 0),
  * vector world v (simd 1), the same body and state, the same call. */
@@ -1545,6 +1577,7 @@ int main(void)
         cmocka_unit_test(test_sim_uphill_and_shore_steps_bit_identical_to_general),
         cmocka_unit_test(test_sim_simd_kernel_bit_identical),
         cmocka_unit_test(test_sim_simd_finite_check_matches_the_sum),
+        cmocka_unit_test(test_sim_put_springs_equals_set_springs),
         cmocka_unit_test(test_sim_collision_list_is_brute_force_list),
         cmocka_unit_test(test_sim_golden_lattice_runs),
     };

@@ -233,8 +233,10 @@ int dev_run(DevEmbryo *e, Net *net, int n_steps, Status *st)
                 e->obs(e, e->step, e->obs_user);
         }
         if (e->springs_dirty) {
-            /* counts and indices are ours and valid: cannot fail */
-            (void)sim_world_set_springs(e->w, e->la, e->lb, e->rest, e->n_links, NULL);
+            /* counts and indices are ours and valid: edges of a
+             * triangulation of the n live cells (at most 3 n - 6, the
+             * world's spring capacity), rest lengths one diameter */
+            sim_world_put_springs(e->w, e->la, e->lb, e->rest, e->n_links);
             e->springs_dirty = 0;
         }
         unsigned flags = 0;

@@ -239,6 +239,11 @@ void sim_world_clear(SimWorld *w);
 int sim_world_set_nodes(SimWorld *w, const double *x, const double *y, double mass, int n, Status *st);
 int sim_world_set_springs(SimWorld *w, const int32_t *a, const int32_t *b, const double *rest, int n,
                           Status *st);
+/* sim_world_set_springs for a caller whose arrays meet its checks by
+ * construction (0 <= n <= cap_springs, 0 <= a[i], b[i] < n_nodes, rest[i]
+ * finite and >= 0; development's links): the same copy, unchecked.
+ * Cannot fail. */
+void sim_world_put_springs(SimWorld *w, const int32_t *a, const int32_t *b, const double *rest, int n);
 /* S0 may be given negative (clockwise triangle): the triangle is then
  * stored with b and c swapped so that every stored S0 > 0. */
 int sim_world_set_triangles(SimWorld *w, const int32_t *a, const int32_t *b, const int32_t *c,

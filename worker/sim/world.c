@@ -183,6 +183,12 @@ int sim_world_set_springs(SimWorld *w, const int32_t *a, const int32_t *b, const
         if (!isfinite(rest[i]) || rest[i] < 0.0)
             return st_fail(st, ST_INVALID, "sim_world_set_springs: spring %d rest %g, expected >= 0", i,
                            rest[i]);
+    sim_world_put_springs(w, a, b, rest, n);
+    return 0;
+}
+
+void sim_world_put_springs(SimWorld *w, const int32_t *a, const int32_t *b, const double *rest, int n)
+{
     if (n > 0) {
         memcpy(w->sa, a, (size_t)n * sizeof *a);
         memcpy(w->sb, b, (size_t)n * sizeof *b);
@@ -191,7 +197,6 @@ int sim_world_set_springs(SimWorld *w, const int32_t *a, const int32_t *b, const
     record_offsets(w, w->ko_sa, w->sa, n);
     record_offsets(w, w->ko_sb, w->sb, n);
     w->n_springs = n;
-    return 0;
 }
 
 int sim_world_set_triangles(SimWorld *w, const int32_t *a, const int32_t *b, const int32_t *c,
