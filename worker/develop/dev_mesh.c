@@ -803,11 +803,39 @@ static void rereference(DevMesh *m, const double *x, const double *y)
     new_epoch(m);
     int links = 0;
     const double lk = m->link_len;
+    /* the triangles' and the owned interior sides' tests gathered in the
+     * order of the loop below, their slacks taken together (two at a
+     * time), then spent in that order */
+    const int tc = m->tri_cap, sc = 3 * m->tri_cap;
+    int32_t *ta = m->rq, *tb = ta + tc, *tcc = tb + tc;
+    int32_t *qa = tcc + tc, *qp = qa + sc, *qq = qp + sc, *qd = qq + sc;
+    double *ts = m->rv, *qs = ts + tc, *tmp = qs + sc;
+    int nt = 0, nq = 0;
     for (int t = 0; t < m->n_tri; t++) {
         const int32_t *v = &m->tri[3 * t];
         if (v[0] < 0)
             continue;
-        settle(m, x, y, t, slack2_orient(x, y, v[0], v[1], v[2]), v[0], v[1], v[2], -1);
+        ta[nt] = v[0];
+        tb[nt] = v[1];
+        tcc[nt++] = v[2];
+        for (int k = 0; k < 3; k++) {
+            int o = m->nb[3 * t + k], j;
+            if (o < t || (j = side_facing(m, o, t)) < 0)
+                continue; /* the hull, o's, or broken: below */
+            qa[nq] = v[k];
+            qp[nq] = v[next3(k)];
+            qq[nq] = v[prev3(k)];
+            qd[nq++] = m->tri[3 * o + j];
+        }
+    }
+    slack2_orient_n(m, x, y, ta, tb, tcc, nt, ts);
+    slack2_incircle_n(m, x, y, qa, qp, qq, qd, nq, qs);
+    with_link_n(m, x, y, qp, qq, lk, nq, qs, tmp);
+    for (int t = 0, it = 0, iq = 0; t < m->n_tri; t++) {
+        const int32_t *v = &m->tri[3 * t];
+        if (v[0] < 0)
+            continue;
+        settle(m, x, y, t, ts[it++], v[0], v[1], v[2], -1);
         for (int k = 0; k < 3; k++) {
             int o = m->nb[3 * t + k];
             if (o < 0) {
@@ -816,15 +844,14 @@ static void rereference(DevMesh *m, const double *x, const double *y)
             }
             if (o < t)
                 continue; /* o's */
-            int j = side_facing(m, o, t);
-            if (j < 0) {
+            if (side_facing(m, o, t) < 0) {
                 watch(m, SIDE_ID(m, t, k)); /* WATCH_BROKEN: the next check gives up */
                 continue;
             }
-            int a = v[k], p = v[next3(k)], q = v[prev3(k)], d = m->tri[3 * o + j];
-            double e2 = with_link(x, y, p, q, lk, slack2_incircle(x, y, a, p, q, d));
+            int p = v[next3(k)], q = v[prev3(k)];
             m->lstat[3 * t + k] = (uint8_t)link_short(m, x, y, p, q);
-            settle(m, x, y, SIDE_ID(m, t, k), e2, p, q, d, a);
+            settle(m, x, y, SIDE_ID(m, t, k), qs[iq], p, q, qd[iq], v[k]);
+            iq++;
         }
     }
     m->budgets_valid = 1;
@@ -1859,6 +1886,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
         {(void **)&m->stamp, nt, sizeof(uint32_t)},       {(void **)&m->queue, c, sizeof(int32_t)},
         {(void **)&m->inq, c, 1},                         {(void **)&m->outl, c, sizeof(int32_t)},
         {(void **)&m->sq, 9 * (c + 1), sizeof(int32_t)},   {(void **)&m->sv, 4 * (c + 1), sizeof(double)},
+        {(void **)&m->rq, 15 * tc, sizeof(int32_t)},       {(void **)&m->rv, 7 * tc, sizeof(double)},
     };
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) {
         *arrays[i].p = calloc(arrays[i].n ? arrays[i].n : 1, arrays[i].size);
@@ -1873,7 +1901,7 @@ int dev_mesh_init(DevMesh *m, int cap, Status *st)
 
 void dev_mesh_free(DevMesh *m)
 {
-    void *arrays[] = {m->sq, m->sv, m->outl, m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
+    void *arrays[] = {m->rq, m->rv, m->sq, m->sv, m->outl, m->tri,   m->nb,     m->ea,   m->eb,     m->x0,    m->y0,
                       m->budget2, m->stack, m->vtri, m->star,  m->star_t, m->remap,
                       m->estart, m->pairs,  m->rowb, m->cur,
                       m->watched, m->watch, m->xp, m->yp, m->lstat, m->tslack,

@@ -84,6 +84,8 @@ typedef struct DevMesh {
     int32_t *outl;                /* the centres a step found out of their budget */
     int32_t *sq;                  /* budgeting a star again: its tests' centres and ids */
     double *sv;                   /* and their slacks */
+    int32_t *rq;                  /* budgeting everything: the tests' centres */
+    double *rv;                   /* and their slacks */
     int scalar_slacks;            /* 1: slacks one test at a time (tests compare the paths) */
     uint8_t *lstat;               /* per side 3t + k, shorter than link_len when last seen */
     double *tslack;               /* scratch (unfold's positions) */
