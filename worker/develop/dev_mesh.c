@@ -310,12 +310,12 @@ static void replace_nb(DevMesh *m, int o, int from, int to)
  * hull. Returns its triangle, *ks its side; -1 if the walk fails. */
 static int hull_next(const DevMesh *m, int t, int k, int *ks)
 {
-    int w = m->tri[3 * t + (k + 2) % 3];
+    int w = m->tri[3 * t + prev3(k)];
     for (int guard = 0; guard < m->n_tri + 2; guard++) {
         int j = index_in(&m->tri[3 * t], w);
         if (j < 0)
             return -1;
-        int s = (j + 2) % 3; /* side (w, tri[j+1]) */
+        int s = prev3(j); /* side (w, tri[j+1]) */
         int o = m->nb[3 * t + s];
         if (o < 0) {
             *ks = s;
@@ -329,12 +329,12 @@ static int hull_next(const DevMesh *m, int t, int k, int *ks)
 /* The hull side before hull side (t, k): turn around u = tri[3t+k+1]. */
 static int hull_prev(const DevMesh *m, int t, int k, int *ks)
 {
-    int u = m->tri[3 * t + (k + 1) % 3];
+    int u = m->tri[3 * t + next3(k)];
     for (int guard = 0; guard < m->n_tri + 2; guard++) {
         int j = index_in(&m->tri[3 * t], u);
         if (j < 0)
             return -1;
-        int s = (j + 1) % 3; /* side (tri[j+2], u) */
+        int s = next3(j); /* side (tri[j+2], u) */
         int o = m->nb[3 * t + s];
         if (o < 0) {
             *ks = s;
@@ -455,12 +455,12 @@ static int flip(DevMesh *m, const double *x, const double *y, int t, int k, int 
     int j = side_facing(m, o, t);
     if (o < 0 || j < 0)
         return -1;
-    int a = m->tri[3 * t + k], b = m->tri[3 * t + (k + 1) % 3], c = m->tri[3 * t + (k + 2) % 3];
+    int a = m->tri[3 * t + k], b = m->tri[3 * t + next3(k)], c = m->tri[3 * t + prev3(k)];
     int d = m->tri[3 * o + j];
     if (!orient_ok(x, y, a, b, d) || !orient_ok(x, y, a, d, c))
         return -1;
-    int n_ca = m->nb[3 * t + (k + 1) % 3], n_ab = m->nb[3 * t + (k + 2) % 3];
-    int n_bd = m->nb[3 * o + (j + 1) % 3], n_dc = m->nb[3 * o + (j + 2) % 3];
+    int n_ca = m->nb[3 * t + next3(k)], n_ab = m->nb[3 * t + prev3(k)];
+    int n_bd = m->nb[3 * o + next3(j)], n_dc = m->nb[3 * o + prev3(j)];
     set_tri(m, t, a, b, d, n_bd, o, n_ab);
     set_tri(m, o, a, d, c, n_dc, n_ca, t);
     replace_nb(m, n_bd, o, t);
@@ -489,7 +489,7 @@ static int lawson(DevMesh *m, const double *x, const double *y, int top)
         int j = side_facing(m, o, t);
         if (j < 0)
             return -1;
-        int a = m->tri[e], b = m->tri[3 * t + (k + 1) % 3], c = m->tri[3 * t + (k + 2) % 3];
+        int a = m->tri[e], b = m->tri[3 * t + next3(k)], c = m->tri[3 * t + prev3(k)];
         double perm, l2, det = incircle(x, y, a, b, c, m->tri[3 * o + j], &perm, &l2);
         if (det < -CERT_MARGIN * perm)
             continue;
@@ -562,7 +562,7 @@ static int side_points(const DevMesh *m, int t, int k, int *a, int *p, int *q, i
     int ks, tn = hull_next(m, t, k, &ks);
     if (tn < 0)
         return -1;
-    *d = m->tri[3 * tn + (ks + 2) % 3];
+    *d = m->tri[3 * tn + prev3(ks)];
     *hull = 1;
     return 0;
 }
@@ -870,7 +870,7 @@ static int rebudget_hull(DevMesh *m, const double *x, const double *y, int c, in
         int j = index_in(&m->tri[3 * t], c);
         if (j < 0 || guard > m->n_tri)
             return -1;
-        int o = m->nb[3 * t + (j + 2) % 3];
+        int o = m->nb[3 * t + prev3(j)];
         if (o < 0)
             break;
         t = o;
@@ -882,10 +882,10 @@ static int rebudget_hull(DevMesh *m, const double *x, const double *y, int c, in
         for (int k = 0; k < 3; k++)
             if (budget_test(m, x, y, side_test(m, t, k), links) != 0)
                 return -1;
-        int o = m->nb[3 * t + (j + 1) % 3]; /* counter-clockwise, across (w, c) */
+        int o = m->nb[3 * t + next3(j)]; /* counter-clockwise, across (w, c) */
         if (o < 0) {
             /* w -> c is a hull side: the corner before it ends at c */
-            int kp, tp = hull_prev(m, t, (j + 1) % 3, &kp);
+            int kp, tp = hull_prev(m, t, next3(j), &kp);
             if (tp < 0)
                 return -1;
             return budget_test(m, x, y, SIDE_ID(m, tp, kp), links);
@@ -1232,11 +1232,11 @@ static int hull_winds_once(const DevMesh *m, const double *x, const double *y)
         return 0;
     int t = t0, k = k0, n_hull = 0, wraps = 0;
     do {
-        int p = m->tri[3 * t + (k + 1) % 3], q = m->tri[3 * t + (k + 2) % 3];
+        int p = m->tri[3 * t + next3(k)], q = m->tri[3 * t + prev3(k)];
         int ks, tn = hull_next(m, t, k, &ks);
         if (tn < 0 || ++n_hull > m->n_vert)
             return 0;
-        int r = m->tri[3 * tn + (ks + 2) % 3];
+        int r = m->tri[3 * tn + prev3(ks)];
         wraps += lower_half(x[q] - x[p], y[q] - y[p]) && !lower_half(x[r] - x[q], y[r] - y[q]);
         t = tn;
         k = ks;
