@@ -730,6 +730,26 @@ static inline void settle(DevMesh *m, const double *x, const double *y, int id, 
         spend(m, x, y, d, e2);
 }
 
+/* settle() when every centre is at its reference (rereference): none can
+ * be out of its budget, so the budgets only take the minimum (spend()
+ * would queue no centre). */
+static inline void settle_at_refs(DevMesh *m, int id, double e2, int a, int b, int c, int d)
+{
+    if (!(e2 > 0.0) || e2 < m->watch_slack * m->watch_slack) {
+        watch(m, id);
+        return;
+    }
+    if (m->watched[id])
+        unwatch(m, id);
+    e2 *= BUDGET_SHRINK;
+    double *b2 = m->budget2;
+    b2[a] = e2 < b2[a] ? e2 : b2[a];
+    b2[b] = e2 < b2[b] ? e2 : b2[b];
+    b2[c] = e2 < b2[c] ? e2 : b2[c];
+    if (d >= 0)
+        b2[d] = e2 < b2[d] ? e2 : b2[d];
+}
+
 /* A side's answer to "shorter than link_len?" at (x, y); *links is set
  * when it differs from the one last seen. */
 static inline void see_link(DevMesh *m, const double *x, const double *y, int sd, int p, int q, int *links)
@@ -835,7 +855,7 @@ static void rereference(DevMesh *m, const double *x, const double *y)
         const int32_t *v = &m->tri[3 * t];
         if (v[0] < 0)
             continue;
-        settle(m, x, y, t, ts[it++], v[0], v[1], v[2], -1);
+        settle_at_refs(m, t, ts[it++], v[0], v[1], v[2], -1);
         for (int k = 0; k < 3; k++) {
             int o = m->nb[3 * t + k];
             if (o < 0) {
@@ -850,7 +870,7 @@ static void rereference(DevMesh *m, const double *x, const double *y)
             }
             int p = v[next3(k)], q = v[prev3(k)];
             m->lstat[3 * t + k] = (uint8_t)link_short(m, x, y, p, q);
-            settle(m, x, y, SIDE_ID(m, t, k), qs[iq], p, q, qd[iq], v[k]);
+            settle_at_refs(m, SIDE_ID(m, t, k), qs[iq], p, q, qd[iq], v[k]);
             iq++;
         }
     }
