@@ -147,52 +147,62 @@ static void test_dev_mesh_follow_gives_cgals_edges(void **state)
     dev_mesh_free(&m);
 }
 
-/* The slacks of a star's tests (and of a full budgeting) taken two at a
- * time (SSE2) give the same bits as one at a time: two meshes that follow
- * the same moves, one with m->scalar_slacks, have the same references,
- * budgets and watched tests after every step, and the same answers. */
+/* The slacks of a star's tests (and of a full budgeting) taken four
+ * (AVX2, where the CPU has it) or two (SSE2) at a time give the same bits
+ * as one at a time: meshes that follow the same moves, one per
+ * m->slack_path, have the same references, budgets and watched tests
+ * after every step, and the same answers. */
 static void test_dev_mesh_batched_slacks_equal_scalar_ones(void **state)
 {
     (void)state;
-    DevMesh a, b;
-    init_as_development(&a);
-    init_as_development(&b);
-    b.scalar_slacks = 1;
+    enum { NP = 3 };
+    DevMesh mm[NP];
+    for (int v = 0; v < NP; v++) {
+        init_as_development(&mm[v]);
+        mm[v].slack_path = v == 0 ? DEV_SLACKS_SCALAR : v == 1 ? DEV_SLACKS_SSE2 : DEV_SLACKS_BEST;
+    }
+    if (!mm[2].has_avx2)
+        print_message("this CPU has no AVX2: the default path is the SSE2 one here\n");
+    DevMesh *b = &mm[0];
     Rng r;
     rng_stream(&r, 1, 0, 6, RNG_PURPOSE_TEST);
     int64_t rebudgets = 0;
     for (int trial = 0; trial < 40; trial++) {
         int n = 8 + (int)rng_below(&r, CAP - 8);
         hex_patch(&r, n);
-        triangulate(&a, n);
-        triangulate(&b, n);
+        for (int v = 0; v < NP; v++)
+            triangulate(&mm[v], n);
         const double steps[] = {1e-3, 3e-3, 0.01, 0.03};
         double step = steps[trial % 4];
-        for (int s = 0; s < 40 && a.tracked; s++) {
+        for (int s = 0; s < 40 && b->tracked; s++) {
             for (int i = 0; i < n; i++) {
                 x[i] += rng_range(&r, -step, step) + 0.3 * step; /* a drift, as cells have */
                 y[i] += rng_range(&r, -step, step);
             }
-            int ga = dev_mesh_follow(&a, x, y, n), gb = dev_mesh_follow(&b, x, y, n);
-            assert_int_equal(ga, gb);
-            assert_int_equal(a.tracked, b.tracked);
-            if (!a.tracked)
-                break;
-            size_t nd = (size_t)n * sizeof(double);
-            assert_int_equal(a.n_rebudgets, b.n_rebudgets);
-            assert_int_equal(a.n_watch, b.n_watch);
-            assert_memory_equal(a.x0, b.x0, nd);
-            assert_memory_equal(a.y0, b.y0, nd);
-            assert_memory_equal(a.budget2, b.budget2, nd);
-            assert_memory_equal(a.watched, b.watched, (size_t)(4 * a.tri_cap));
-            assert_memory_equal(a.watch, b.watch, (size_t)a.n_watch * sizeof *a.watch);
+            int gb = dev_mesh_follow(b, x, y, n);
+            for (int v = 1; v < NP; v++) {
+                DevMesh *a = &mm[v];
+                int ga = dev_mesh_follow(a, x, y, n);
+                assert_int_equal(ga, gb);
+                assert_int_equal(a->tracked, b->tracked);
+                if (!b->tracked)
+                    continue;
+                size_t nd = (size_t)n * sizeof(double);
+                assert_int_equal(a->n_rebudgets, b->n_rebudgets);
+                assert_int_equal(a->n_watch, b->n_watch);
+                assert_memory_equal(a->x0, b->x0, nd);
+                assert_memory_equal(a->y0, b->y0, nd);
+                assert_memory_equal(a->budget2, b->budget2, nd);
+                assert_memory_equal(a->watched, b->watched, (size_t)(4 * a->tri_cap));
+                assert_memory_equal(a->watch, b->watch, (size_t)a->n_watch * sizeof *a->watch);
+            }
         }
-        rebudgets = a.n_rebudgets;
+        rebudgets = b->n_rebudgets;
     }
     print_message("%lld centres budgeted again\n", (long long)rebudgets);
     assert_true(rebudgets > 1000);
-    dev_mesh_free(&a);
-    dev_mesh_free(&b);
+    for (int v = 0; v < NP; v++)
+        dev_mesh_free(&mm[v]);
 }
 
 /* A hull cell that moved inward makes a reflex hull corner: the mesh

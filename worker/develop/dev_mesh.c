@@ -13,6 +13,18 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+/* the four-wide slack kernels (AVX2, chosen at run time) where GCC or
+ * Clang builds for x86-64; -DDEV_MESH_AVX2=0 leaves them out */
+#ifndef DEV_MESH_AVX2
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#define DEV_MESH_AVX2 1
+#else
+#define DEV_MESH_AVX2 0
+#endif
+#endif
+#if DEV_MESH_AVX2
+#include <immintrin.h>
+#endif
 
 #include "worker/delaunay.h"
 
@@ -148,13 +160,15 @@ static inline double with_link(const double *x, const double *y, int p, int q, d
 
 /* ---- the slacks of many tests ----------------------------------------------
  * slack2_orient, slack2_incircle and slack2_link of the tests k < n
- * (centre indices a[k], b[k], ...) into out[k]: two tests at a time with
- * SSE2 (unless m->scalar_slacks), each lane doing the scalar function's
- * IEEE operations in its order (no fused multiply-add: -ffp-contract=off,
- * SSE2 has none), its selects as min (MINPD returns the second operand
- * unless the first is smaller: the scalar "p < q ? p : q") and its early
- * return 0 as a mask, so the same bits as the scalar functions, which
- * take the rest (test_dev_mesh_batched_slacks_equal_scalar_ones). */
+ * (centre indices a[k], b[k], ...) into out[k]: four tests at a time with
+ * AVX2 where the CPU has it, then two at a time with SSE2 (m->slack_path
+ * chooses: DEV_SLACKS_BEST, _SCALAR, _SSE2), each lane doing the scalar
+ * function's IEEE operations in its order (no fused multiply-add:
+ * -ffp-contract=off, and neither "avx2" nor SSE2 has one), its selects as
+ * min (MINPD returns the second operand unless the first is smaller: the
+ * scalar "p < q ? p : q") and its early return 0 as a mask, so the same
+ * bits as the scalar functions, which take the rest
+ * (test_dev_mesh_batched_slacks_equal_scalar_ones). */
 #ifdef __SSE2__
 static inline __m128d ld2(const double *v, const int32_t *i) { return _mm_set_pd(v[i[1]], v[i[0]]); }
 static inline __m128d abs2(__m128d v) { return _mm_andnot_pd(_mm_set1_pd(-0.0), v); }
@@ -214,12 +228,110 @@ static inline void slack2_link2(const double *x, const double *y, const int32_t 
 }
 #endif
 
+#if DEV_MESH_AVX2
+#define AVX2 __attribute__((target("avx2")))
+AVX2 static inline __m256d ld4(const double *v, const int32_t *i)
+{
+    return _mm256_set_pd(v[i[3]], v[i[2]], v[i[1]], v[i[0]]);
+}
+AVX2 static inline __m256d abs4(__m256d v) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), v); }
+AVX2 static inline __m256d sq4(__m256d a, __m256d b)
+{
+    return _mm256_add_pd(_mm256_mul_pd(a, a), _mm256_mul_pd(b, b));
+}
+AVX2 static inline __m256d gt0(__m256d v) { return _mm256_cmp_pd(v, _mm256_setzero_pd(), _CMP_GT_OQ); }
+
+AVX2 static void slack2_orient4(const double *x, const double *y, const int32_t *a, const int32_t *b,
+                                const int32_t *c, double *out)
+{
+    __m256d xa = ld4(x, a), ya = ld4(y, a);
+    __m256d vx = _mm256_sub_pd(ld4(x, b), xa), vy = _mm256_sub_pd(ld4(y, b), ya);
+    __m256d wx = _mm256_sub_pd(ld4(x, c), xa), wy = _mm256_sub_pd(ld4(y, c), ya);
+    __m256d l = _mm256_mul_pd(vx, wy), rr = _mm256_mul_pd(vy, wx);
+    __m256d r = _mm256_sub_pd(_mm256_sub_pd(l, rr),
+                              _mm256_mul_pd(_mm256_set1_pd(CERT_MARGIN), _mm256_add_pd(abs4(l), abs4(rr))));
+    __m256d lv = sq4(vx, vy), lw = sq4(wx, wy);
+    __m256d e2 = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(SLACK_ORIENT), r), r), _mm256_add_pd(lv, lw));
+    __m256d cap = _mm256_div_pd(_mm256_min_pd(lv, lw), _mm256_set1_pd(16.0));
+    _mm256_storeu_pd(out, _mm256_and_pd(gt0(r), _mm256_min_pd(e2, cap)));
+}
+
+AVX2 static void slack2_incircle4(const double *x, const double *y, const int32_t *a, const int32_t *b,
+                                  const int32_t *c, const int32_t *d, double *out)
+{
+    __m256d xd = ld4(x, d), yd = ld4(y, d);
+    __m256d ux = _mm256_sub_pd(ld4(x, a), xd), uy = _mm256_sub_pd(ld4(y, a), yd);
+    __m256d vx = _mm256_sub_pd(ld4(x, b), xd), vy = _mm256_sub_pd(ld4(y, b), yd);
+    __m256d wx = _mm256_sub_pd(ld4(x, c), xd), wy = _mm256_sub_pd(ld4(y, c), yd);
+    __m256d lu = sq4(ux, uy), lv = sq4(vx, vy), lw = sq4(wx, wy);
+    __m256d t1 = _mm256_mul_pd(vx, wy), t2 = _mm256_mul_pd(wx, vy), t3 = _mm256_mul_pd(wx, uy);
+    __m256d t4 = _mm256_mul_pd(ux, wy), t5 = _mm256_mul_pd(ux, vy), t6 = _mm256_mul_pd(vx, uy);
+    __m256d det = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(lu, _mm256_sub_pd(t1, t2)), _mm256_mul_pd(lv, _mm256_sub_pd(t3, t4))),
+        _mm256_mul_pd(lw, _mm256_sub_pd(t5, t6)));
+    __m256d perm = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(lu, _mm256_add_pd(abs4(t1), abs4(t2))),
+                                               _mm256_mul_pd(lv, _mm256_add_pd(abs4(t3), abs4(t4)))),
+                                 _mm256_mul_pd(lw, _mm256_add_pd(abs4(t5), abs4(t6))));
+    __m256d r = _mm256_sub_pd(_mm256_xor_pd(det, _mm256_set1_pd(-0.0)), _mm256_mul_pd(_mm256_set1_pd(CERT_MARGIN), perm));
+    __m256d l1 = sq4(_mm256_sub_pd(ux, vx), _mm256_sub_pd(uy, vy));
+    __m256d l2 = sq4(_mm256_sub_pd(ux, wx), _mm256_sub_pd(uy, wy));
+    __m256d p3 = _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(l1, l2), _mm256_add_pd(lv, lw)),
+                               _mm256_mul_pd(_mm256_mul_pd(lv, lw), _mm256_add_pd(l1, l2)));
+    __m256d e2 = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(SLACK_INCIRCLE), r), r), p3);
+    __m256d cap = _mm256_div_pd(_mm256_min_pd(_mm256_min_pd(l1, l2), _mm256_min_pd(lv, lw)), _mm256_set1_pd(16.0));
+    _mm256_storeu_pd(out, _mm256_and_pd(gt0(r), _mm256_min_pd(e2, cap)));
+}
+
+AVX2 static void slack2_link4(const double *x, const double *y, const int32_t *p, const int32_t *q, double lk,
+                              double *out)
+{
+    __m256d ex = _mm256_sub_pd(ld4(x, q), ld4(x, p)), ey = _mm256_sub_pd(ld4(y, q), ld4(y, p)), d2 = sq4(ex, ey);
+    __m256d den = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_add_pd(d2, _mm256_set1_pd(1.0))),
+                                _mm256_set1_pd(lk));
+    __m256d gap = _mm256_sub_pd(_mm256_div_pd(abs4(_mm256_sub_pd(d2, _mm256_set1_pd(lk * lk))), den),
+                                _mm256_set1_pd(1e-9 * lk));
+    _mm256_storeu_pd(out, _mm256_and_pd(gt0(gap), _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(0.25), gap), gap)));
+}
+
+/* the AVX2 loops: the tests k < n four at a time; returns the first k left */
+AVX2 static int slack2_orient_avx2(const double *x, const double *y, const int32_t *a, const int32_t *b,
+                                   const int32_t *c, int n, double *out)
+{
+    int k = 0;
+    for (; k + 4 <= n; k += 4)
+        slack2_orient4(x, y, a + k, b + k, c + k, out + k);
+    return k;
+}
+
+AVX2 static int slack2_incircle_avx2(const double *x, const double *y, const int32_t *a, const int32_t *b,
+                                     const int32_t *c, const int32_t *d, int n, double *out)
+{
+    int k = 0;
+    for (; k + 4 <= n; k += 4)
+        slack2_incircle4(x, y, a + k, b + k, c + k, d + k, out + k);
+    return k;
+}
+
+AVX2 static int slack2_link_avx2(const double *x, const double *y, const int32_t *p, const int32_t *q, double lk,
+                                 int n, double *out)
+{
+    int k = 0;
+    for (; k + 4 <= n; k += 4)
+        slack2_link4(x, y, p + k, q + k, lk, out + k);
+    return k;
+}
+#endif
+
 static void slack2_orient_n(const DevMesh *m, const double *x, const double *y, const int32_t *a, const int32_t *b,
                             const int32_t *c, int n, double *out)
 {
     int k = 0;
+#if DEV_MESH_AVX2
+    if (m->slack_path == DEV_SLACKS_BEST && m->has_avx2)
+        k = slack2_orient_avx2(x, y, a, b, c, n, out);
+#endif
 #ifdef __SSE2__
-    if (!m->scalar_slacks)
+    if (m->slack_path != DEV_SLACKS_SCALAR)
         for (; k + 2 <= n; k += 2)
             slack2_orient2(x, y, a + k, b + k, c + k, out + k);
 #endif
@@ -232,8 +344,12 @@ static void slack2_incircle_n(const DevMesh *m, const double *x, const double *y
                               const int32_t *b, const int32_t *c, const int32_t *d, int n, double *out)
 {
     int k = 0;
+#if DEV_MESH_AVX2
+    if (m->slack_path == DEV_SLACKS_BEST && m->has_avx2)
+        k = slack2_incircle_avx2(x, y, a, b, c, d, n, out);
+#endif
 #ifdef __SSE2__
-    if (!m->scalar_slacks)
+    if (m->slack_path != DEV_SLACKS_SCALAR)
         for (; k + 2 <= n; k += 2)
             slack2_incircle2(x, y, a + k, b + k, c + k, d + k, out + k);
 #endif
@@ -249,8 +365,12 @@ static void with_link_n(const DevMesh *m, const double *x, const double *y, cons
     if (!(lk > 0))
         return;
     int k = 0;
+#if DEV_MESH_AVX2
+    if (m->slack_path == DEV_SLACKS_BEST && m->has_avx2)
+        k = slack2_link_avx2(x, y, p, q, lk, n, scratch);
+#endif
 #ifdef __SSE2__
-    if (!m->scalar_slacks)
+    if (m->slack_path != DEV_SLACKS_SCALAR)
         for (; k + 2 <= n; k += 2)
             slack2_link2(x, y, p + k, q + k, lk, scratch + k);
 #endif
@@ -1880,6 +2000,10 @@ void dev_mesh_remove(DevMesh *m, const double *x, const double *y, int n, const 
 int dev_mesh_init(DevMesh *m, int cap, Status *st)
 {
     memset(m, 0, sizeof *m);
+#if DEV_MESH_AVX2
+    __builtin_cpu_init();
+    m->has_avx2 = __builtin_cpu_supports("avx2") != 0;
+#endif
     m->cap = cap;
     m->edge_cap = 3 * cap + 3;
     m->tri_cap = 2 * cap + 1;

@@ -54,6 +54,11 @@
 
 #include "common/status.h"
 
+/* How the slacks of many tests are taken: four at a time (AVX2, where
+ * the CPU has it) and two at a time (SSE2), the default; one at a time;
+ * two at a time only. The same bits every way. */
+enum { DEV_SLACKS_BEST = 0, DEV_SLACKS_SCALAR = 1, DEV_SLACKS_SSE2 = 2 };
+
 typedef struct DevMesh {
     int cap;                      /* centres at most */
     int tri_cap, edge_cap;        /* 2 cap + 1 triangles, 3 cap + 3 edges */
@@ -86,7 +91,8 @@ typedef struct DevMesh {
     double *sv;                   /* and their slacks */
     int32_t *rq;                  /* budgeting everything: the tests' centres */
     double *rv;                   /* and their slacks */
-    int scalar_slacks;            /* 1: slacks one test at a time (tests compare the paths) */
+    int slack_path;               /* DEV_SLACKS_*: how slacks are taken (tests compare the paths) */
+    int has_avx2;                 /* the CPU runs AVX2 (set by dev_mesh_init) */
     uint8_t *lstat;               /* per side 3t + k, shorter than link_len when last seen */
     double *tslack;               /* scratch (unfold's positions) */
     int n_live, n_free;           /* live triangles; free slots (tri[3t] < 0) below n_tri */
