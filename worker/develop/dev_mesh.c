@@ -1393,8 +1393,29 @@ static int settled(DevMesh *m, const double *x, const double *y, int r)
     return r;
 }
 
+#if DEV_MESH_AVX2
+/* scan_budgets' first centres four at a time; *k found so far, returns
+ * the first centre left */
+AVX2 static int scan_budgets_avx2(const DevMesh *m, const double *x, const double *y, int n, int32_t *out, int *k)
+{
+    const double *x0 = m->x0, *y0 = m->y0, *b2 = m->budget2;
+    int i = 0, kk = *k;
+    for (; i + 4 <= n; i += 4) {
+        __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(x + i), _mm256_loadu_pd(x0 + i));
+        __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(y + i), _mm256_loadu_pd(y0 + i));
+        __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_loadu_pd(b2 + i), _CMP_GT_OQ));
+        for (; mask; mask &= mask - 1)
+            out[kk++] = i + __builtin_ctz((unsigned)mask);
+    }
+    *k = kk;
+    return i;
+}
+#endif
+
 /* The centres out of their budget (out_of_budget's test, the same IEEE
- * operations, two at a time with SSE2), in index order into out; their
+ * operations, four at a time with AVX2 or two with SSE2, as the slacks'
+ * m->slack_path says), in index order into out; their
  * count. dev_mesh_follow takes them in that order and tests each again
  * when it comes to it: a centre in its budget here can leave it only by
  * a spend() (which queues it), and one out of it here can be budgeted
@@ -1404,8 +1425,12 @@ static int scan_budgets(const DevMesh *m, const double *x, const double *y, int 
 {
     const double *x0 = m->x0, *y0 = m->y0, *b2 = m->budget2;
     int k = 0, i = 0;
+#if DEV_MESH_AVX2
+    if (m->slack_path == DEV_SLACKS_BEST && m->has_avx2)
+        i = scan_budgets_avx2(m, x, y, n, out, &k);
+#endif
 #ifdef __SSE2__
-    for (; i + 2 <= n; i += 2) {
+    for (; i + 2 <= n && m->slack_path != DEV_SLACKS_SCALAR; i += 2) {
         __m128d dx = _mm_sub_pd(_mm_loadu_pd(x + i), _mm_loadu_pd(x0 + i));
         __m128d dy = _mm_sub_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(y0 + i));
         __m128d d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
