@@ -224,7 +224,7 @@ static inline void slack2_link2(const double *x, const double *y, const int32_t 
                              _mm_set1_pd(1e-9 * lk));
     __m128d res = _mm_and_pd(_mm_cmpgt_pd(gap, _mm_setzero_pd()),
                              _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(0.25), gap), gap));
-    _mm_storeu_pd(out, res);
+    _mm_storeu_pd(out, _mm_min_pd(res, _mm_loadu_pd(out))); /* with_link's "l2 < e2 ? l2 : e2" */
 }
 #endif
 
@@ -290,7 +290,8 @@ AVX2 static void slack2_link4(const double *x, const double *y, const int32_t *p
                                 _mm256_set1_pd(lk));
     __m256d gap = _mm256_sub_pd(_mm256_div_pd(abs4(_mm256_sub_pd(d2, _mm256_set1_pd(lk * lk))), den),
                                 _mm256_set1_pd(1e-9 * lk));
-    _mm256_storeu_pd(out, _mm256_and_pd(gt0(gap), _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(0.25), gap), gap)));
+    __m256d res = _mm256_and_pd(gt0(gap), _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(0.25), gap), gap));
+    _mm256_storeu_pd(out, _mm256_min_pd(res, _mm256_loadu_pd(out))); /* as slack2_link2 */
 }
 
 /* the AVX2 loops: the tests k < n four at a time; returns the first k left */
@@ -358,27 +359,26 @@ static void slack2_incircle_n(const DevMesh *m, const double *x, const double *y
         out[k] = slack2_incircle(x, y, a[k], b[k], c[k], d[k]);
 }
 
-/* out[k] = with_link(p[k], q[k], lk, out[k]) */
+/* out[k] = with_link(p[k], q[k], lk, out[k]): the link slacks' kernels
+ * take the minimum as they store */
 static void with_link_n(const DevMesh *m, const double *x, const double *y, const int32_t *p, const int32_t *q,
-                        double lk, int n, double *out, double *scratch)
+                        double lk, int n, double *out)
 {
     if (!(lk > 0))
         return;
     int k = 0;
 #if DEV_MESH_AVX2
     if (m->slack_path == DEV_SLACKS_BEST && m->has_avx2)
-        k = slack2_link_avx2(x, y, p, q, lk, n, scratch);
+        k = slack2_link_avx2(x, y, p, q, lk, n, out);
 #endif
 #ifdef __SSE2__
     if (m->slack_path != DEV_SLACKS_SCALAR)
         for (; k + 2 <= n; k += 2)
-            slack2_link2(x, y, p + k, q + k, lk, scratch + k);
+            slack2_link2(x, y, p + k, q + k, lk, out + k);
 #endif
     (void)m;
     for (; k < n; k++)
-        scratch[k] = slack2_link(x, y, p[k], q[k], lk);
-    for (k = 0; k < n; k++)
-        out[k] = scratch[k] < out[k] ? scratch[k] : out[k];
+        out[k] = with_link(x, y, p[k], q[k], lk, out[k]);
 }
 
 /* ---- adjacency helpers ------------------------------------------------------ */
@@ -949,7 +949,7 @@ static void rereference(DevMesh *m, const double *x, const double *y)
     const int tc = m->tri_cap, sc = 3 * m->tri_cap;
     int32_t *ta = m->rq, *tb = ta + tc, *tcc = tb + tc;
     int32_t *qa = tcc + tc, *qp = qa + sc, *qq = qp + sc, *qd = qq + sc;
-    double *ts = m->rv, *qs = ts + tc, *tmp = qs + sc;
+    double *ts = m->rv, *qs = ts + tc;
     int nt = 0, nq = 0;
     for (int t = 0; t < m->n_tri; t++) {
         const int32_t *v = &m->tri[3 * t];
@@ -970,7 +970,7 @@ static void rereference(DevMesh *m, const double *x, const double *y)
     }
     slack2_orient_n(m, x, y, ta, tb, tcc, nt, ts);
     slack2_incircle_n(m, x, y, qa, qp, qq, qd, nq, qs);
-    with_link_n(m, x, y, qp, qq, lk, nq, qs, tmp);
+    with_link_n(m, x, y, qp, qq, lk, nq, qs);
     for (int t = 0, it = 0, iq = 0; t < m->n_tri; t++) {
         const int32_t *v = &m->tri[3 * t];
         if (v[0] < 0)
@@ -1075,7 +1075,7 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
     const int cs = m->cap + 1;
     int32_t *cc = m->sq, *su = cc + cs, *sw = su + cs, *sup = sw + cs, *sid = sup + cs;
     int32_t *gu = sid + cs, *gw = gu + cs, *gao = gw + cs, *gid = gao + cs;
-    double *so = m->sv, *ss = so + cs, *sr = ss + cs, *tmp = sr + cs;
+    double *so = m->sv, *ss = so + cs, *sr = ss + cs;
     int tp = st[d - 1], jp = sj[d - 1], nr = 0;
     for (int i = 0; i < d; tp = st[i], jp = sj[i], i++) {
         int t = st[i], j = sj[i];
@@ -1101,7 +1101,7 @@ static int rebudget_at(DevMesh *m, const double *x, const double *y, int c, int 
     }
     slack2_orient_n(m, rx, ry, cc, su, sw, d, so);
     slack2_incircle_n(m, rx, ry, sw, cc, su, sup, d, ss);
-    with_link_n(m, rx, ry, cc, su, lk, d, ss, tmp);
+    with_link_n(m, rx, ry, cc, su, lk, d, ss);
     slack2_incircle_n(m, rx, ry, cc, gu, gw, gao, nr, sr);
     for (int i = 0, k = 0; i < d; i++) {
         int t = st[i], u = su[i], w = sw[i];
