@@ -105,6 +105,42 @@ AVX2 static void pack(const SimWorld *w, int start, double gx, double gy, const 
     }
 }
 
+/* pack for a term set without gravity or actuation (the disc scene's):
+ * the same (x, y, vx, vy) and the same +0 force start as pack's
+ * START_ZERO, without the mass, the force's lanes and act (springs reads
+ * a record's act only with actuation; the slot is left as it was). */
+AVX2 static void pack_still(const SimWorld *w, const double *px, const double *py, const double *vx,
+                            const double *vy, double *r)
+{
+    const int n = w->n_nodes;
+    const __m128d zero = _mm_setzero_pd();
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        __m256d x = _mm256_loadu_pd(px + i), y = _mm256_loadu_pd(py + i);
+        __m256d u = _mm256_loadu_pd(vx + i), v = _mm256_loadu_pd(vy + i);
+        __m256d t0 = _mm256_unpacklo_pd(x, y), t1 = _mm256_unpackhi_pd(x, y); /* x0 y0 x2 y2 | x1 y1 x3 y3 */
+        __m256d t2 = _mm256_unpacklo_pd(u, v), t3 = _mm256_unpackhi_pd(u, v);
+        double *r0 = r + (size_t)i * R_SIZE;
+        _mm256_store_pd(r0, _mm256_permute2f128_pd(t0, t2, 0x20));
+        _mm_store_pd(r0 + R_FX, zero);
+        _mm256_store_pd(r0 + 8, _mm256_permute2f128_pd(t1, t3, 0x20));
+        _mm_store_pd(r0 + 8 + R_FX, zero);
+        _mm256_store_pd(r0 + 16, _mm256_permute2f128_pd(t0, t2, 0x31));
+        _mm_store_pd(r0 + 16 + R_FX, zero);
+        _mm256_store_pd(r0 + 24, _mm256_permute2f128_pd(t1, t3, 0x31));
+        _mm_store_pd(r0 + 24 + R_FX, zero);
+    }
+    for (; i < n; i++) {
+        double *ri = r + (size_t)i * R_SIZE;
+        ri[R_X] = px[i];
+        ri[R_Y] = py[i];
+        ri[R_U] = vx[i];
+        ri[R_V] = vy[i];
+        ri[R_FX] = 0.0;
+        ri[R_FY] = 0.0;
+    }
+}
+
 /* (fx, fy) of a record += g (a's x, a's y: separate sums, so a pair of
  * lanes is the scalar code's two additions). */
 AVX2 static inline void add_f(double *ri, __m128d g)
@@ -136,8 +172,10 @@ AVX2 static inline void spring_one(const SimWorld *w, int s, int actuation, doub
 }
 
 /* spring_forces (sim_kernel.inl), four springs per iteration: the same
- * operations lane by lane, the forces added spring by spring. */
-AVX2 static void springs(const SimWorld *w, int actuation, double k, double c, double *r)
+ * operations lane by lane, the forces added spring by spring. Inlined
+ * into springs() with actuation a constant, so the loop has no test. */
+AVX2 static inline __attribute__((always_inline)) void springs_with(const SimWorld *w, const int actuation,
+                                                                    double k, double c, double *r)
 {
     double *const *sa = w->ko_sa, *const *sb = w->ko_sb;
     const double *rest = w->rest;
@@ -183,6 +221,14 @@ AVX2 static void springs(const SimWorld *w, int actuation, double k, double c, d
     }
     for (; s < ns; s++)
         spring_one(w, s, actuation, k, c, r);
+}
+
+AVX2 static void springs(const SimWorld *w, int actuation, double k, double c, double *r)
+{
+    if (actuation)
+        springs_with(w, 1, k, c, r);
+    else
+        springs_with(w, 0, k, c, r);
 }
 
 /* One triangle, scalar: area_forces' body on the records. */
@@ -357,7 +403,10 @@ AVX2 void sim_kernel_avx2(const SimWorld *w, unsigned terms, const SimParams *p,
         start = START_DOWN;
         gy = p->gravity;
     }
-    pack(w, start, gx, gy, px, py, vx, vy, r);
+    if (start == START_ZERO && !(terms & SIM_TERM_ACTUATION))
+        pack_still(w, px, py, vx, vy, r);
+    else
+        pack(w, start, gx, gy, px, py, vx, vy, r);
     if (terms & SIM_TERM_SPRING)
         springs(w, (terms & SIM_TERM_ACTUATION) != 0, k, c, r);
     if (terms & SIM_TERM_AREA)
