@@ -1283,6 +1283,53 @@ static void test_sim_simd_finite_check_matches_the_sum(void **state)
     assert_true(n_flagged > 0 && n_flagged < n_cases); /* both answers were compared */
 }
 
+/* The disc step's AVX2 node pass (sim_disc_nodes_avx2: the force from
+ * the kernel's records, check_finite's bound taken on the way) against
+ * the scalar step: the same flag after one and three steps (the bound
+ * only at the last) on finite states of every node count's remainder and
+ * with values near the bound, past it, NaN and infinities anywhere; the
+ * same state and forces when no flag is raised. */
+static void test_sim_simd_disc_step_matches_scalar(void **state)
+{
+    (void)state;
+    if (!sim_cpu_has_avx2()) {
+        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
+        skip();
+    }
+    SimWorld *s = W, *v = sim_world_create(SIM_MAX_NODES, NULL);
+    assert_non_null(v);
+    static const double odd[] = {1e299, -1e299, 1e308, -1e308, 3e299, NAN, INFINITY, -INFINITY};
+    int n_flagged = 0, n_cases = 0;
+    for (int rows = 2; rows <= 4; rows++)
+        for (int cols = 2; cols <= 5; cols++)
+            for (int nsteps = 1; nsteps <= 3; nsteps += 2)
+                for (int c = -1; c < (int)(sizeof odd / sizeof odd[0]); c++)
+                    for (int k = 0; k < (c < 0 ? 1 : 4); k++) {
+                        int n = rows * cols;
+                        for (int at = 0; at < (c < 0 ? 1 : n); at++) {
+                            simd_body(s, v, rows, cols, (uint64_t)(rows * 7 + cols));
+                            if (c >= 0) /* the same values in both (the setters refuse them) */
+                                for (int wi = 0; wi < 2; wi++) {
+                                    SimWorld *x = wi ? v : s;
+                                    double *a[4] = {x->px, x->py, x->vx, x->vy};
+                                    a[k][at] = odd[c];
+                                    a[(k + 1) % 4][(at + 1) % n] = odd[c];
+                                }
+                            unsigned fs = sim_disc_step(s, &P, nsteps);
+                            unsigned fv = sim_disc_step(v, &P, nsteps);
+                            assert_int_equal(fs, fv);
+                            if (!fs)
+                                simd_check(s, v, "disc steps");
+                            n_flagged += fs != 0;
+                            n_cases++;
+                        }
+                    }
+    sim_world_destroy(v);
+    W->simd = sim_cpu_has_avx2();
+    print_message("%d states, %d flagged\n", n_cases, n_flagged);
+    assert_true(n_flagged > 0 && n_flagged < n_cases); /* both answers were compared */
+}
+
 /* The collision list as it is defined, by brute force: for each outline
  * edge in order, every outline node in the order of the sweep (sorted by
  * the coordinate the edge runs along, as the last rebuild left them), not
@@ -1576,6 +1623,7 @@ int main(void)
         cmocka_unit_test(test_sim_shore_drag_and_friction_together),
         cmocka_unit_test(test_sim_uphill_and_shore_steps_bit_identical_to_general),
         cmocka_unit_test(test_sim_simd_kernel_bit_identical),
+        cmocka_unit_test(test_sim_simd_disc_step_matches_scalar),
         cmocka_unit_test(test_sim_simd_finite_check_matches_the_sum),
         cmocka_unit_test(test_sim_put_springs_equals_set_springs),
         cmocka_unit_test(test_sim_collision_list_is_brute_force_list),

@@ -413,7 +413,76 @@ AVX2 void sim_kernel_avx2(const SimWorld *w, unsigned terms, const SimParams *p,
         areas(w, ka, r);
     if (terms & SIM_TERM_DRAG)
         drags(w, p->drag_normal, p->drag_tangential, r);
-    unpack(w->n_nodes, r, fx, fy);
+    if (!(terms & SIM_KERNEL_RECORDS))
+        unpack(w->n_nodes, r, fx, fy);
+}
+
+/* The disc step's pass after sim_kernel_avx2 with SIM_KERNEL_RECORDS:
+ * unpack's fx, fy from the records, then sim_nodes_avx2's VISCOUS | DRIFT
+ * pass on them, node by node the same operations; with bound, also
+ * sim_bounded_avx2's sum over the new state (the same additions in the
+ * same order, so the same answer), else 0. */
+AVX2 int sim_disc_nodes_avx2(SimWorld *w, double h, double hg, int bound)
+{
+    const double *r = w->kr;
+    const int n = w->n_nodes;
+    double *px = w->px, *py = w->py, *vx = w->vx, *vy = w->vy, *fx = w->fx, *fy = w->fy;
+    const double *inv_mass = w->inv_mass;
+    const __m256d vh = _mm256_set1_pd(h), vhg = _mm256_set1_pd(hg), one = _mm256_set1_pd(1.0);
+    const __m256d mag = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    __m256d acc = _mm256_setzero_pd();
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const double *r0 = r + (size_t)i * R_SIZE;
+        __m256d p01 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(r0 + R_FX)),
+                                           _mm_load_pd(r0 + R_SIZE + R_FX), 1);
+        __m256d p23 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(r0 + 2 * R_SIZE + R_FX)),
+                                           _mm_load_pd(r0 + 3 * R_SIZE + R_FX), 1);
+        __m256d f_x = _mm256_permute4x64_pd(_mm256_unpacklo_pd(p01, p23), _MM_SHUFFLE(3, 1, 2, 0));
+        __m256d f_y = _mm256_permute4x64_pd(_mm256_unpackhi_pd(p01, p23), _MM_SHUFFLE(3, 1, 2, 0));
+        _mm256_storeu_pd(fx + i, f_x);
+        _mm256_storeu_pd(fy + i, f_y);
+        __m256d u = _mm256_loadu_pd(vx + i), v = _mm256_loadu_pd(vy + i);
+        __m256d im = _mm256_loadu_pd(inv_mass + i);
+        u = _mm256_add_pd(u, _mm256_mul_pd(_mm256_mul_pd(vh, f_x), im));
+        v = _mm256_add_pd(v, _mm256_mul_pd(_mm256_mul_pd(vh, f_y), im));
+        __m256d d = _mm256_div_pd(one, _mm256_add_pd(one, _mm256_mul_pd(vhg, im)));
+        u = _mm256_mul_pd(u, d);
+        v = _mm256_mul_pd(v, d);
+        _mm256_storeu_pd(vx + i, u);
+        _mm256_storeu_pd(vy + i, v);
+        __m256d x = _mm256_add_pd(_mm256_loadu_pd(px + i), _mm256_mul_pd(vh, u));
+        __m256d y = _mm256_add_pd(_mm256_loadu_pd(py + i), _mm256_mul_pd(vh, v));
+        _mm256_storeu_pd(px + i, x);
+        _mm256_storeu_pd(py + i, y);
+        if (bound) {
+            __m256d a = _mm256_add_pd(_mm256_and_pd(x, mag), _mm256_and_pd(y, mag));
+            __m256d b = _mm256_add_pd(_mm256_and_pd(u, mag), _mm256_and_pd(v, mag));
+            acc = _mm256_add_pd(acc, _mm256_add_pd(a, b));
+        }
+    }
+    double sum = 0.0;
+    for (; i < n; i++) {
+        fx[i] = r[(size_t)i * R_SIZE + R_FX];
+        fy[i] = r[(size_t)i * R_SIZE + R_FY];
+        double im = inv_mass[i];
+        double u = vx[i] + h * fx[i] * im, v = vy[i] + h * fy[i] * im;
+        double d = 1.0 / (1.0 + hg * im);
+        u = u * d;
+        v = v * d;
+        vx[i] = u;
+        vy[i] = v;
+        px[i] += h * u;
+        py[i] += h * v;
+        if (bound)
+            sum += fabs(px[i]) + fabs(py[i]) + fabs(vx[i]) + fabs(vy[i]);
+    }
+    if (!bound)
+        return 0;
+    double l[4];
+    _mm256_storeu_pd(l, acc);
+    sum += (l[0] + l[1]) + (l[2] + l[3]);
+    return sum < 1e300;
 }
 
 /* run_euler's pass over the nodes after the forces (step.c), four nodes
@@ -704,6 +773,12 @@ void sim_osc_rotate_act_avx2(SimWorld *w, double amp)
 int sim_bounded_avx2(const SimWorld *w)
 {
     (void)w;
+    return 0;
+}
+
+int sim_disc_nodes_avx2(SimWorld *w, double h, double hg, int bound)
+{
+    (void)w, (void)h, (void)hg, (void)bound;
     return 0;
 }
 

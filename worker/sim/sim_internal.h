@@ -96,6 +96,17 @@ void sim_nodes_avx2(SimWorld *w, unsigned what, double h, double hg, double mu, 
  * not finite or too large to tell. Cannot fail. */
 int sim_bounded_avx2(const SimWorld *w);
 
+/* A bit of sim_kernel_avx2's terms (above every SIM_TERM_*): leave the
+ * force in w->kr's records, fx and fy unwritten, for
+ * sim_disc_nodes_avx2. */
+#define SIM_KERNEL_RECORDS (1u << 30)
+
+/* The disc step's node pass after sim_kernel_avx2 with
+ * SIM_KERNEL_RECORDS: fx, fy from the records, then sim_nodes_avx2's
+ * VISCOUS | DRIFT (the same bits); with bound, sim_bounded_avx2's answer
+ * on the new state, else 0. */
+int sim_disc_nodes_avx2(SimWorld *w, double h, double hg, int bound);
+
 /* step.c's osc_rotate_act four nodes at a time (the same bits). */
 void sim_osc_rotate_act_avx2(SimWorld *w, double amp);
 

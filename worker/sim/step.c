@@ -138,10 +138,22 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
     const double mu = (terms & SIM_TERM_FRICTION) ? p->friction : 0.0;
     const int simd = SIM_HAVE_AVX2 && w->simd;
     const unsigned ground = (terms & SIM_TERM_GROUND) ? SIM_NODES_GROUND : 0u;
+    /* the disc scene with AVX2: the force stays in the kernel's records
+       for the node pass, which also takes check_finite's bound */
+    const int disc_simd = simd && terms == SIM_TERMS_DISC;
+    int bounded = 0;
     for (int step = 0; step < nsteps; step++) {
-        forces(ctx, px, py, vx, vy, fx, fy);
+        const int check = (step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps;
+        if (disc_simd) {
+            sim_kernel_avx2(w, terms | SIM_KERNEL_RECORDS, p, ctx->k, ctx->c, px, py, vx, vy, fx, fy);
+            bounded = sim_disc_nodes_avx2(w, h, h * p->disc_viscosity, check);
+        } else {
+            forces(ctx, px, py, vx, vy, fx, fy);
+        }
         /* kick, friction projection and drift fused into one pass per node */
-        if (terms & SIM_TERM_VISCOUS) {
+        if (disc_simd) {
+            /* done above */
+        } else if (terms & SIM_TERM_VISCOUS) {
             const double hg = h * p->disc_viscosity;
             if (simd)
                 sim_nodes_avx2(w, SIM_NODES_VISCOUS | SIM_NODES_DRIFT, h, hg, 0.0, NULL);
@@ -212,9 +224,10 @@ SIM_ALWAYS_INLINE unsigned run_euler(const SimStepCtx *in, int nsteps)
             }
             w->osc_step = w->n_steps;
         }
-        if ((step + 1) % SIM_CHECK_EVERY == 0 || step + 1 == nsteps) {
-            /* the disc scene's springs change with development: only finiteness */
-            flags = (terms & SIM_TERM_VISCOUS) ? check_finite(w) : sim_check_state(w, p);
+        if (check) {
+            /* the disc scene's springs change with development: only finiteness
+               (bounded: check_finite's shortcut already taken on this state) */
+            flags = (terms & SIM_TERM_VISCOUS) ? (bounded ? 0u : check_finite(w)) : sim_check_state(w, p);
             if (flags)
                 break;
         }
