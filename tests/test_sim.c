@@ -1093,6 +1093,16 @@ static void test_sim_put_springs_equals_set_springs(void **state)
     sim_world_destroy(v);
 }
 
+/* The AVX2 tests compare the two paths: on a CPU without AVX2 only the
+ * scalar one runs, so they skip (cmocka's skip() returns from the test). */
+static void skip_without_avx2(void)
+{
+    if (!sim_cpu_has_avx2()) {
+        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
+        skip();
+    }
+}
+
 /* The AVX2 force kernel, node pass, oscillators and collision strips
  * (kernel_avx2.c) against the scalar loops: scalar world s (simd 0),
  * vector world v (simd 1), the same body and state, the same call. */
@@ -1126,10 +1136,7 @@ static void simd_body(SimWorld *s, SimWorld *v, int rows, int cols, uint64_t see
 static void test_sim_simd_kernel_bit_identical(void **state)
 {
     (void)state;
-    if (!sim_cpu_has_avx2()) {
-        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
-        skip();
-    }
+    skip_without_avx2();
     SimWorld *s = W, *v = sim_world_create(SIM_MAX_NODES, NULL);
     assert_non_null(v);
     /* sizes whose node, spring, triangle and edge counts leave every remainder
@@ -1237,10 +1244,7 @@ static void test_sim_simd_kernel_bit_identical(void **state)
 static void test_sim_simd_finite_check_matches_the_sum(void **state)
 {
     (void)state;
-    if (!sim_cpu_has_avx2()) {
-        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
-        skip();
-    }
+    skip_without_avx2();
     SimParams p = P;
     p.strain_max = 1e300;
     static const double odd[] = {1e299, -1e299, 1e308, -1e308, 3e299, NAN, INFINITY, -INFINITY};
@@ -1292,10 +1296,7 @@ static void test_sim_simd_finite_check_matches_the_sum(void **state)
 static void test_sim_simd_disc_step_matches_scalar(void **state)
 {
     (void)state;
-    if (!sim_cpu_has_avx2()) {
-        print_message("this CPU has no AVX2: only the scalar path runs here, nothing to compare\n");
-        skip();
-    }
+    skip_without_avx2();
     SimWorld *s = W, *v = sim_world_create(SIM_MAX_NODES, NULL);
     assert_non_null(v);
     static const double odd[] = {1e299, -1e299, 1e308, -1e308, 3e299, NAN, INFINITY, -INFINITY};
