@@ -897,6 +897,60 @@ static void test_evaluate_runs_median_bounds(void **state)
     assert_true(settled > 100 && open > 100);
 }
 
+/* land_statistic = min: the smallest of the runs made; agreeing runs stop
+ * early (>= 2 made, all within agree), others make all n. On a whole
+ * stage with nudged runs: the smallest of the same runs the median saw
+ * (the runs are the same whatever the statistic), never above their median. */
+static void test_evaluate_runs_min_is_the_worst_run(void **state)
+{
+    (void)state;
+    double out = -1.0;
+    const double d[3] = {10.05, 10.0, 3.0};
+    assert_int_equal(eval_runs_min(d, 1, 3, 0.5, &out), 0); /* one run agrees with nothing */
+    assert_int_equal(eval_runs_min(d, 2, 3, 0.01, &out), 1);
+    assert_true(out == 10.0);
+    assert_int_equal(eval_runs_min(d, 2, 3, 0.004, &out), 0);
+    assert_int_equal(eval_runs_min(d, 2, 3, 0.0, &out), 0);
+    assert_int_equal(eval_runs_min(d, 3, 3, 0.5, &out), 1); /* all made: the worst */
+    assert_true(out == 3.0);
+    assert_int_equal(eval_runs_min(d, 3, 4, 0.5, &out), 0); /* 3 is far from 10 */
+    assert_int_equal(eval_runs_min(d, 1, 1, 0.0, &out), 1);
+    assert_true(out == 10.05);
+    if (sanitized())
+        return;
+    Fix f;
+    fix_default(&f);
+    f.eval.land_statistic = EVAL_LAND_MIN;
+    EvalSetup *s = setup_of(&f);
+    Genome g;
+    make_patterned(&g, 32);
+    EvalPlan plan;
+    Status st;
+    st_clear(&st);
+    assert_int_equal(eval_plan_make(&f.eval, &f.dev, &plan, &st), 0);
+    assert_int_equal(plan.stage[1].statistic, EVAL_LAND_MIN);
+    assert_int_equal(plan.stage[0].statistic, EVAL_LAND_MEDIAN); /* water: one run */
+    plan.stage[1].agree = 0.0;
+    plan.stage[1].nudge = 1e-2;
+    double dist[2][4]; /* [median, min][runs] */
+    for (int m = 0; m < 2; m++)
+        for (int n = 1; n <= 3; n++) {
+            EvalResult r;
+            plan.stage[1].statistic = m ? EVAL_LAND_MIN : EVAL_LAND_MEDIAN;
+            plan.stage[1].runs = n;
+            assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &r, &st), 0);
+            assert_int_equal(r.flags, 0);
+            dist[m][n] = r.d2;
+        }
+    double d0 = dist[0][1], d1 = 2.0 * dist[0][2] - d0; /* the median of two is their mean */
+    assert_true(fabs(d0 - d1) > 1e-6 * d0);            /* the nudge moved the second run */
+    assert_true(dist[1][1] == d0);
+    assert_true(fabs(dist[1][2] - fmin(d0, d1)) <= 1e-12 * d0);
+    assert_true(dist[1][3] <= dist[1][2] && dist[1][3] <= dist[0][3]);
+    genome_free(&g);
+    eval_setup_destroy(s);
+}
+
 /* The land runs a stage makes (land_agree): the first two agreeing stop
  * it at 2, a flagged run makes them all (with land_agree 0 a flagged pair
  * of zeros would otherwise "agree"), and land_agree 0 makes every run. */
@@ -961,6 +1015,7 @@ int main(void)
         cmocka_unit_test(test_evaluate_stage_runs_and_median),
         cmocka_unit_test(test_evaluate_runs_median_bounds),
         cmocka_unit_test(test_evaluate_land_agree_runs_made),
+        cmocka_unit_test(test_evaluate_runs_min_is_the_worst_run),
         cmocka_unit_test(test_evaluate_stages_parse_and_refuse),
         cmocka_unit_test(test_evaluate_stages_equal_their_scenarios),
         cmocka_unit_test(test_evaluate_three_stages_resume_exactly),

@@ -59,6 +59,11 @@ const CfgKey eval_cfg_keys[] = {
      "3 runs, a gait with two branches runs all 3 and keeps the median's odds of scoring its "
      "better branch. A 256-cell life costs 1.83x d52cd49's when its first two runs agree, "
      "2.54x when not; in evolved populations 35-47 % need the third run (docs/physics.md)"},
+    {"land_statistic", CFG_ENUM, "", "median", 0, 0, "median|min", F(land_statistic), 0,
+     "how a land stage's runs make its distance: median (of land_runs, stopped by land_agree) "
+     "or min, the smallest of the runs made, which stop once two or more have been made and all "
+     "agree within land_agree (else all land_runs are made): a gait that needs luck is scored "
+     "by its worst run, one that does not by any of its runs. paper: not stated (one run)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -70,6 +75,7 @@ void eval_params_default(EvalParams *p)
     p->land_runs = 3;
     p->land_nudge = 1e-3;
     p->land_agree = 0.01;
+    p->land_statistic = EVAL_LAND_MEDIAN;
     p->stages[0] = '\0';
 }
 
@@ -292,6 +298,7 @@ void eval_stage_runs(const EvalParams *p, EvalStage *g)
     g->runs = land ? p->land_runs : 1;
     g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
     g->agree = land && p->land_runs > 1 ? p->land_agree : 0.0;
+    g->statistic = land ? p->land_statistic : EVAL_LAND_MEDIAN;
 }
 
 /* One stage per item; the scored ones numbered in order; the first scored
@@ -307,7 +314,7 @@ static void plan_of_specs(const EvalStageSpec *spec, int n, EvalPlan *plan)
     plan->specialist = scored == 1;
     for (int k = 0, slot = 0; k < n; k++) {
         EvalStage *g = &plan->stage[k];
-        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0, 0.0};
+        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
         plan->life_steps += spec[k].dev_steps;
         if (spec[k].scene == EVAL_NO_SCENE)
             continue;
@@ -324,15 +331,15 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
     memset(plan, 0, sizeof *plan);
     int L = dp->larva_steps, A = dp->adult_steps;
     const unsigned LARVA = EVAL_FLAG_INVALID_LARVA, ADULT = EVAL_FLAG_INVALID_ADULT;
-    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0, 0.0};
+    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
     plan->life_steps = L + A;
     switch (p->scenario) {
     case EVAL_WATER2LAND:
     case EVAL_LAND2WATER: {
         int w2l = p->scenario == EVAL_WATER2LAND;
         plan->n_stages = 2;
-        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0, 0.0};
-        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0, 0.0};
+        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
+        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
         break;
     }
     case EVAL_WATER:
@@ -341,11 +348,11 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
         plan->specialist = 1;
         if (p->specialist_stage == EVAL_STAGE_LARVA) {
             plan->n_stages = 1;
-            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0, 0.0};
+            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
         } else { /* the larva is counted, not scored; the adult scored as both */
             plan->n_stages = 2;
             plan->stage[0] = none;
-            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0, 0.0};
+            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
         }
         break;
     }
@@ -535,6 +542,25 @@ int eval_runs_median(const double *d, int k, int n, double agree, double *out)
     return 1;
 }
 
+int eval_runs_min(const double *d, int k, int n, double agree, double *out)
+{
+    double lo = d[0], hi = d[0];
+    for (int i = 1; i < k; i++) {
+        lo = fmin(lo, d[i]);
+        hi = fmax(hi, d[i]);
+    }
+    if (k < n && (!(agree > 0.0) || k < 2 || hi - lo > agree * fmax(fabs(lo), fabs(hi))))
+        return 0;
+    *out = lo;
+    return 1;
+}
+
+int eval_runs_score(const EvalStage *g, const double *d, int k, double agree, double *out)
+{
+    return g->statistic == EVAL_LAND_MIN ? eval_runs_min(d, k, g->runs, agree, out)
+                                         : eval_runs_median(d, k, g->runs, agree, out);
+}
+
 /* The stage's scene on the embryo's current state: body, runs, distance.
  * Returns 0, or a StatusCode for a programming error. */
 static int stage_scene(const EvalSetup *s, Net *net, const EvalStage *g, EvalStageRecord *rec,
@@ -571,7 +597,7 @@ static int score_runs(const EvalSetup *s, const EvalStage *g, EvalStageRecord *r
             return rc;
         rec->runs = r + 1;
         /* once a run is flagged, all the runs are made, as without land_agree */
-        if (eval_runs_median(d, r + 1, g->runs, rec->flags ? 0.0 : g->agree, &rec->distance))
+        if (eval_runs_score(g, d, r + 1, rec->flags ? 0.0 : g->agree, &rec->distance))
             return 0;
     }
     return 0;

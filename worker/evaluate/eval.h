@@ -76,6 +76,9 @@ typedef enum EvalScenario {
 
 typedef enum EvalSpecialistStage { EVAL_STAGE_ADULT = 0, EVAL_STAGE_LARVA = 1 } EvalSpecialistStage;
 
+/* How a land stage's runs make its distance ([eval] land_statistic). */
+typedef enum EvalLandStatistic { EVAL_LAND_MEDIAN = 0, EVAL_LAND_MIN = 1 } EvalLandStatistic;
+
 /* The [eval] section. */
 typedef struct EvalParams {
     int scenario;         /* EvalScenario */
@@ -85,6 +88,7 @@ typedef struct EvalParams {
     double land_nudge;    /* L: runs 1.. of a land stage move every node by up to this */
     double land_agree;    /* stop a land stage's runs once the median is known within this
                              (relative); 0: always land_runs runs */
+    int land_statistic;   /* EvalLandStatistic: the median of the runs, or the smallest */
     char stages[CFG_STRING_MAX]; /* the life cycle "SCENE:STEPS, ..." ("": scenario's) */
 } EvalParams;
 
@@ -221,7 +225,10 @@ typedef struct EvalStage {
                               the scene; run 0 is never moved by it */
     double agree;          /* stop once the runs so far pin the median of `runs` to an
                               interval of at most agree x its larger end; the distance is
-                              then the interval's middle (eval_runs_median); 0: all runs */
+                              then the interval's middle (eval_runs_median); 0: all runs.
+                              EVAL_LAND_MIN: stop once all the runs made (>= 2) agree to
+                              agree x the largest (eval_runs_min) */
+    int statistic;         /* EvalLandStatistic */
 } EvalStage;
 
 typedef struct EvalPlan {
@@ -313,6 +320,17 @@ void eval_stage_runs(const EvalParams *p, EvalStage *g);
  * *out = (lo + hi) / 2, within half that width of the median of n. d is
  * not changed. */
 int eval_runs_median(const double *d, int k, int n, double agree, double *out);
+
+/* The same for the smallest of the runs (EVAL_LAND_MIN): 1 with *out the
+ * smallest of d[0..k-1] when k = n, or when k >= 2, agree > 0 and all k
+ * lie within agree * max(|smallest|, |largest|) of each other (a gait
+ * whose runs agree stops early; one that does not makes all n and is
+ * scored by its worst); 0 when another run is needed. The other n - k
+ * runs could still be smaller: this stops on agreement, it does not
+ * bound the minimum of n. d is not changed. */
+int eval_runs_min(const double *d, int k, int n, double agree, double *out);
+/* eval_runs_median or eval_runs_min by the stage's statistic. */
+int eval_runs_score(const EvalStage *g, const double *d, int k, double agree, double *out);
 
 /* Scores the body in s->mesh (a caller's, e.g. a benchmark's; the
  * world is filled from it) in stage g's scene exactly as an evaluation
