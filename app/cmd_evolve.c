@@ -1,15 +1,15 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* cmd_evolve.c - `metamorph evolve CONFIG --out DIR [--resume]
- * [--generations N] [--seed S] [--quiet] [--set k=v]`: the glue between
- * the master (master/, NEAT + farm + checkpoints) and the evaluation
+ * [--generations N] [--seed S] [--quiet] [--stop-file PATH] [--set k=v]`:
+ * the glue between the master (master/, NEAT + farm + checkpoints) and the evaluation
  * (worker/evaluate), the one place that knows both (master/ and worker/ never
  * include each other: tools/check-layers.sh).
  *
  * Rank 0 is the master; ranks 1..N-1 serve evaluations; with one rank the
  * master evaluates in-process. Exit status: 0 finished, 2 bad config /
- * usage / refused start, 99 checkpointed but not finished (a signal),
- * 74 (EVOLVE_EXIT_WRITE_FAILED) an output could not be written, 1 other
- * failures. */
+ * usage / refused start, 99 checkpointed but not finished (a signal, or
+ * --stop-file's file appeared), 74 (EVOLVE_EXIT_WRITE_FAILED) an output
+ * could not be written, 1 other failures. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -76,7 +76,8 @@ typedef struct EvolveArgs {
     const char *config, *out;
     int resume, quiet;
     long generations; /* -1: the config's */
-    const char *seed; /* NULL: the config's */
+    const char *seed;      /* NULL: the config's */
+    const char *stop_file; /* NULL: none */
 } EvolveArgs;
 
 static int parse_args(int argc, char **argv, EvolveArgs *a, Status *st)
@@ -89,9 +90,10 @@ static int parse_args(int argc, char **argv, EvolveArgs *a, Status *st)
         {"--quiet", ARG_FLAG, &a->quiet, 0, 0, 0, NULL, NULL},
         {"--generations", ARG_INT, &generations, 1, 10000000, 0, NULL, NULL},
         {"--seed", ARG_STR, &a->seed, 0, 0, 0, "a seed", NULL},
+        {"--stop-file", ARG_STR, &a->stop_file, 0, 0, 0, "a file path", NULL},
     };
     const char *usage = "evolve CONFIG --out DIR [--resume] [--generations N] [--seed S] [--quiet] "
-                        "[--set k=v]";
+                        "[--stop-file PATH] [--set k=v]";
     const ArgSpec spec = {"evolve", usage, opts, (int)(sizeof opts / sizeof opts[0]), &a->config, 1,
                           NULL};
     int rc = args_parse(&spec, argc, argv, st);
@@ -181,6 +183,7 @@ static int run_master(const EvolveArgs *a, AppConfig *app, Evaluator *setup, Sta
     r.eval = setup ? eval_adapter : NULL;
     r.eval_ctx = setup;
     master_install_signal_handlers();
+    master_watch_stop_file(a->stop_file);
     MasterOutcome outcome = MASTER_FINISHED;
     int rc = master_run(&r, &outcome, st);
     free(resolved);

@@ -16,7 +16,7 @@ typedef struct Command {
 } Command;
 
 static const Command commands[] = {
-    {"evolve", cmd_evolve, "evolve CONFIG --out DIR [--resume] [--generations N] [--seed S] [--quiet]"},
+    {"evolve", cmd_evolve, "evolve CONFIG --out DIR [--resume] [--generations N] [--seed S] [--quiet] [--stop-file PATH]"},
     {"eval", cmd_eval, "eval CONFIG (--genome FILE | --random SEED [--mutations K])"},
     {"render", cmd_render, "render (CHECKPOINT [--genome best|ID] | --genome-file F) --out DIR"},
     {"inspect", cmd_inspect, "inspect FILE.h5"},

@@ -36,6 +36,8 @@ const int farm_cfg_n_keys = (int)(sizeof farm_cfg_keys / sizeof farm_cfg_keys[0]
 /* ---- stop requests --------------------------------------------------- */
 
 static volatile sig_atomic_t g_stop;
+static const char *g_stop_file;
+static int g_stopped_by_file;
 
 static void on_signal(int sig)
 {
@@ -60,7 +62,16 @@ void master_install_signal_handlers(void)
 }
 
 void master_request_stop(void) { g_stop = 1; }
-int master_stop_requested(void) { return g_stop != 0; }
+void master_watch_stop_file(const char *path) { g_stop_file = path; }
+
+int master_stop_requested(void)
+{
+    if (!g_stop && g_stop_file && access(g_stop_file, F_OK) == 0) {
+        g_stopped_by_file = 1;
+        g_stop = 1;
+    }
+    return g_stop != 0;
+}
 
 /* ---- the master's state ---------------------------------------------- */
 
@@ -446,9 +457,19 @@ int master_run(const MasterRun *r, MasterOutcome *outcome, Status *st)
     }
     if (!rc && m.gen_done > 0 && m.last_ckpt != m.gen_done)
         rc = master_ckpt_write(&m, st);
-    if (!rc && master_stop_requested() && m.gen_done < r->stop_generation)
-        log_info("stop requested: checkpoint after generation %d written (%d of %d generations done), exiting",
-                 m.gen_done - 1, m.gen_done, r->stop_generation);
+    if (!rc && master_stop_requested() && m.gen_done < r->stop_generation) {
+        char by[512] = "";
+        if (g_stopped_by_file)
+            snprintf(by, sizeof by, " (%s exists)", g_stop_file);
+        if (gens_this_run > 0)
+            log_info("stop requested%s: checkpoint after generation %d written (%d of %d generations done), exiting",
+                     by, m.gen_done - 1, m.gen_done, r->stop_generation);
+        else if (m.gen_done > 0)
+            log_info("stop requested%s before generation %d: the checkpoint stands (%d of %d generations done), exiting",
+                     by, m.gen_done, m.gen_done, r->stop_generation);
+        else
+            log_info("stop requested%s before the first generation: nothing written, exiting", by);
+    }
 out:
     free(fit);
     if (timings.fd >= 0)

@@ -84,7 +84,15 @@ typedef enum MasterOutcome {
 void master_install_signal_handlers(void);
 /* Requests the same stop (tests). */
 void master_request_stop(void);
-/* Nonzero once a stop was requested. */
+/* A stop is also requested once PATH exists (NULL: no file): checked
+ * wherever master_stop_requested is, before and after each generation.
+ * A signal can be lost (srun drops one that comes while it is still
+ * starting its tasks; a program gets one before its handler is in place);
+ * a file cannot. PATH is only looked at, never written or removed; the
+ * string must outlive the run. */
+void master_watch_stop_file(const char *path);
+/* Nonzero once a stop was requested (a signal, master_request_stop, the
+ * stop file). */
 int master_stop_requested(void);
 
 /* Runs (or resumes) the evolution. Refused starts return ST_REFUSED (a

@@ -149,6 +149,44 @@ signal_gives_99_and_valid_checkpoint() {
     done
 }
 
+# --stop-file: the file appearing stops the run as a signal does (exit 99,
+# a checkpoint after the generation), and it is honoured even when it is
+# there before the first generation (a signal that came too early for a
+# handler); removed, the run resumes to the same checkpoint as the
+# uninterrupted reference. The file is never touched by evolve.
+stop_file_gives_99_and_resumes_identical() {
+    local d=$tmp/stopfile f=$tmp/stopfile.stop rc gen sum
+    evolven 3 --out "$d" --generations 100000 --stop-file "$f" >/dev/null 2>"$d.err" &
+    local t=$!
+    wait_for_checkpoint "$d" || { echo "    no checkpoint within 60 s"; kill $t; return 1; }
+    : >"$f"
+    wait $t
+    rc=$?
+    [ $rc = 99 ] || { echo "    exit $rc"; cat "$d.err"; return 1; }
+    [ -e "$f" ] || { echo "    the stop file was removed"; return 1; }
+    gen=$("$bin" inspect "$d/checkpoint.h5" | awk '$1 == "generations" {print $2}')
+    [ -n "$gen" ] && [ "$gen" -ge 1 ] && [ "$gen" -lt 100000 ] || { echo "    generation '$gen'"; return 1; }
+    grep -q "stop requested ($f exists): checkpoint after generation $((gen - 1)) written ($gen of 100000 generations done)" "$d.err" ||
+        { cat "$d.err"; return 1; }
+    # there at the start: nothing done, the checkpoint as it was
+    sum=$(digest "$d")
+    evolve1 --out "$d" --generations 100000 --resume --stop-file "$f" >/dev/null 2>"$d.err"
+    rc=$?
+    [ $rc = 99 ] && [ "$(digest "$d")" = "$sum" ] || { echo "    resume with the file: exit $rc"; cat "$d.err"; return 1; }
+    grep -q "stop requested ($f exists) before generation $gen: the checkpoint stands" "$d.err" || { cat "$d.err"; return 1; }
+    evolve1 --out "$tmp/stopfresh" --generations $G --stop-file "$f" >/dev/null 2>"$tmp/stopfresh.err"
+    rc=$?
+    [ $rc = 99 ] && [ ! -e "$tmp/stopfresh/checkpoint.h5" ] &&
+        grep -q "stop requested ($f exists) before the first generation: nothing written" "$tmp/stopfresh.err" ||
+        { echo "    fresh run with the file: exit $rc"; cat "$tmp/stopfresh.err"; return 1; }
+    rm -f "$f"
+    evolve1 --out "$d" --generations $((gen + 2)) --resume --stop-file "$f" >/dev/null 2>"$d.err" ||
+        { cat "$d.err"; return 1; }
+    evolve1 --out "$tmp/stopref" --generations $((gen + 2)) >/dev/null 2>"$tmp/stopref.err" ||
+        { cat "$tmp/stopref.err"; return 1; }
+    cmp "$tmp/stopref/checkpoint.h5" "$d/checkpoint.h5" || return 1
+}
+
 # refused starts: one line, exit 2, nothing on disk changed
 refuse_case() { # dir pattern args...
     local d=$1 pat=$2
@@ -359,6 +397,7 @@ it_check test_evolve_one_generation_numbering one_generation_numbering
 it_check test_evolve_ranks_give_identical_checkpoints ranks_give_identical_checkpoints
 it_check test_evolve_sigkill_then_resume_is_identical sigkill_then_resume_is_identical
 it_check test_evolve_signal_gives_99_and_valid_checkpoint signal_gives_99_and_valid_checkpoint
+it_check test_evolve_stop_file_gives_99_and_resumes_identical stop_file_gives_99_and_resumes_identical
 it_check test_evolve_refuses_existing_run_without_resume refuses_existing_run_without_resume
 it_check test_evolve_refuses_other_config refuses_other_config
 it_check test_evolve_refuses_truncated_and_offers_previous refuses_truncated_and_offers_previous
