@@ -20,9 +20,13 @@
 #     PreemptParameters=send_user_signal), SIGTERM or SIGINT reaching this
 #     shell is forwarded to the launcher as SIGUSR1 (srun turns TERM into
 #     KILL, mpirun aborts on TERM/INT), which passes it to every rank: the
-#     master finishes its generation, checkpoints and exits 99. A signal
-#     that arrives before the program started stops the task before it
-#     starts;
+#     master finishes its generation, checkpoints and exits 99. The shell
+#     also creates the run's stop file (.stop, `evolve --stop-file`,
+#     removed before each attempt starts), which the master honours the
+#     same way: a signal srun drops while it is still starting the tasks,
+#     or that reaches the program before its handler is installed, still
+#     stops the run. A signal that arrives before the program started
+#     stops the task before it starts;
 #   - exit 99, or death by a signal after a forwarded one (137 included: a
 #     KILL after the grace time; the last checkpoint is intact, written to
 #     a temporary file and renamed) -> `scontrol requeue ARRAY_INDEX` (the
@@ -59,8 +63,11 @@ child=
 pending=
 signalled=0
 forwarded=0
+stopfile=
 on_signal() { # SIGNAL
     signalled=1
+    # once armed (just before the launch), the request that cannot be lost
+    [ -z "$stopfile" ] || : >"$stopfile"
     if [ -n "$child" ]; then
         forwarded=1
         event "signal $1: forwarding USR1 to the launcher (pid $child)"
@@ -172,7 +179,7 @@ mpirun) launch=(mpirun -np "$ntasks") ;;
     ;;
 esac
 
-args=(evolve "$config" --out "$rundir" --seed "$seed" --quiet)
+args=(evolve "$config" --out "$rundir" --seed "$seed" --quiet --stop-file "$rundir/.stop")
 [ -n "$target" ] && args+=(--generations "$target")
 if [ -f "$rundir/checkpoint.h5" ]; then
     args+=(--resume)
@@ -234,6 +241,12 @@ continuation() {
     return 0
 }
 
+# A stop file left by an earlier attempt is not this attempt's request.
+# Armed from here on: a signal from now until the launcher has its pid
+# (which `pending` alone would miss once the program is launched) leaves
+# the file, and the program stops at its first generation.
+rm -f "$rundir/.stop"
+stopfile=$rundir/.stop
 if [ -n "$pending" ]; then
     rc=0
     what="signal $pending before the program started"

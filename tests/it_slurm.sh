@@ -908,6 +908,48 @@ if [ -z "$msg" ]; then ok test_slurm_refused_requeue_continues; else
     bad test_slurm_refused_requeue_continues "$msg"
     cat "$e" 2>/dev/null
 fi
+# ---- a signal the program never gets ---------------------------------------
+run_test test_slurm_lost_signal_still_stops_the_run
+# srun drops a signal that comes while it is still starting the step's
+# tasks, and a program gets one before its handler is installed: here
+# the stand-in ignores all three (MM_STANDIN_DEAF=1) and holds after its
+# first generation. USR1 to the batch shell must still stop it through
+# the stop file: exit 99, requeue, the resumed attempt (which removes the
+# old file) runs to the end, identical to the uninterrupted run. Without
+# the stop file the deaf stand-in holds 120 s, goes on and completes in
+# attempt 0.
+camp_ls=$tmp/campaign-lostsignal
+ref_ls=$tmp/ref-lostsignal
+e=$camp_ls/water2land/seed-5/events.log
+msg=
+standin_reference "$ref_ls" 5 || msg+=" stand-in reference failed;"
+saved=("${rundirs[@]}")
+rundirs=("$camp_ls/water2land/seed-5")
+note_checkpoints
+out=$(MM_STANDIN_DEAF=1 standin_submit "$camp_ls" 5 120 --launcher srun --tasks-per-run 1 \
+    --time 00:10:00 --signal-margin 60 --no-summary)
+echo "$out"
+a_ls=$(ids_of "$out" array)
+if [ -z "$a_ls" ]; then
+    msg+=" submit printed no ids;"
+else
+    array_ids+=($a_ls)
+    wait_campaign "$a_ls" USR1 || msg+=" the run did not end;"
+    for p in 'restart=0 signal USR1: forwarding USR1 to the launcher' 'restart=0 checkpointed \(exit 99\): requeue' \
+        'restart=1 start: resume' 'restart=1 complete \(20 generations\)'; do
+        grep -qE "$p" "$e" 2>/dev/null || msg+=" no event '$p';"
+    done
+    grep -q "standin: $camp_ls/water2land/seed-5/.stop exists" "$camp_ls/water2land/seed-5/run.log" 2>/dev/null ||
+        msg+=" run.log does not show the stop file;"
+    [ ! -e "$camp_ls/water2land/seed-5/.stop" ] || msg+=" the stop file outlived the resumed attempt;"
+    cmp -s "$camp_ls/water2land/seed-5/checkpoint.h5" "$ref_ls/checkpoint.h5" ||
+        msg+=" final checkpoint differs from the uninterrupted run;"
+fi
+rundirs=("${saved[@]}")
+if [ -z "$msg" ]; then ok test_slurm_lost_signal_still_stops_the_run; else
+    bad test_slurm_lost_signal_still_stops_the_run "$msg"
+    cat "$e" 2>/dev/null
+fi
 # ---- a run that cannot write: failed, never requeued ------------------------
 run_test test_slurm_write_failure_not_requeued
 # The campaign on a 1 MB tmpfs filled to 48 kB left before submission:

@@ -5,7 +5,7 @@
 # only while the real evolve is not built (and with MM_IT_SLURM_STANDIN=1):
 #
 #   slurm-standin.sh evolve CONFIG --out DIR [--resume] [--generations N]
-#                    [--seed S] [--quiet]
+#                    [--seed S] [--quiet] [--stop-file PATH]
 #
 # Rank 0 (SLURM_PROCID / OMPI_COMM_WORLD_RANK) "evolves": each generation
 # sleeps MM_STANDIN_SLEEP seconds (default 0.2) and advances a number chain
@@ -15,9 +15,14 @@
 # checkpoint after the current generation, exit 99; finished -> exit 0;
 # --resume continues from the checkpoint, so an interrupted and resumed run
 # ends with the same final file as an uninterrupted one. Other ranks exit 0.
-# MM_STANDIN_HOLD=S (fresh runs only): after the first generation, wait
-# up to S seconds for a signal before going on, so that a test can give a
-# signal from Slurm all the time it needs to arrive (checked every 0.1 s).
+# --stop-file PATH existing is a stop request like a signal (checked with
+# the signal flag). MM_STANDIN_HOLD=S (fresh runs only): after the first
+# generation, wait up to S seconds for a stop request before going on, so
+# that a test can give a signal from Slurm all the time it needs to arrive
+# (checked every 0.1 s). MM_STANDIN_DEAF=1: the three signals are ignored,
+# as by a launcher that drops a signal while it starts its tasks or a
+# program that gets one before its handler is installed; only the stop
+# file stops it then.
 #
 #   slurm-standin.sh inspect CHECKPOINT
 #
@@ -35,7 +40,7 @@ rank=${SLURM_PROCID:-${OMPI_COMM_WORLD_RANK:-0}}
 [ "${1:-}" = evolve ] || { echo "standin: only 'evolve' and 'inspect'" >&2; exit 2; }
 config=${2:?config}
 shift 2
-out='' resume=0 gens='' seed=1
+out='' resume=0 gens='' seed=1 stopfile=''
 while [ $# -gt 0 ]; do
     case "$1" in
     --out) out=$2; shift ;;
@@ -43,6 +48,7 @@ while [ $# -gt 0 ]; do
     --generations) gens=$2; shift ;;
     --seed) seed=$2; shift ;;
     --quiet) ;;
+    --stop-file) stopfile=$2; shift ;;
     *) echo "standin: unknown option $1" >&2; exit 2 ;;
     esac
     shift
@@ -66,7 +72,16 @@ if [ $resume = 1 ]; then
 fi
 
 stop=0
-trap 'stop=1' USR1 TERM INT
+if [ "${MM_STANDIN_DEAF:-0}" = 1 ]; then
+    trap '' USR1 TERM INT
+else
+    trap 'stop=1' USR1 TERM INT
+fi
+stop_requested() {
+    [ $stop = 1 ] && return 0
+    [ -n "$stopfile" ] && [ -e "$stopfile" ] && { echo "standin: $stopfile exists"; stop=1; }
+    [ $stop = 1 ]
+}
 write_ck() {
     printf 'standin checkpoint\nseed %s\ngeneration %s\nstate %s\n' "$seed" "$gen" "$state" >"$ck.tmp"
     mv "$ck.tmp" "$ck"
@@ -79,13 +94,13 @@ while [ "$gen" -lt "$gens" ]; do
     if [ "$gen" = 1 ] && [ "$hold" != 0 ]; then
         held=$SECONDS
         echo "standin: holding for a signal (at most $hold s)"
-        while [ $stop = 0 ] && [ $((SECONDS - held)) -lt "$hold" ]; do sleep 0.1; done
+        while ! stop_requested && [ $((SECONDS - held)) -lt "$hold" ]; do sleep 0.1; done
         echo "standin: held $((SECONDS - held)) s, signal: $stop"
     fi
     state=$(((state * 6364136223846793005 + gen + 1442695040888963407) & 0x7fffffffffffffff))
     gen=$((gen + 1))
     write_ck
-    if [ $stop = 1 ] && [ "$gen" -lt "$gens" ]; then
+    if stop_requested && [ "$gen" -lt "$gens" ]; then
         echo "standin: signal: checkpointed at generation $gen"
         exit 99
     fi
