@@ -818,6 +818,7 @@ static void test_evaluate_stage_runs_and_median(void **state)
     EvalResult one, three, nudged, again;
     assert_true(plan.stage[1].runs == f.eval.land_runs && plan.stage[1].agree == f.eval.land_agree);
     plan.stage[1].agree = 0.0; /* every run, until the early stop below */
+    plan.stage[1].statistic = EVAL_LAND_MEDIAN; /* the median's bound (min: runs_min test) */
     plan.stage[1].runs = 1;
     plan.stage[1].nudge = 0.0;
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &one, &st), 0);

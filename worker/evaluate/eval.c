@@ -34,36 +34,37 @@ const CfgKey eval_cfg_keys[] = {
      "dev.larva_steps. paper: not stated; adult gives a specialist the growth time of the "
      "metamorph's adult"},
     {"land_runs", CFG_INT, "", "3", 1, 15, NULL, F(land_runs), 0,
-     "a land stage's (any stage with a ground: land, uphill, shore) distance is the median of "
-     "this many runs of the same body: the first as developed, the others with every node moved "
-     "by up to land_nudge (streams of the run seed and the development step the body was taken "
-     "at), stopped early by land_agree. Some land gaits are bistable at the scale of the step's "
-     "own error (~1e-3 L): a 1e-3 L nudge moves them between two branches tens of percent "
-     "apart, and selection on one run keeps the lucky branch; the median scores the gait, not "
-     "the luck (docs/physics.md, land convergence; bench convergence). paper: not stated (one "
-     "run); 3: runs evolved with 1, 2 and 3 (seed 11, generation 99, bench convergence) change "
-     "land2water's land distance between the run's step and a quarter of it by at worst 106 %, "
-     "40 % and 20 %; with land_agree 0.01, runs of seeds 11-13 by at worst 4.4-13.6 % in 5 of "
-     "6 runs and 50.6 % in one (docs/physics.md, land convergence)"},
+     "a land stage's (any stage with a ground: land, uphill, shore) distance is made from up to "
+     "this many runs of the same body (land_statistic: the smallest, or the median): the first "
+     "as developed, the others with every node moved by up to land_nudge (streams of the run "
+     "seed and the development step the body was taken at), stopped early by land_agree. Some "
+     "land gaits are sensitive at the scale of the step's own error (~1e-3 L): a 1e-3 L nudge "
+     "moves them tens of percent, and selection on one run keeps the lucky outcome (docs/"
+     "physics.md, land convergence; bench convergence). paper: not stated (one run); 3: runs "
+     "evolved with a median of 1, 2 and 3 (seed 11, generation 99) change land2water's land "
+     "distance between the run's step and a quarter of it by at worst 106 %, 40 % and 20 %"},
     {"land_nudge", CFG_DOUBLE, "L", "1e-3", 0, 0.1, NULL, F(land_nudge), 0,
      "the nudge of land_runs' extra runs: a thousandth of a cell, far below anything the body "
      "does, about the size of the trajectory's own step error. paper: not stated"},
     {"land_agree", CFG_DOUBLE, "", "0.01", 0, 0.5, NULL, F(land_agree), 0,
-     "land_runs' runs stop as soon as the runs made pin the median of all land_runs runs to "
-     "within this fraction of it, whatever the others would give (with 3: once the first two "
-     "agree within it); the distance is then the middle of that interval, within half of it "
-     "of the median. It bounds the median, not the flags: once a run is flagged every run is "
-     "made, but a run not made cannot flag. 0: every run is made. paper: not stated; 0.01: "
-     "4-13x the median change a 1e-3 L nudge makes in evolved champions' land distances "
-     "(0.08-0.23 %), a tenth of the convergence bound's 10 %; a smooth gait stops after 2 of "
-     "3 runs, a gait with two branches runs all 3 and keeps the median's odds of scoring its "
-     "better branch. A 256-cell life costs 1.83x d52cd49's when its first two runs agree, "
-     "2.54x when not; in evolved populations 35-47 % need the third run (docs/physics.md)"},
-    {"land_statistic", CFG_ENUM, "", "median", 0, 0, "median|min", F(land_statistic), 0,
-     "how a land stage's runs make its distance: median (of land_runs, stopped by land_agree) "
-     "or min, the smallest of the runs made, which stop once two or more have been made and all "
-     "agree within land_agree (else all land_runs are made): a gait that needs luck is scored "
-     "by its worst run, one that does not by any of its runs. paper: not stated (one run)"},
+     "land_runs' runs stop early when they agree to this fraction. land_statistic = min: once "
+     "two or more runs have been made and all lie within it of each other (with 3: the first "
+     "two agree), the distance is the smallest of them. median: once the runs made pin the "
+     "median of all land_runs runs to within it, whatever the others would give; the distance "
+     "is then the middle of that interval. Once a run is flagged every run is made, but a run "
+     "not made cannot flag. 0: every run is made. paper: not stated; 0.01: 4-13x the median "
+     "change a 1e-3 L nudge makes in evolved champions' land distances (0.08-0.23 %), a tenth "
+     "of the convergence bound's 10 %; a smooth gait stops after 2 of 3 runs. A 256-cell life "
+     "costs 1.83x d52cd49's when its first two runs agree, 2.54x when not (docs/physics.md)"},
+    {"land_statistic", CFG_ENUM, "", "min", 0, 0, "median|min", F(land_statistic), 0,
+     "how a land stage's runs make its distance: min, the smallest of the runs made (a gait "
+     "whose outcome needs luck is scored by its worst run, one whose runs agree by any of "
+     "them), or median (of land_runs, stopped by land_agree). paper: not stated (one run); min: "
+     "on runs evolved with each (both orders, generation 99, bench convergence) land "
+     "distances change between the run's step and a quarter of it by at worst 4.4-13.6 % in 5 "
+     "of 6 runs and 50.6 % in one with the median (seeds 11-13; that champion's outcome is "
+     "spread over 45-71 L by 1e-3 L nudges), by at worst 7.0-20.8 % in 4 of 4 with min (seeds "
+     "13-14; docs/physics.md)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -75,7 +76,7 @@ void eval_params_default(EvalParams *p)
     p->land_runs = 3;
     p->land_nudge = 1e-3;
     p->land_agree = 0.01;
-    p->land_statistic = EVAL_LAND_MEDIAN;
+    p->land_statistic = EVAL_LAND_MIN;
     p->stages[0] = '\0';
 }
 
