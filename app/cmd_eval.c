@@ -8,7 +8,9 @@
  * followed by masses_larva masses_adult size_ratio sim_seconds scenario
  * genome_id, then the life cycle (stages=water:600, land:600) and for each
  * stage K = 1.. stageK_scene stageK_steps stageK_distance stageK_cells
- * stageK_added stageK_removed stageK_masses stageK_flags. `seconds` is the
+ * stageK_added stageK_removed stageK_masses stageK_flags stageK_dx stageK_dy
+ * stageK_contact_gap stageK_runs (the scene runs made: 1 in water, up to
+ * [eval] land_runs on a ground, fewer when they agreed). `seconds` is the
  * evaluation's CPU time (the only line that changes between identical
  * runs).
  * Exit 0; 2 for a bad flag, config or genome file (one line on stderr);
@@ -63,7 +65,22 @@ static int parse_args(int argc, char **argv, EvalArgs *a)
     return 2;
 }
 
-static void print_result(const EvalResult *r, int scenario, const EvalPlan *plan)
+/* The scene runs each stage made (an observer: the result is the same
+ * bits with it). */
+typedef struct StageRuns {
+    int runs[EVAL_MAX_STAGES];
+} StageRuns;
+
+static int note_runs(void *user, const EvalSetup *s, Net *net, int k, const EvalStage *stage,
+                     const EvalStageRecord *rec, Status *st)
+{
+    (void)s, (void)net, (void)stage, (void)st;
+    ((StageRuns *)user)->runs[k] = rec->runs;
+    return 0;
+}
+
+static void print_result(const EvalResult *r, int scenario, const EvalPlan *plan,
+                         const StageRuns *runs)
 {
     printf("d1=%.17g\nd2=%.17g\nfitness=%.17g\nflags=%u\n", r->d1, r->d2, r->fitness,
            (unsigned)r->flags);
@@ -86,7 +103,8 @@ static void print_result(const EvalResult *r, int scenario, const EvalPlan *plan
                r->stage_distance[k], k + 1, (int)r->stage_cells[k], k + 1, (int)r->stage_added[k],
                k + 1, (int)r->stage_removed[k], k + 1, (int)r->stage_masses[k], k + 1,
                (unsigned)r->stage_flags[k], k + 1, r->stage_dx[k], k + 1, r->stage_dy[k]);
-        printf("stage%d_contact_gap=%.6f\n", k + 1, r->stage_contact_gap[k]);
+        printf("stage%d_contact_gap=%.6f\nstage%d_runs=%d\n", k + 1, r->stage_contact_gap[k], k + 1,
+               runs->runs[k]);
     }
 }
 
@@ -142,14 +160,17 @@ int cmd_eval(int argc, char **argv)
     }
     EvalResult r;
     EvalPlan plan;
+    StageRuns runs;
+    memset(&runs, 0, sizeof runs);
+    EvalObserver obs = {.user = &runs, .stage_done = note_runs};
     rc = eval_plan_make(&app.eval, &app.dev, &plan, &st);
     if (!rc)
-        rc = eval_genome_plan(setup, &plan, NULL, &g, (int32_t)a.generation, &r, &st);
+        rc = eval_genome_plan(setup, &plan, &obs, &g, (int32_t)a.generation, &r, &st);
     if (rc) {
         fprintf(stderr, "metamorph eval: %s\n", st.msg);
         code = rc == ST_CONFIG ? 2 : 1;
     } else {
-        print_result(&r, app.eval.scenario, &plan);
+        print_result(&r, app.eval.scenario, &plan, &runs);
     }
 done:
     eval_setup_destroy(setup);

@@ -47,6 +47,20 @@ both_orders_run() {
     [ "$(grep '^cells_' <<<"$a")" = "$(grep '^cells_' <<<"$b")" ] || return 1
     "$bin" eval "$cfg" --random 3 --set eval.scenario=land | grep -q '^scenario=land$'
 }
+# stageK_runs: the scene runs a stage made: 1 in water; on land every one
+# of land_runs with land_agree 0, one with land_runs 1, and 2 or 3 at the
+# defaults (the first two agreeing stop it)
+prints_runs_made() {
+    local g=$here/../docs/perf/genome-256.genome c=$here/../configs/study-water2land.ini out
+    out=$("$bin" eval "$c" --genome "$g" --set eval.land_agree=0) || return 1
+    grep -qx 'stage1_runs=1' <<<"$out" && grep -qx 'stage2_runs=3' <<<"$out" || { echo "$out" | grep _runs; return 1; }
+    out=$("$bin" eval "$c" --genome "$g" --set eval.land_runs=5 --set eval.land_agree=0) || return 1
+    grep -qx 'stage2_runs=5' <<<"$out" || { echo "$out" | grep _runs; return 1; }
+    out=$("$bin" eval "$c" --genome "$g" --set eval.land_runs=1) || return 1
+    grep -qx 'stage2_runs=1' <<<"$out" || { echo "$out" | grep _runs; return 1; }
+    out=$("$bin" eval "$c" --genome "$g") || return 1
+    grep -qxE 'stage2_runs=[23]' <<<"$out" || { echo "$out" | grep _runs; return 1; }
+}
 # [eval] stages: the paper's order written as a list is the same life bit
 # for bit; a three-stage list prints scenario=stages; bad lists and both
 # keys set are one line, exit 2
@@ -105,6 +119,7 @@ it_check test_eval_prints_keys_in_order prints_keys_in_order
 it_check test_eval_same_genome_same_output same_genome_same_output
 it_check test_eval_genome_file_round_trip genome_file_round_trip
 it_check test_eval_both_orders_run both_orders_run
+it_check test_eval_prints_runs_made prints_runs_made
 it_check test_eval_stages_lists stages_lists
 it_check test_eval_bad_scenario_exits_2 bad_scenario_exits_2
 it_check test_eval_bad_flags_exit_2 bad_flags_exit_2
