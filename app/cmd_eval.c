@@ -10,7 +10,8 @@
  * stage K = 1.. stageK_scene stageK_steps stageK_distance stageK_cells
  * stageK_added stageK_removed stageK_masses stageK_flags stageK_dx stageK_dy
  * stageK_contact_gap stageK_runs (the scene runs made: 1 in water, up to
- * [eval] land_runs on a ground, fewer when they agreed). `seconds` is the
+ * [eval] land_runs on a ground, fewer when they agreed; 0 without a scene
+ * or a valid body). `seconds` is the
  * evaluation's CPU time (the only line that changes between identical
  * runs).
  * Exit 0; 2 for a bad flag, config or genome file (one line on stderr);

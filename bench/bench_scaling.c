@@ -18,8 +18,8 @@
  * directions x 2 modes (compression, bending): 80 gaits per body and
  * scene, each scored exactly as an evaluation scores a stage of that
  * scene (eval_score_mesh: warm-up + evaluation, the scene's distance
- * rule, on land up to [eval] land_runs nudged runs and their median,
- * stopped by land_agree).
+ * rule, on land up to [eval] land_runs nudged runs scored by
+ * land_statistic, stopped by land_agree).
  *
  * Output: a table and CSV `scene,cells,best_distance,best_period,
  * best_waves,n_strain,n_nonfinite` (best over the grid; how many gaits

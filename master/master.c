@@ -468,7 +468,7 @@ int master_run(const MasterRun *r, MasterOutcome *outcome, Status *st)
             log_info("stop requested%s before generation %d: the checkpoint stands (%d of %d generations done), exiting",
                      by, m.gen_done, m.gen_done, r->stop_generation);
         else
-            log_info("stop requested%s before the first generation: nothing written, exiting", by);
+            log_info("stop requested%s before the first generation: no checkpoint written, exiting", by);
     }
 out:
     free(fit);

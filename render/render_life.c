@@ -280,7 +280,8 @@ static int obs_dev_frame(void *user, const DevEmbryo *e, int step, Status *st)
  * recorder: recording splits the stepping into chunks, which sim does not
  * promise to be bit-identical (measured: ~1e-12 relative), so the
  * distance shown is the evaluator's score of the stage (on land the
- * median of up to [eval] land_runs runs, stopped by land_agree) and the recorded run's, the drawn
+ * smallest or median of up to [eval] land_runs runs, stopped by land_agree) and the recorded
+ * run's, the drawn
  * trajectory of run 0, is reported beside it). */
 static int obs_stage_done(void *user, const EvalSetup *s, Net *net, int k, const EvalStage *stage,
                           const EvalStageRecord *er, Status *st)

@@ -257,6 +257,13 @@ else
     # foreground command would delay the trap until it ends).
     "${launch[@]}" "$MM_BIN" "${args[@]}" >>"$rundir/run.log" 2>&1 &
     child=$!
+    # A signal after the check above and before child was set left only
+    # the stop file: forward it now too, and count it as forwarded.
+    if [ -n "$pending" ]; then
+        forwarded=1
+        event "signal $pending while the launcher started: forwarding USR1 to the launcher (pid $child)"
+        kill -USR1 "$child" 2>/dev/null
+    fi
     while :; do
         signalled=0
         wait "$child"

@@ -177,7 +177,7 @@ stop_file_gives_99_and_resumes_identical() {
     evolve1 --out "$tmp/stopfresh" --generations $G --stop-file "$f" >/dev/null 2>"$tmp/stopfresh.err"
     rc=$?
     [ $rc = 99 ] && [ ! -e "$tmp/stopfresh/checkpoint.h5" ] &&
-        grep -q "stop requested ($f exists) before the first generation: nothing written" "$tmp/stopfresh.err" ||
+        grep -q "stop requested ($f exists) before the first generation: no checkpoint written" "$tmp/stopfresh.err" ||
         { echo "    fresh run with the file: exit $rc"; cat "$tmp/stopfresh.err"; return 1; }
     rm -f "$f"
     evolve1 --out "$d" --generations $((gen + 2)) --resume --stop-file "$f" >/dev/null 2>"$d.err" ||

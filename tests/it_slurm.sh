@@ -384,6 +384,13 @@ out=$(submit "$tmp/refused" --seeds 1-40 2>&1)
 rc=$?
 [ $rc = 2 ] && grep -q '80 runs (+ summary) exceed the site.s MaxJobCount=60' <<<"$out" ||
     msg+=" 80 runs: exit $rc, '$out';"
+# a build whose evolve has no --stop-file (before 3ca31d4): every task would fail
+printf '#!/bin/sh\necho "usage:"\necho "  metamorph evolve CONFIG --out DIR [--resume] [--generations N] [--seed S] [--quiet]"\nexit 2\n' >"$tmp/old-metamorph"
+chmod +x "$tmp/old-metamorph"
+out=$(submit "$tmp/refused" --bin "$tmp/old-metamorph" 2>&1)
+rc=$?
+[ $rc = 2 ] && grep -q 'old-metamorph: its evolve has no --stop-file' <<<"$out" ||
+    msg+=" a build without --stop-file: exit $rc, '$out';"
 [ "$(squeue -h | wc -l)" = "$njobs" ] || msg+=" a job was submitted;"
 [ ! -e "$tmp/refused/submissions.log" ] || msg+=" a refused submission wrote submissions.log;"
 if [ -z "$msg" ]; then ok test_slurm_submit_refuses_margin_and_size; else

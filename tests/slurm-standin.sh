@@ -35,6 +35,11 @@ if [ "${1:-}" = inspect ]; then
     printf 'file             %s\ngenerations      %s (0..%s done)\n' "$2" "$g" "$((g - 1))"
     exit 0
 fi
+if [ $# = 0 ]; then # the command list, as `metamorph` prints it
+    echo "usage: slurm-standin.sh evolve CONFIG --out DIR [--resume] [--generations N] [--seed S] [--quiet] [--stop-file PATH]"
+    echo "       slurm-standin.sh inspect CHECKPOINT"
+    exit 1
+fi
 rank=${SLURM_PROCID:-${OMPI_COMM_WORLD_RANK:-0}}
 [ "$rank" = 0 ] || exit 0
 [ "${1:-}" = evolve ] || { echo "standin: only 'evolve' and 'inspect'" >&2; exit 2; }

@@ -898,25 +898,47 @@ static void test_evaluate_runs_median_bounds(void **state)
     assert_true(settled > 100 && open > 100);
 }
 
+/* What an observer saw of each stage's runs (the tests below). */
+typedef struct RunsSeen {
+    int runs[EVAL_MAX_STAGES];
+    unsigned flags[EVAL_MAX_STAGES];
+    double dist[EVAL_MAX_STAGES][EVAL_MAX_RUNS]; /* each run's distance */
+} RunsSeen;
+
+static int runs_seen(void *user, const EvalSetup *s, Net *net, int k, const EvalStage *stage,
+                     const EvalStageRecord *rec, Status *st)
+{
+    (void)s, (void)net, (void)stage, (void)st;
+    RunsSeen *seen = user;
+    seen->runs[k] = rec->runs;
+    seen->flags[k] = rec->flags;
+    memcpy(seen->dist[k], rec->run_distance, sizeof seen->dist[k]);
+    return 0;
+}
+
 /* land_statistic = min: the smallest of the runs made; agreeing runs stop
  * early (>= 2 made, all within agree), others make all n. On a whole
- * stage with nudged runs: the smallest of the same runs the median saw
- * (the runs are the same whatever the statistic), never above their median. */
+ * stage with three nudged runs (seen through the observer): the same runs
+ * whatever the statistic, scored by their smallest with min and by their
+ * median with median. */
 static void test_evaluate_runs_min_is_the_worst_run(void **state)
 {
     (void)state;
     double out = -1.0;
-    const double d[3] = {10.05, 10.0, 3.0};
-    assert_int_equal(eval_runs_min(d, 1, 3, 0.5, &out), 0); /* one run agrees with nothing */
-    assert_int_equal(eval_runs_min(d, 2, 3, 0.01, &out), 1);
+    const double u[3] = {10.05, 10.0, 3.0};
+    assert_int_equal(eval_runs_min(u, 1, 3, 0.5, &out), 0); /* one run agrees with nothing */
+    assert_int_equal(eval_runs_min(u, 2, 3, 0.01, &out), 1);
     assert_true(out == 10.0);
-    assert_int_equal(eval_runs_min(d, 2, 3, 0.004, &out), 0);
-    assert_int_equal(eval_runs_min(d, 2, 3, 0.0, &out), 0);
-    assert_int_equal(eval_runs_min(d, 3, 3, 0.5, &out), 1); /* all made: the worst */
+    assert_int_equal(eval_runs_min(u, 2, 3, 0.004, &out), 0);
+    assert_int_equal(eval_runs_min(u, 2, 3, 0.0, &out), 0);
+    assert_int_equal(eval_runs_min(u, 3, 3, 0.5, &out), 1); /* all made: the worst */
     assert_true(out == 3.0);
-    assert_int_equal(eval_runs_min(d, 3, 4, 0.5, &out), 0); /* 3 is far from 10 */
-    assert_int_equal(eval_runs_min(d, 1, 1, 0.0, &out), 1);
+    assert_int_equal(eval_runs_min(u, 3, 4, 0.5, &out), 0); /* 3 is far from 10 */
+    assert_int_equal(eval_runs_min(u, 1, 1, 0.0, &out), 1);
     assert_true(out == 10.05);
+    const double apart[2] = {20.0, 10.0};
+    assert_int_equal(eval_runs_min(apart, 2, 2, 0.01, &out), 1); /* all made: the worst */
+    assert_true(out == 10.0);
     if (sanitized())
         return;
     Fix f;
@@ -933,21 +955,25 @@ static void test_evaluate_runs_min_is_the_worst_run(void **state)
     assert_int_equal(plan.stage[0].statistic, EVAL_LAND_MEDIAN); /* water: one run */
     plan.stage[1].agree = 0.0;
     plan.stage[1].nudge = 1e-2;
-    double dist[2][4]; /* [median, min][runs] */
-    for (int m = 0; m < 2; m++)
-        for (int n = 1; n <= 3; n++) {
-            EvalResult r;
-            plan.stage[1].statistic = m ? EVAL_LAND_MIN : EVAL_LAND_MEDIAN;
-            plan.stage[1].runs = n;
-            assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &r, &st), 0);
-            assert_int_equal(r.flags, 0);
-            dist[m][n] = r.d2;
-        }
-    double d0 = dist[0][1], d1 = 2.0 * dist[0][2] - d0; /* the median of two is their mean */
-    assert_true(fabs(d0 - d1) > 1e-6 * d0);            /* the nudge moved the second run */
-    assert_true(dist[1][1] == d0);
-    assert_true(fabs(dist[1][2] - fmin(d0, d1)) <= 1e-12 * d0);
-    assert_true(dist[1][3] <= dist[1][2] && dist[1][3] <= dist[0][3]);
+    plan.stage[1].runs = 3;
+    RunsSeen seen[2]; /* [median, min] */
+    EvalResult r[2];
+    for (int m = 0; m < 2; m++) {
+        plan.stage[1].statistic = m ? EVAL_LAND_MIN : EVAL_LAND_MEDIAN;
+        memset(&seen[m], 0, sizeof seen[m]);
+        EvalObserver obs = {.user = &seen[m], .stage_done = runs_seen};
+        assert_int_equal(eval_genome_plan(s, &plan, &obs, &g, 0, &r[m], &st), 0);
+        assert_int_equal(r[m].flags, 0);
+        assert_int_equal(seen[m].runs[1], 3);
+    }
+    const double *d = seen[1].dist[1];
+    for (int i = 0; i < 3; i++) /* the same runs whatever the statistic */
+        assert_true(d[i] == seen[0].dist[1][i]);
+    assert_true(d[0] != d[1] && d[1] != d[2] && d[0] != d[2]); /* the nudge moved them */
+    assert_true(r[1].d2 == fmin(fmin(d[0], d[1]), d[2]));
+    assert_true(r[0].d2 == stats_median(seen[0].dist[1], 3));
+    assert_true(r[1].d2 < r[0].d2);
+    assert_true(r[1].d1 == r[0].d1); /* water: one run, the same */
     genome_free(&g);
     eval_setup_destroy(s);
 }
@@ -955,21 +981,6 @@ static void test_evaluate_runs_min_is_the_worst_run(void **state)
 /* The land runs a stage makes (land_agree): the first two agreeing stop
  * it at 2, a flagged run makes them all (with land_agree 0 a flagged pair
  * of zeros would otherwise "agree"), and land_agree 0 makes every run. */
-typedef struct RunsSeen {
-    int runs[EVAL_MAX_STAGES];
-    unsigned flags[EVAL_MAX_STAGES];
-} RunsSeen;
-
-static int runs_seen(void *user, const EvalSetup *s, Net *net, int k, const EvalStage *stage,
-                     const EvalStageRecord *rec, Status *st)
-{
-    (void)s, (void)net, (void)stage, (void)st;
-    RunsSeen *seen = user;
-    seen->runs[k] = rec->runs;
-    seen->flags[k] = rec->flags;
-    return 0;
-}
-
 static void test_evaluate_land_agree_runs_made(void **state)
 {
     (void)state;

@@ -294,7 +294,8 @@ int eval_build_body(const EvalSetup *s, Net *net, Status *st)
 
 void eval_stage_runs(const EvalParams *p, EvalStage *g)
 {
-    /* a scene with a ground (land, uphill, shore): the median of [eval] land_runs nudged runs */
+    /* a scene with a ground (land, uphill, shore): [eval] land_runs nudged runs, scored by
+       land_statistic */
     int land = g->scene != EVAL_NO_SCENE && sim_scene_has_ground((SimScene)g->scene);
     g->runs = land ? p->land_runs : 1;
     g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
@@ -392,7 +393,7 @@ static int same_plan(const EvalPlan *a, const EvalPlan *b)
         const EvalStage *x = &a->stage[k], *y = &b->stage[k];
         if (x->dev_steps != y->dev_steps || x->scene != y->scene || x->slot != y->slot ||
             x->invalid_flag != y->invalid_flag || x->runs != y->runs || x->nudge != y->nudge ||
-            x->agree != y->agree)
+            x->agree != y->agree || x->statistic != y->statistic)
             return 0;
     }
     return 1;
@@ -543,6 +544,8 @@ int eval_runs_median(const double *d, int k, int n, double agree, double *out)
     return 1;
 }
 
+/* A run's distance is never NaN (scene_run flags a non-finite one and
+ * scores it 0), so fmin / fmax see numbers only. */
 int eval_runs_min(const double *d, int k, int n, double agree, double *out)
 {
     double lo = d[0], hi = d[0];
@@ -586,12 +589,12 @@ static int stage_scene(const EvalSetup *s, Net *net, const EvalStage *g, EvalSta
 }
 
 /* The runs of a stage on the body in s->mesh (s->world filled from it):
- * rec's body, masses, flags, median distance and simulated time. */
+ * rec's body, masses, flags, each run's distance, the score and simulated time. */
 static int score_runs(const EvalSetup *s, const EvalStage *g, EvalStageRecord *rec, Status *st)
 {
     rec->body = EVAL_BODY_RUN;
     rec->masses = s->mesh->n_nodes;
-    double d[EVAL_MAX_RUNS];
+    double *d = rec->run_distance;
     for (int r = 0; r < g->runs; r++) {
         int rc = scene_run(s, g, r, rec, &d[r], st);
         if (rc)

@@ -83,11 +83,11 @@ typedef enum EvalLandStatistic { EVAL_LAND_MEDIAN = 0, EVAL_LAND_MIN = 1 } EvalL
 typedef struct EvalParams {
     int scenario;         /* EvalScenario */
     int specialist_stage; /* EvalSpecialistStage */
-    int land_runs;        /* a land stage's distance: the median of this many runs (land_agree
-                             may stop them early) */
+    int land_runs;        /* a land stage's distance: from this many runs (land_statistic;
+                             land_agree may stop them early) */
     double land_nudge;    /* L: runs 1.. of a land stage move every node by up to this */
-    double land_agree;    /* stop a land stage's runs once the median is known within this
-                             (relative); 0: always land_runs runs */
+    double land_agree;    /* stop a land stage's runs once they agree within this (relative;
+                             median: once the median is known within it); 0: all runs */
     int land_statistic;   /* EvalLandStatistic: the median of the runs, or the smallest */
     char stages[CFG_STRING_MAX]; /* the life cycle "SCENE:STEPS, ..." ("": scenario's) */
 } EvalParams;
@@ -190,7 +190,7 @@ int eval_build_body(const EvalSetup *s, Net *net, Status *st);
  * development runs dev_steps more steps (from where stage k - 1 left it);
  * the cells are counted (EvalStageRecord); then, unless scene is
  * EVAL_NO_SCENE, the body of that moment is built and run in the scene
- * `runs` times and its distance (the median of the runs) fills result
+ * `runs` times and its distance (their smallest or median) fills result
  * slot `slot` (the scored stages numbered 0, 1, ... in order); when a
  * stage follows, development resumes from the exact state before the
  * body was built (the paper's dev_save / dev_restore). The result's
@@ -218,8 +218,8 @@ typedef struct EvalStage {
     int scene;             /* SimScene, or EVAL_NO_SCENE (a census only) */
     int slot;              /* result slot of the distance: 0..EVAL_MAX_STAGES - 1 */
     unsigned invalid_flag; /* EVAL_FLAG_INVALID_* ORed in when no body or run is valid */
-    int runs;              /* scene runs, 1..EVAL_MAX_RUNS; distance = their median, or
-                              eval_runs_median's once `agree` stops them */
+    int runs;              /* scene runs, 1..EVAL_MAX_RUNS; distance = eval_runs_score's
+                              (the smallest or the median; `agree` may stop them early) */
     double nudge;          /* L: runs 1.. move every node by up to +-nudge (uniform, from
                               rng_stream(run_seed, slot, run, RNG_PURPOSE_EVAL)) before
                               the scene; run 0 is never moved by it */
@@ -253,9 +253,11 @@ typedef struct EvalStageRecord {
     int body;            /* EvalBody */
     int masses;          /* point masses of the body (0 when none) */
     unsigned flags;      /* EVAL_FLAG_* of the scene */
-    double distance;     /* the median of the runs' distances (0 for a flagged run) */
+    double distance;     /* the stage's score of the runs' distances (eval_runs_score; a
+                            flagged run's distance is 0) */
     double sim_seconds;  /* simulated, all runs */
     int runs;            /* scene runs made (fewer than the stage's runs when they agreed) */
+    double run_distance[EVAL_MAX_RUNS]; /* each run's distance, 0..runs - 1 (0 when flagged) */
     SimRunResult run;    /* run 0's own result (unflagged distance, dx, dy, flags) */
 } EvalStageRecord;
 
@@ -334,7 +336,7 @@ int eval_runs_score(const EvalStage *g, const double *d, int k, double agree, do
 
 /* Scores the body in s->mesh (a caller's, e.g. a benchmark's; the
  * world is filled from it) in stage g's scene exactly as an evaluation
- * scores a stage: g->runs runs, the later ones nudged, their median;
+ * scores a stage: g->runs runs, the later ones nudged, eval_runs_score;
  * fills rec (body, masses, flags, distance, sim_seconds, run 0's result).
  * An invalid mesh gives EVAL_BODY_INVALID and g's invalid flag. 0, or a
  * StatusCode for a programming error (a world too small, a forced step
