@@ -55,7 +55,7 @@ const CfgKey eval_cfg_keys[] = {
      "not made cannot flag. 0: every run is made. paper: not stated; 0.01: 4-13x the median "
      "change a 1e-3 L nudge makes in evolved champions' land distances (0.08-0.23 %), a tenth "
      "of the convergence bound's 10 %; a smooth gait stops after 2 of 3 runs. A 256-cell life "
-     "costs 1.83x d52cd49's when its first two runs agree, 2.54x when not (docs/physics.md)"},
+     "costs 1.80x d52cd49's when its first two runs agree, 2.50x when not (docs/physics.md)"},
     {"land_statistic", CFG_ENUM, "", "min", 0, 0, "median|min", F(land_statistic), 0,
      "how a land stage's runs make its distance: min, the smallest of the runs made (a gait "
      "whose outcome needs luck is scored by its worst run, one whose runs agree by any of "
@@ -64,7 +64,8 @@ const CfgKey eval_cfg_keys[] = {
      "distances change between the run's step and a quarter of it by at worst 4.4-13.6 % in 5 "
      "of 6 runs and 50.6 % in one with the median (seeds 11-13; that champion's outcome is "
      "spread over 45-71 L by 1e-3 L nudges), by at worst 7.0-20.8 % in 4 of 4 with min (seeds "
-     "13-14; docs/physics.md)"},
+     "13-14), and with min of land_runs = 2 by 12.1-82.6 %, over 30 % in 2 of 4 "
+     "(docs/physics.md)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
