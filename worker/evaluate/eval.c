@@ -56,16 +56,16 @@ const CfgKey eval_cfg_keys[] = {
      "change a 1e-3 L nudge makes in evolved champions' land distances (0.08-0.23 %), a tenth "
      "of the convergence bound's 10 %; a smooth gait stops after 2 of 3 runs. A 256-cell life "
      "costs 1.80x d52cd49's when its first two runs agree, 2.50x when not (docs/physics.md)"},
-    {"land_statistic", CFG_ENUM, "", "min", 0, 0, "median|min", F(land_statistic), 0,
-     "how a land stage's runs make its distance: min, the smallest of the runs made (a gait "
-     "whose outcome needs luck is scored by its worst run, one whose runs agree by any of "
-     "them), or median (of land_runs, stopped by land_agree). paper: not stated (one run); min: "
-     "on runs evolved with each (both orders, generation 99, bench convergence) land "
-     "distances change between the run's step and a quarter of it by at worst 4.4-13.6 % in 5 "
-     "of 6 runs and 50.6 % in one with the median (seeds 11-13; that champion's outcome is "
-     "spread over 45-71 L by 1e-3 L nudges), by at worst 7.0-20.8 % in 4 of 4 with min (seeds "
-     "13-14), and with min of land_runs = 2 by 12.1-82.6 %, over 30 % in 2 of 4 "
-     "(docs/physics.md)"},
+    {"land_statistic", CFG_ENUM, "", "median", 0, 0, "median|min", F(land_statistic),
+     CFG_IDENTITY_UNLESS_DEFAULT,
+     "how a land stage's runs make its distance: median (of land_runs, stopped by land_agree) "
+     "or min, the smallest of the runs made (a gait whose outcome needs luck is scored by its "
+     "worst run). paper: not stated (one run); median: on runs evolved with each (both orders, "
+     "generation 99, bench convergence), land distances change between the run's step and a "
+     "quarter of it by at worst 30 % or less in 5 of 6 runs with the median (seeds 11-13; 50.6 "
+     "% in one, a champion whose outcome 1e-3 L nudges spread over 45-71 L) and in 4 of 8 "
+     "with min (seeds 11-14; the misses are champions the step itself flatters, which no "
+     "statistic of nudged runs at one step sees; docs/physics.md)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -77,7 +77,7 @@ void eval_params_default(EvalParams *p)
     p->land_runs = 3;
     p->land_nudge = 1e-3;
     p->land_agree = 0.01;
-    p->land_statistic = EVAL_LAND_MIN;
+    p->land_statistic = EVAL_LAND_MEDIAN;
     p->stages[0] = '\0';
 }
 
