@@ -64,14 +64,17 @@ pending=
 signalled=0
 forwarded=0
 stopfile=
+forward() { # WHAT: USR1 to the launcher, logged and counted
+    forwarded=1
+    event "$1: forwarding USR1 to the launcher (pid $child)"
+    kill -USR1 "$child" 2>/dev/null
+}
 on_signal() { # SIGNAL
     signalled=1
     # once armed (just before the launch), the request that cannot be lost
     [ -z "$stopfile" ] || : >"$stopfile"
     if [ -n "$child" ]; then
-        forwarded=1
-        event "signal $1: forwarding USR1 to the launcher (pid $child)"
-        kill -USR1 "$child" 2>/dev/null
+        forward "signal $1"
     else
         pending=${pending:-$1}
     fi
@@ -259,11 +262,7 @@ else
     child=$!
     # A signal after the check above and before child was set left only
     # the stop file: forward it now too, and count it as forwarded.
-    if [ -n "$pending" ]; then
-        forwarded=1
-        event "signal $pending while the launcher started: forwarding USR1 to the launcher (pid $child)"
-        kill -USR1 "$child" 2>/dev/null
-    fi
+    [ -z "$pending" ] || forward "signal $pending while the launcher started"
     while :; do
         signalled=0
         wait "$child"
