@@ -978,6 +978,58 @@ static void test_evaluate_runs_min_is_the_worst_run(void **state)
     eval_setup_destroy(s);
 }
 
+/* land_step_spread: run r of a land stage's n runs is the run at [sim]
+ * dt_scale x (1 - spread r / (n - 1)); with no nudge and 0.2, the three
+ * runs are exactly single runs at 1, 0.9 and 0.8 of the step, and they
+ * differ (the step moved them); water keeps one run at its step. */
+static void test_evaluate_step_spread_runs_at_smaller_steps(void **state)
+{
+    (void)state;
+    if (sanitized())
+        return;
+    Genome g;
+    make_patterned(&g, 32);
+    Status st;
+    st_clear(&st);
+    Fix f;
+    fix_default(&f);
+    f.eval.land_runs = 3;
+    f.eval.land_agree = 0.0;
+    f.eval.land_nudge = 0.0;
+    f.eval.land_step_spread = 0.2;
+    EvalPlan plan;
+    assert_int_equal(eval_plan_make(&f.eval, &f.dev, &plan, &st), 0);
+    assert_true(plan.stage[1].step_spread == 0.2);
+    assert_true(plan.stage[0].step_spread == 0.0); /* water: one run */
+    EvalSetup *s = setup_of(&f);
+    RunsSeen seen;
+    memset(&seen, 0, sizeof seen);
+    EvalObserver obs = {.user = &seen, .stage_done = runs_seen};
+    EvalResult r;
+    assert_int_equal(eval_genome_plan(s, &plan, &obs, &g, 0, &r, &st), 0);
+    eval_setup_destroy(s);
+    assert_int_equal(r.flags, 0);
+    assert_int_equal(seen.runs[1], 3);
+    const double *d = seen.dist[1];
+    assert_true(d[0] != d[1] && d[1] != d[2] && d[0] != d[2]);
+    double sorted[3] = {d[0], d[1], d[2]}; /* stats_median sorts its argument */
+    assert_true(r.d2 == stats_median(sorted, 3));
+    const double scale[3] = {1.0, 0.9, 0.8};
+    for (int k = 0; k < 3; k++) {
+        Fix one;
+        fix_default(&one);
+        one.eval.land_runs = 1;
+        one.sim.dt_scale = scale[k];
+        EvalSetup *t = setup_of(&one);
+        EvalResult q;
+        assert_int_equal(eval_genome(t, &g, 0, &q, &st), 0);
+        eval_setup_destroy(t);
+        assert_true(q.d2 == d[k]);
+        assert_true(k > 0 || q.d1 == r.d1); /* water at the run's step */
+    }
+    genome_free(&g);
+}
+
 /* The land runs a stage makes (land_agree): the first two agreeing stop
  * it at 2, a flagged run makes them all (with land_agree 0 a flagged pair
  * of zeros would otherwise "agree"), and land_agree 0 makes every run. */
@@ -1028,6 +1080,7 @@ int main(void)
         cmocka_unit_test(test_evaluate_runs_median_bounds),
         cmocka_unit_test(test_evaluate_land_agree_runs_made),
         cmocka_unit_test(test_evaluate_runs_min_is_the_worst_run),
+        cmocka_unit_test(test_evaluate_step_spread_runs_at_smaller_steps),
         cmocka_unit_test(test_evaluate_stages_parse_and_refuse),
         cmocka_unit_test(test_evaluate_stages_equal_their_scenarios),
         cmocka_unit_test(test_evaluate_three_stages_resume_exactly),

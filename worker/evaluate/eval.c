@@ -66,6 +66,14 @@ const CfgKey eval_cfg_keys[] = {
      "% in one, a champion whose outcome 1e-3 L nudges spread over 45-71 L) and in 4 of 8 "
      "with min (seeds 11-14; the misses are champions the step itself flatters, which no "
      "statistic of nudged runs at one step sees; docs/physics.md)"},
+    {"land_step_spread", CFG_DOUBLE, "", "0", 0, 0.9, NULL, F(land_step_spread),
+     CFG_IDENTITY_UNLESS_DEFAULT,
+     "land_runs' runs past the first also run at smaller steps: run r of n at the step x (1 - "
+     "land_step_spread r / (n - 1)), so with 3 runs and 0.2 at 1, 0.9 and 0.8 of it (each still "
+     "nudged by land_nudge). A gait the step itself flatters (a high distance at the run's step, "
+     "a low one at nearby steps) then shows it in the runs, and land_statistic scores it. paper: "
+     "not stated (one run at one step); 0: every run at the run's step (docs/physics.md, land "
+     "convergence)"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -78,6 +86,7 @@ void eval_params_default(EvalParams *p)
     p->land_nudge = 1e-3;
     p->land_agree = 0.01;
     p->land_statistic = EVAL_LAND_MEDIAN;
+    p->land_step_spread = 0.0;
     p->stages[0] = '\0';
 }
 
@@ -302,6 +311,7 @@ void eval_stage_runs(const EvalParams *p, EvalStage *g)
     g->nudge = land && p->land_runs > 1 ? p->land_nudge : 0.0;
     g->agree = land && p->land_runs > 1 ? p->land_agree : 0.0;
     g->statistic = land ? p->land_statistic : EVAL_LAND_MEDIAN;
+    g->step_spread = land && p->land_runs > 1 ? p->land_step_spread : 0.0;
 }
 
 /* One stage per item; the scored ones numbered in order; the first scored
@@ -317,7 +327,7 @@ static void plan_of_specs(const EvalStageSpec *spec, int n, EvalPlan *plan)
     plan->specialist = scored == 1;
     for (int k = 0, slot = 0; k < n; k++) {
         EvalStage *g = &plan->stage[k];
-        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
+        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
         plan->life_steps += spec[k].dev_steps;
         if (spec[k].scene == EVAL_NO_SCENE)
             continue;
@@ -334,15 +344,15 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
     memset(plan, 0, sizeof *plan);
     int L = dp->larva_steps, A = dp->adult_steps;
     const unsigned LARVA = EVAL_FLAG_INVALID_LARVA, ADULT = EVAL_FLAG_INVALID_ADULT;
-    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
+    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
     plan->life_steps = L + A;
     switch (p->scenario) {
     case EVAL_WATER2LAND:
     case EVAL_LAND2WATER: {
         int w2l = p->scenario == EVAL_WATER2LAND;
         plan->n_stages = 2;
-        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
-        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
+        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
         break;
     }
     case EVAL_WATER:
@@ -351,11 +361,11 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
         plan->specialist = 1;
         if (p->specialist_stage == EVAL_STAGE_LARVA) {
             plan->n_stages = 1;
-            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
+            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
         } else { /* the larva is counted, not scored; the adult scored as both */
             plan->n_stages = 2;
             plan->stage[0] = none;
-            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN};
+            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
         }
         break;
     }
@@ -394,7 +404,7 @@ static int same_plan(const EvalPlan *a, const EvalPlan *b)
         const EvalStage *x = &a->stage[k], *y = &b->stage[k];
         if (x->dev_steps != y->dev_steps || x->scene != y->scene || x->slot != y->slot ||
             x->invalid_flag != y->invalid_flag || x->runs != y->runs || x->nudge != y->nudge ||
-            x->agree != y->agree || x->statistic != y->statistic)
+            x->agree != y->agree || x->statistic != y->statistic || x->step_spread != y->step_spread)
             return 0;
     }
     return 1;
@@ -447,6 +457,7 @@ static int plan_check(const EvalPlan *plan, Status *st)
         const EvalStage *g = &plan->stage[k];
         ok = g->dev_steps >= 0 && g->slot >= 0 && g->slot < EVAL_MAX_STAGES && g->runs >= 1 &&
              g->runs <= EVAL_MAX_RUNS && g->nudge >= 0.0 && g->agree >= 0.0 &&
+             g->step_spread >= 0.0 && g->step_spread < 1.0 &&
              (g->scene == EVAL_NO_SCENE || g->scene == SIM_SCENE_WATER ||
               sim_scene_has_ground((SimScene)g->scene));
     }
@@ -481,9 +492,16 @@ static int scene_run(const EvalSetup *s, const EvalStage *g, int run, EvalStageR
         nudge_world(s, s->nudge, s->nudge_seed, rec->step, run);
     if (run > 0 && g->nudge > 0.0)
         nudge_world(s, g->nudge, s->run_seed, rec->step, run);
+    SimParams spread; /* run r's step: [eval] land_step_spread */
+    const SimParams *sim = s->sim;
+    if (run > 0 && g->step_spread > 0.0) {
+        spread = *s->sim;
+        spread.dt_scale *= 1.0 - g->step_spread * run / (g->runs - 1);
+        sim = &spread;
+    }
     SimRunResult rr;
     double t0 = clock_thread_cpu_s();
-    rc = sim_run_locomotion(s->world, (SimScene)g->scene, s->sim, NULL, &rr, st);
+    rc = sim_run_locomotion(s->world, (SimScene)g->scene, sim, NULL, &rr, st);
     s->times->scene[g->slot] += clock_thread_cpu_s() - t0;
     if (rc)
         return rc;

@@ -89,6 +89,7 @@ typedef struct EvalParams {
     double land_agree;    /* stop a land stage's runs once they agree within this (relative;
                              median: once the median is known within it); 0: all runs */
     int land_statistic;   /* EvalLandStatistic: the median of the runs, or the smallest */
+    double land_step_spread; /* run r of land_runs > 1 at the step x (1 - spread r / (runs - 1)) */
     char stages[CFG_STRING_MAX]; /* the life cycle "SCENE:STEPS, ..." ("": scenario's) */
 } EvalParams;
 
@@ -229,6 +230,9 @@ typedef struct EvalStage {
                               EVAL_LAND_MIN: stop once all the runs made (>= 2) agree to
                               agree x the largest (eval_runs_min) */
     int statistic;         /* EvalLandStatistic */
+    double step_spread;    /* run r (of runs > 1) at [sim] dt_scale x (1 - step_spread r /
+                              (runs - 1)): the last at (1 - step_spread) of run 0's step;
+                              0: every run at the run's step */
 } EvalStage;
 
 typedef struct EvalPlan {
