@@ -61,6 +61,8 @@ int app_config_load(AppConfig *app, const char *path, Status *st)
 int app_config_load_text(AppConfig *app, const char *text, const char *origin, Status *st)
 {
     int rc = app_config_defaults(app, st);
+    if (!rc)
+        cfg_set_identity_zeros(&app->set); /* a key the text leaves out ran at its zero */
     if (!rc && text && *text)
         rc = cfg_load_text(&app->set, text, origin, st);
     for (int i = 0; !rc && i < app_n_sets; i++)

@@ -288,6 +288,33 @@ int cfg_set_defaults(CfgSet *set, Status *st)
     return 0;
 }
 
+void cfg_set_identity_zeros(CfgSet *set)
+{
+    for (int s = 0; s < set->n_sections; s++) {
+        const CfgSection *sec = &set->sections[s];
+        for (int k = 0; k < sec->n_keys; k++) {
+            const CfgKey *key = &sec->keys[k];
+            if (!(key->flags & CFG_IDENTITY_UNLESS_ZERO))
+                continue;
+            void *f = field(sec, key);
+            switch (key->type) {
+            case CFG_U64:
+                *(uint64_t *)f = 0;
+                break;
+            case CFG_DOUBLE:
+                *(double *)f = 0.0;
+                break;
+            case CFG_STRING:
+                *(char *)f = '\0';
+                break;
+            default: /* CFG_INT, CFG_BOOL, CFG_ENUM */
+                *(int *)f = 0;
+                break;
+            }
+        }
+    }
+}
+
 /* Checks and applies one (section, key, value); on failure writes the
  * message body (without location) into msg. dup_check: 1 for files. */
 static int apply_one(CfgSet *set, const char *section, const char *name, const char *value,
@@ -445,9 +472,10 @@ int cfg_apply_override(CfgSet *set, const char *assignment, Status *st)
     return 0;
 }
 
-/* Key k's default as get_value would format it (the default parsed into
- * a scratch field first, so "1.0" and "1" compare equal). */
-static void default_value(const CfgKey *k, char *buf, size_t n)
+/* Key k's default (text: k->def) or the type's zero (text NULL) as
+ * get_value would format it (a default is parsed into a scratch field
+ * first, so "1.0" and "1" compare equal). */
+static void value_text(const CfgKey *k, const char *text, char *buf, size_t n)
 {
     union {
         int i;
@@ -460,21 +488,22 @@ static void default_value(const CfgKey *k, char *buf, size_t n)
     kk.offset = 0;
     CfgSection sec = {"", &kk, 1, &v};
     char why[256];
-    if (set_value(&sec, &kk, k->def, why, sizeof why) < 0)
-        snprintf(buf, n, "%s", k->def);
+    if (text && set_value(&sec, &kk, text, why, sizeof why) < 0)
+        snprintf(buf, n, "%s", text);
     else
         get_value(&sec, &kk, buf, n);
 }
+
 
 /* Is the key part of the canonical (identity) dump with this value? */
 static int in_identity(const CfgKey *key, const char *val)
 {
     if (key->flags & CFG_NOT_IDENTITY)
         return 0;
-    if (key->flags & CFG_IDENTITY_UNLESS_DEFAULT) {
-        char def[CFG_STRING_MAX + 32];
-        default_value(key, def, sizeof def);
-        return strcmp(def, val) != 0;
+    if (key->flags & (CFG_IDENTITY_UNLESS_DEFAULT | CFG_IDENTITY_UNLESS_ZERO)) {
+        char base[CFG_STRING_MAX + 32];
+        value_text(key, (key->flags & CFG_IDENTITY_UNLESS_ZERO) ? NULL : key->def, base, sizeof base);
+        return strcmp(base, val) != 0;
     }
     return 1;
 }
@@ -548,10 +577,16 @@ void cfg_markdown(const CfgSet *set, FILE *out)
             md_cell(out, key->type == CFG_ENUM ? key->choices : type_name(key->type));
             fprintf(out, " | %s | `%s` | %s | %s | ", key->unit[0] ? key->unit : "-", def, lo, hi);
             md_cell(out, key->doc);
-            fprintf(out, "%s |\n", (key->flags & CFG_NOT_IDENTITY) ? " (not part of the run identity)"
-                                    : (key->flags & CFG_IDENTITY_UNLESS_DEFAULT)
-                                        ? " (part of the run identity only when not at its default)"
-                                        : "");
+            if (key->flags & CFG_NOT_IDENTITY)
+                fprintf(out, " (not part of the run identity)");
+            else if (key->flags & CFG_IDENTITY_UNLESS_DEFAULT)
+                fprintf(out, " (part of the run identity only when not at its default)");
+            else if (key->flags & CFG_IDENTITY_UNLESS_ZERO) {
+                char zero[CFG_STRING_MAX + 32];
+                value_text(key, NULL, zero, sizeof zero);
+                fprintf(out, " (part of the run identity only when not %s)", zero);
+            }
+            fprintf(out, " |\n");
         }
     }
 }

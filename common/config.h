@@ -41,6 +41,13 @@ typedef enum CfgType {
                                made whose default does what those runs did,
                                so their checkpoints keep their hash and
                                bytes */
+#define CFG_IDENTITY_UNLESS_ZERO 4u /* the same against the type's zero
+                               (0, false, an enum's first choice, "")
+                               instead of the default: for such a key
+                               whose default has since moved on, so a
+                               config at the new default has a new
+                               identity and the old runs' value still
+                               gives their old one */
 
 typedef struct CfgKey {
     const char *key;
@@ -80,6 +87,13 @@ typedef enum CfgOrigin {
 /* Writes every key's default into its struct. Returns 0, or ST_CONFIG if
  * a table default does not parse (a programming error, reported in st). */
 int cfg_set_defaults(CfgSet *set, Status *st);
+
+/* Writes the type's zero into every CFG_IDENTITY_UNLESS_ZERO key: what a
+ * canonical (identity) dump that leaves such a key out says. Apply it
+ * after cfg_set_defaults and before loading a checkpoint's config_resolved
+ * (or its original text), so that a run made before the key's default
+ * moved is read back as it ran. Cannot fail. */
+void cfg_set_identity_zeros(CfgSet *set);
 
 /* Parses an INI file into the set's structs (defaults must be applied
  * first). Unknown section or key, wrong type, out-of-range value or a

@@ -290,6 +290,92 @@ static void test_config_identity_unless_default_keeps_old_hashes(void **state)
     cfg_set_release(&old);
 }
 
+/* A key flagged CFG_IDENTITY_UNLESS_ZERO leaves the identity when it holds
+ * its type's zero (0, an enum's first choice), whatever its default: runs
+ * made before the key (which did what its zero does) keep their hash with
+ * the zero spelled out, and a config at a later, other default gets a new
+ * identity, which the canonical dump says; a canonical dump read back over
+ * cfg_set_identity_zeros is the run it describes. */
+static void test_config_identity_unless_zero_moves_with_the_default(void **state)
+{
+    (void)state;
+    typedef struct ZParams {
+        int n;
+        double spread;
+        int stat;
+    } ZParams;
+    static const CfgKey z_keys[] = {
+        {"n", CFG_INT, "", "4", 1, 256, NULL, offsetof(ZParams, n), 0, "count"},
+        {"spread", CFG_DOUBLE, "", "0.1", 0, 0.9, NULL, offsetof(ZParams, spread),
+         CFG_IDENTITY_UNLESS_ZERO, "added later, default since moved from 0"},
+        {"stat", CFG_ENUM, "", "min", 0, 0, "median|min", offsetof(ZParams, stat),
+         CFG_IDENTITY_UNLESS_ZERO, "added later, default since moved from median"},
+    };
+    Status st;
+    ZParams a, b;
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    CfgSection old_sec = {"sim", z_keys, 1, &a}, new_sec = {"sim", z_keys, 3, &b};
+    CfgSet old = {&old_sec, 1, NULL}, now = {&new_sec, 1, NULL};
+    assert_int_equal(cfg_set_defaults(&old, &st), 0);
+    assert_int_equal(cfg_set_defaults(&now, &st), 0);
+    uint64_t h_old = cfg_identity_hash(&old);
+    /* at the new defaults: a new identity, and the dump names both keys */
+    assert_true(cfg_identity_hash(&now) != h_old);
+    char *dump = cfg_dump_string(&now, 1);
+    assert_non_null(dump);
+    assert_non_null(strstr(dump, "\nspread = 0.1\n"));
+    assert_non_null(strstr(dump, "\nstat = min\n"));
+    free(dump);
+    /* one of them back at its zero: still new */
+    assert_int_equal(cfg_apply_override(&now, "sim.spread=0", &st), 0);
+    assert_true(cfg_identity_hash(&now) != h_old);
+    /* both at their zeros, as the old runs were: the old identity */
+    assert_int_equal(cfg_apply_override(&now, "sim.stat=median", &st), 0);
+    assert_true(cfg_identity_hash(&now) == h_old);
+    dump = cfg_dump_string(&now, 1);
+    assert_non_null(dump);
+    assert_null(strstr(dump, "spread"));
+    assert_null(strstr(dump, "stat"));
+    free(dump);
+    /* the full dump always lists them */
+    dump = cfg_dump_string(&now, 0);
+    assert_non_null(strstr(dump, "\nspread = 0 "));
+    free(dump);
+    /* a canonical dump read back: the keys it leaves out are at their zeros
+       (cfg_set_identity_zeros), which is the run it describes; read over
+       the defaults alone it would be another run */
+    dump = cfg_dump_string(&now, 1);
+    ZParams c;
+    memset(&c, 0, sizeof c);
+    CfgSection back_sec = {"sim", z_keys, 3, &c};
+    CfgSet back = {&back_sec, 1, NULL};
+    assert_int_equal(cfg_set_defaults(&back, &st), 0);
+    assert_int_equal(cfg_load_text(&back, dump, "resolved", &st), 0);
+    assert_true(c.spread == 0.1 && c.stat == 1);
+    assert_true(cfg_identity_hash(&back) != h_old);
+    cfg_set_release(&back);
+    assert_int_equal(cfg_set_defaults(&back, &st), 0);
+    cfg_set_identity_zeros(&back);
+    assert_int_equal(cfg_load_text(&back, dump, "resolved", &st), 0);
+    assert_true(c.spread == 0.0 && c.stat == 0);
+    assert_true(cfg_identity_hash(&back) == h_old);
+    free(dump);
+    /* and a key the dump names keeps its value */
+    assert_int_equal(cfg_apply_override(&now, "sim.spread=0.2", &st), 0);
+    dump = cfg_dump_string(&now, 1);
+    cfg_set_release(&back);
+    assert_int_equal(cfg_set_defaults(&back, &st), 0);
+    cfg_set_identity_zeros(&back);
+    assert_int_equal(cfg_load_text(&back, dump, "resolved", &st), 0);
+    assert_true(c.spread == 0.2 && c.stat == 0);
+    assert_true(cfg_identity_hash(&back) == cfg_identity_hash(&now));
+    free(dump);
+    cfg_set_release(&back);
+    cfg_set_release(&old);
+    cfg_set_release(&now);
+}
+
 /* Each key says where its value came from: the table, the text, --set. */
 static void test_config_key_origin_default_text_set(void **state)
 {
@@ -537,6 +623,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_config_missing_file, setup, teardown),
         cmocka_unit_test_setup_teardown(test_config_dump_lists_every_key_and_round_trips, setup,
                                         teardown),
+        cmocka_unit_test(test_config_identity_unless_zero_moves_with_the_default),
         cmocka_unit_test_setup_teardown(test_config_identity_unless_default_keeps_old_hashes, setup,
                                         teardown),
         cmocka_unit_test_setup_teardown(test_config_identity_hash_ignores_non_identity_and_comments,
