@@ -52,9 +52,10 @@ int app_config_defaults(AppConfig *app, Status *st);
 int app_config_load(AppConfig *app, const char *path, Status *st);
 /* Defaults (with every CFG_IDENTITY_UNLESS_ZERO key at its zero: a
  * checkpoint's config_resolved leaves such a key out when it ran at its
- * zero), then a checkpoint's config text (its config_resolved or
- * config_text; NULL or "" for that baseline only; origin names it in
- * errors), then every --set. */
+ * zero), then a checkpoint's config text (its config_resolved; or, for a
+ * checkpoint written before config_resolved existed, and so before any
+ * such key, its config_text; NULL or "" for that baseline only; origin
+ * names it in errors), then every --set. */
 int app_config_load_text(AppConfig *app, const char *text, const char *origin, Status *st);
 /* Releases the text and parser state. Accepts NULL. */
 void app_config_release(AppConfig *app);

@@ -494,7 +494,6 @@ static void value_text(const CfgKey *k, const char *text, char *buf, size_t n)
         get_value(&sec, &kk, buf, n);
 }
 
-
 /* Is the key part of the canonical (identity) dump with this value? */
 static int in_identity(const CfgKey *key, const char *val)
 {

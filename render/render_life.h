@@ -80,8 +80,8 @@ typedef struct RenderStageInfo {
     int valid;       /* a soft body was built and run */
     const char *why; /* body_reason_name when not valid */
     double distance; /* the evaluator's score of the stage, its d1 / d2 (0 when
-                        invalid or flagged; on land the median of up to land_runs runs,
-                        stopped by land_agree) */
+                        invalid or flagged; on land the smallest or median of up to
+                        land_runs runs (land_statistic), stopped by land_agree) */
     double run_distance; /* run 0's distance (the unnudged run, without recorder) */
     double rec_distance; /* run 0 again with the recorder (the pictures' run);
                             equal to run_distance up to round-off (chunked stepping) */

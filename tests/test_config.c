@@ -403,6 +403,57 @@ static void write_config(char *path, size_t n, const char *text)
     fclose(f);
 }
 
+/* The land scheme's keys as a checkpoint's config is read back
+ * (app_config_load_text): its config_resolved leaves a key out when it held
+ * the value the runs before the key had, so the default now (min, spread
+ * 0.1) is written and read back as itself, an old median run's text as
+ * median at one step with that run's hash, and a config file that leaves
+ * them out gets the defaults. */
+static void test_config_checkpoint_text_reads_old_land_scheme(void **state)
+{
+    (void)state;
+    Status st;
+    st_clear(&st);
+    AppConfig now, back, old;
+    assert_int_equal(app_config_load(&now, NULL, &st), 0);
+    assert_int_equal(now.eval.land_statistic, EVAL_LAND_MIN);
+    assert_true(now.eval.land_step_spread == 0.1);
+    char *resolved = cfg_dump_string(&now.set, 1);
+    assert_non_null(strstr(resolved, "\nland_statistic = min\n"));
+    assert_int_equal(app_config_load_text(&back, resolved, "resolved", &st), 0);
+    assert_int_equal(back.eval.land_statistic, EVAL_LAND_MIN);
+    assert_true(back.eval.land_step_spread == 0.1);
+    assert_true(cfg_identity_hash(&back.set) == cfg_identity_hash(&now.set));
+    free(resolved);
+    app_config_release(&back);
+    /* a run at median and one step: its dump has neither key */
+    const char *sets[2] = {"eval.land_statistic=median", "eval.land_step_spread=0"};
+    memcpy(app_sets, sets, sizeof sets);
+    app_n_sets = 2;
+    assert_int_equal(app_config_load(&old, NULL, &st), 0);
+    app_n_sets = 0;
+    resolved = cfg_dump_string(&old.set, 1);
+    assert_null(strstr(resolved, "land_statistic"));
+    assert_null(strstr(resolved, "land_step_spread"));
+    assert_int_equal(app_config_load_text(&back, resolved, "resolved", &st), 0);
+    assert_int_equal(back.eval.land_statistic, EVAL_LAND_MEDIAN);
+    assert_true(back.eval.land_step_spread == 0.0);
+    assert_true(cfg_identity_hash(&back.set) == cfg_identity_hash(&old.set));
+    assert_true(cfg_identity_hash(&back.set) != cfg_identity_hash(&now.set));
+    app_config_release(&back);
+    /* the same text as a config file: the defaults */
+    char path[64];
+    write_config(path, sizeof path, resolved);
+    assert_int_equal(app_config_load(&back, path, &st), 0);
+    assert_int_equal(back.eval.land_statistic, EVAL_LAND_MIN);
+    assert_true(back.eval.land_step_spread == 0.1);
+    unlink(path);
+    free(resolved);
+    app_config_release(&back);
+    app_config_release(&old);
+    app_config_release(&now);
+}
+
 /* [eval] scenario is the shorthand of [eval] stages: a list given on its
  * own (file or --set) replaces the default scenario; one that is a
  * scenario's plan resolves to that scenario (one run identity); both set
@@ -624,6 +675,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_config_dump_lists_every_key_and_round_trips, setup,
                                         teardown),
         cmocka_unit_test(test_config_identity_unless_zero_moves_with_the_default),
+        cmocka_unit_test(test_config_checkpoint_text_reads_old_land_scheme),
         cmocka_unit_test_setup_teardown(test_config_identity_unless_default_keeps_old_hashes, setup,
                                         teardown),
         cmocka_unit_test_setup_teardown(test_config_identity_hash_ignores_non_identity_and_comments,

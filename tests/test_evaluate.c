@@ -819,6 +819,7 @@ static void test_evaluate_stage_runs_and_median(void **state)
     assert_true(plan.stage[1].runs == f.eval.land_runs && plan.stage[1].agree == f.eval.land_agree);
     plan.stage[1].agree = 0.0; /* every run, until the early stop below */
     plan.stage[1].statistic = EVAL_LAND_MEDIAN; /* the median's bound (min: runs_min test) */
+    plan.stage[1].step_spread = 0.0; /* every run at the run's step (the spread: its own test) */
     plan.stage[1].runs = 1;
     plan.stage[1].nudge = 0.0;
     assert_int_equal(eval_genome_plan(s, &plan, NULL, &g, 0, &one, &st), 0);
@@ -997,6 +998,7 @@ static void test_evaluate_step_spread_runs_at_smaller_steps(void **state)
     f.eval.land_agree = 0.0;
     f.eval.land_nudge = 0.0;
     f.eval.land_step_spread = 0.2;
+    f.eval.land_statistic = EVAL_LAND_MEDIAN;
     EvalPlan plan;
     assert_int_equal(eval_plan_make(&f.eval, &f.dev, &plan, &st), 0);
     assert_true(plan.stage[1].step_spread == 0.2);
