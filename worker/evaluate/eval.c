@@ -61,13 +61,14 @@ const CfgKey eval_cfg_keys[] = {
      "how a land stage's runs make its distance: min, the smallest of the runs made (a gait "
      "whose outcome needs luck, or one step, is scored by its worst run), or the median (of "
      "land_runs, stopped by land_agree). paper: not stated (one run); min, with "
-     "land_step_spread 0.1: on runs evolved with it (seeds 11-14, both orders, generation 99, "
+     "land_step_spread 0.1: on runs evolved with it (seeds 11-15, both orders, generation 99, "
      "bench convergence) the top 20's land distances change between the run's step and a "
-     "quarter of it by a median 0.3-2.1 % and at worst 30 % or less in 7 of 8 runs (78.7 % in "
-     "one, on gaits whose outcome changes branch below 0.7 of the step), and the step guard "
-     "warned in 1 of their 800 generations; the median at one step (the default through "
-     "e80163f) met the bound in 5 of 6 runs (seeds 11-13) with warnings in 61 of 600 "
-     "generations, min at one step in 4 of 8 (docs/physics.md)"},
+     "quarter of it by a median 0.3-2.1 % and at worst 30 % or less in 8 of 10 runs (78.7 % "
+     "and 30.5 % in two, on gaits whose outcome changes branch below the run's step), and the "
+     "step guard warned in 14 of their 1000 generations (13 on one champion at 30.5 %); the "
+     "median at one step (the default through e80163f) met the bound in 5 of 6 runs (seeds "
+     "11-13) with warnings in 61 of 600 generations, min at one step in 4 of 8 (docs/"
+     "physics.md)"},
     {"land_step_spread", CFG_DOUBLE, "", "0.1", 0, 0.9, NULL, F(land_step_spread),
      CFG_IDENTITY_UNLESS_ZERO,
      "land_runs' runs past the first also run at smaller steps: run r of n at the step x (1 - "
