@@ -108,7 +108,7 @@ static int run_grid(ScCtx *c, int scene, double xmin, double len, double ymid, S
 {
     BodyMesh *mesh = c->es->mesh;
     /* a stage of this scene, scored as the config scores one ([eval] land_runs on land) */
-    EvalStage stage = {0, scene, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+    EvalStage stage = {.scene = scene};
     eval_stage_runs(&c->app->eval, &stage);
     for (int pk = 0; pk < SC_N_PERIODS; pk++)
         for (int wk = 0; wk < SC_N_WAVES; wk++)

@@ -323,6 +323,14 @@ void eval_stage_runs(const EvalParams *p, EvalStage *g)
     g->step_spread = land && p->land_runs > 1 ? p->land_step_spread : 0.0;
 }
 
+/* A stage before eval_stage_runs gives it its runs (one, unnudged, until
+ * then). */
+static EvalStage stage_of(int dev_steps, int scene, int slot, unsigned invalid_flag)
+{
+    return (EvalStage){.dev_steps = dev_steps, .scene = scene, .slot = slot,
+                       .invalid_flag = invalid_flag, .runs = 1};
+}
+
 /* One stage per item; the scored ones numbered in order; the first scored
  * flags the larva, the last the adult, the others INVALID_STAGE (one
  * scored stage: both, as a specialist's). */
@@ -336,7 +344,7 @@ static void plan_of_specs(const EvalStageSpec *spec, int n, EvalPlan *plan)
     plan->specialist = scored == 1;
     for (int k = 0, slot = 0; k < n; k++) {
         EvalStage *g = &plan->stage[k];
-        *g = (EvalStage){spec[k].dev_steps, spec[k].scene, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+        *g = stage_of(spec[k].dev_steps, spec[k].scene, 0, 0);
         plan->life_steps += spec[k].dev_steps;
         if (spec[k].scene == EVAL_NO_SCENE)
             continue;
@@ -353,15 +361,15 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
     memset(plan, 0, sizeof *plan);
     int L = dp->larva_steps, A = dp->adult_steps;
     const unsigned LARVA = EVAL_FLAG_INVALID_LARVA, ADULT = EVAL_FLAG_INVALID_ADULT;
-    EvalStage none = {L, EVAL_NO_SCENE, 0, 0, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+    EvalStage none = stage_of(L, EVAL_NO_SCENE, 0, 0);
     plan->life_steps = L + A;
     switch (p->scenario) {
     case EVAL_WATER2LAND:
     case EVAL_LAND2WATER: {
         int w2l = p->scenario == EVAL_WATER2LAND;
         plan->n_stages = 2;
-        plan->stage[0] = (EvalStage){L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
-        plan->stage[1] = (EvalStage){A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+        plan->stage[0] = stage_of(L, w2l ? SIM_SCENE_WATER : SIM_SCENE_LAND, 0, LARVA);
+        plan->stage[1] = stage_of(A, w2l ? SIM_SCENE_LAND : SIM_SCENE_WATER, 1, ADULT);
         break;
     }
     case EVAL_WATER:
@@ -370,11 +378,11 @@ int eval_plan_make(const EvalParams *p, const DevParams *dp, EvalPlan *plan, Sta
         plan->specialist = 1;
         if (p->specialist_stage == EVAL_STAGE_LARVA) {
             plan->n_stages = 1;
-            plan->stage[0] = (EvalStage){L, scene, 0, LARVA, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+            plan->stage[0] = stage_of(L, scene, 0, LARVA);
         } else { /* the larva is counted, not scored; the adult scored as both */
             plan->n_stages = 2;
             plan->stage[0] = none;
-            plan->stage[1] = (EvalStage){A, scene, 0, LARVA | ADULT, 1, 0.0, 0.0, EVAL_LAND_MEDIAN, 0.0};
+            plan->stage[1] = stage_of(A, scene, 0, LARVA | ADULT);
         }
         break;
     }
