@@ -406,9 +406,11 @@ static void write_config(char *path, size_t n, const char *text)
 /* The land scheme's keys as a checkpoint's config is read back
  * (app_config_load_text): its config_resolved leaves a key out when it held
  * the value the runs before the key had, so the default now (min, spread
- * 0.1) is written and read back as itself, an old median run's text as
- * median at one step with that run's hash, and a config file that leaves
- * them out gets the defaults. */
+ * 0.5, dt_safety_land 0.35) is written and read back as itself, a run of
+ * the scheme before it (spread 0.1 at dt_safety_land 0.25, 83c0513-dc1c434)
+ * as itself with its own hash, an old median run's text as median at one
+ * step with that run's hash, and a config file that leaves them out gets
+ * the defaults. */
 static void test_config_checkpoint_text_reads_old_land_scheme(void **state)
 {
     (void)state;
@@ -417,15 +419,33 @@ static void test_config_checkpoint_text_reads_old_land_scheme(void **state)
     AppConfig now, back, old;
     assert_int_equal(app_config_load(&now, NULL, &st), 0);
     assert_int_equal(now.eval.land_statistic, EVAL_LAND_MIN);
-    assert_true(now.eval.land_step_spread == 0.1);
+    assert_true(now.eval.land_step_spread == 0.5);
+    assert_true(now.sim.dt_safety_land == 0.35);
     char *resolved = cfg_dump_string(&now.set, 1);
     assert_non_null(strstr(resolved, "\nland_statistic = min\n"));
     assert_int_equal(app_config_load_text(&back, resolved, "resolved", &st), 0);
     assert_int_equal(back.eval.land_statistic, EVAL_LAND_MIN);
-    assert_true(back.eval.land_step_spread == 0.1);
+    assert_true(back.eval.land_step_spread == 0.5);
+    assert_true(back.sim.dt_safety_land == 0.35);
     assert_true(cfg_identity_hash(&back.set) == cfg_identity_hash(&now.set));
     free(resolved);
     app_config_release(&back);
+    /* a run of the previous default: both keys written, read back as they ran */
+    const char *prev[2] = {"eval.land_step_spread=0.1", "sim.dt_safety_land=0.25"};
+    AppConfig was;
+    memcpy(app_sets, prev, sizeof prev);
+    app_n_sets = 2;
+    assert_int_equal(app_config_load(&was, NULL, &st), 0);
+    app_n_sets = 0;
+    resolved = cfg_dump_string(&was.set, 1);
+    assert_int_equal(app_config_load_text(&back, resolved, "resolved", &st), 0);
+    assert_true(back.eval.land_step_spread == 0.1);
+    assert_true(back.sim.dt_safety_land == 0.25);
+    assert_true(cfg_identity_hash(&back.set) == cfg_identity_hash(&was.set));
+    assert_true(cfg_identity_hash(&back.set) != cfg_identity_hash(&now.set));
+    free(resolved);
+    app_config_release(&back);
+    app_config_release(&was);
     /* a run at median and one step: its dump has neither key */
     const char *sets[2] = {"eval.land_statistic=median", "eval.land_step_spread=0"};
     memcpy(app_sets, sets, sizeof sets);
@@ -446,7 +466,7 @@ static void test_config_checkpoint_text_reads_old_land_scheme(void **state)
     write_config(path, sizeof path, resolved);
     assert_int_equal(app_config_load(&back, path, &st), 0);
     assert_int_equal(back.eval.land_statistic, EVAL_LAND_MIN);
-    assert_true(back.eval.land_step_spread == 0.1);
+    assert_true(back.eval.land_step_spread == 0.5);
     unlink(path);
     free(resolved);
     app_config_release(&back);

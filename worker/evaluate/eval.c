@@ -55,34 +55,35 @@ const CfgKey eval_cfg_keys[] = {
      "not made cannot flag. 0: every run is made. paper: not stated; 0.01: 4-13x the median "
      "change a 1e-3 L nudge makes in evolved champions' land distances (0.08-0.23 %), a tenth "
      "of the convergence bound's 10 %; a smooth gait stops after 2 of 3 runs. A 256-cell life "
-     "costs 1.84x d52cd49's when its first two runs agree, 2.60x when not (docs/physics.md)"},
+     "costs 1.58x d52cd49's when its first two runs agree, 2.55x when not (docs/physics.md)"},
     {"land_statistic", CFG_ENUM, "", "min", 0, 0, "median|min", F(land_statistic),
      CFG_IDENTITY_UNLESS_ZERO,
      "how a land stage's runs make its distance: min, the smallest of the runs made (a gait "
      "whose outcome needs luck, or one step, is scored by its worst run), or the median (of "
      "land_runs, stopped by land_agree). paper: not stated (one run); min, with "
-     "land_step_spread 0.1: on runs evolved with it (seeds 11-15, both orders, generation 99, "
-     "bench convergence) the top 20's land distances change between the run's step and a "
-     "quarter of it by a median 0.3-2.1 % and at worst 30 % or less in 8 of 10 runs (78.7 % "
-     "and 30.5 % in two, on gaits whose outcome changes branch below the run's step), and the "
-     "step guard warned in 14 of their 1000 generations (13 on one champion at 30.5 %); the "
-     "median at one step (the default through e80163f) met the bound in 5 of 6 runs (seeds "
-     "11-13) with warnings in 61 of 600 generations, min at one step in 4 of 8 (docs/"
-     "physics.md)"},
-    {"land_step_spread", CFG_DOUBLE, "", "0.1", 0, 0.9, NULL, F(land_step_spread),
+     "land_step_spread 0.5 at dt_safety_land 0.35: on runs evolved with it (seeds 11-15, both "
+     "orders, generation 99, bench convergence) the top 20's land distances change between the "
+     "run's step and a quarter of it by a median 0.3-4.9 % and at worst 27.4 % (the bound met in "
+     "all 10 runs) and the step guard warned in 1 of their 1000 generations; with spread "
+     "0.1 at 0.25 in 8 of 10 runs (14 warnings), the median at one step (the default through "
+     "e80163f) in 5 of 6 (seeds 11-13; 61 warnings in 600 generations), min at one step in 4 "
+     "of 8 (docs/physics.md)"},
+    {"land_step_spread", CFG_DOUBLE, "", "0.5", 0, 0.9, NULL, F(land_step_spread),
      CFG_IDENTITY_UNLESS_ZERO,
      "land_runs' runs past the first also run at smaller steps: run r of n at the step x (1 - "
-     "land_step_spread r / (n - 1)), so with 3 runs and 0.1 at 1, 0.95 and 0.9 of it (each "
+     "land_step_spread r / (n - 1)), so with 3 runs and 0.5 at 1, 0.75 and 0.5 of it (each "
      "still nudged by land_nudge). A gait the step itself flatters (a high distance at the "
-     "run's step, a low one at nearby steps) then shows it in its runs, and min scores it by "
-     "the low one. paper: not stated (one run at one step); 0.1, chosen before it was tried "
-     "and the only value tried: the runs' step grids part by a whole step within 10-20 steps "
-     "(the shortest period has >= 200), so a gait that works at one step only meets others, "
-     "while a smooth gait's own step error between them (~0.1 %, first order from the 0.6-2 % "
-     "median change of evolved champions between the run's step and 1/8 of it) stays a tenth "
-     "of land_agree and it still stops at 2 runs. Costs 2-5 % over runs at one step (a "
-     "256-cell life: 1.84x d52cd49's when the first two agree, 2.60x when not; docs/"
-     "physics.md). 0: every run at the run's step"},
+     "run's step, a low one at smaller steps) then shows it in its runs, and min scores it by "
+     "the low one. paper: not stated (one run at one step); 0.5, with [sim] dt_safety_land "
+     "0.35 (runs at 0.35, 0.26 and 0.175 of the critical step): on runs evolved with it (seeds "
+     "11-15, both orders, generation 99, bench convergence) the top 20's land distances change "
+     "between the run's step and a quarter of it by a median 0.3-4.9 % and at worst 27.4 %, "
+     "the bound (10 % / 30 %) met in all 10 runs, the step guard warned in 1 of their 1000 "
+     "generations; 0.1 at dt_safety_land 0.25 (the default 83c0513-dc1c434) met it in 8 of 10, "
+     "missing on gaits whose outcome changes branch between 0.9 and a quarter of the step. Same "
+     "cost as that on the same genomes (0.97-1.00x: the longer step pays for the third run, "
+     "made for 42-54 % of the genomes with a land stage against 33-40 %; docs/physics.md). 0: "
+     "every run at the run's step"},
 };
 #undef F
 const int eval_cfg_n_keys = (int)(sizeof eval_cfg_keys / sizeof eval_cfg_keys[0]);
@@ -95,7 +96,7 @@ void eval_params_default(EvalParams *p)
     p->land_nudge = 1e-3;
     p->land_agree = 0.01;
     p->land_statistic = EVAL_LAND_MIN;
-    p->land_step_spread = 0.1;
+    p->land_step_spread = 0.5;
     p->stages[0] = '\0';
 }
 

@@ -103,7 +103,7 @@ const CfgKey sim_cfg_keys[] = {
      "of the top 20 champions of 8 populations of 300 at generation 100 (evolved at 2000), 140 of "
      "160 had a node reach an edge of their own body (gap < 0.01) at 2000, 48 at 8000, 6 at "
      "16000, 1 at 32000; their fastest contacts close at a median 21-26 L/s, 95th percentile "
-     "46-54. It adds k_collide/m to the step's w^2: the 256-mass body's land step 2.41 -> 1.83 "
+     "46-54. It adds k_collide/m to the step's w^2: the 256-mass body's land step 3.37 -> 2.56 "
      "ms, water 4.82 -> 3.65 ms. At 2000 self-penetration made land distances step-dependent "
      "and chaotic (docs/physics.md, Self-collisions)"},
     {"collide_radius", CFG_DOUBLE, "L", "0.25", 0, 10, NULL, F(collide_radius), 0,
@@ -126,12 +126,18 @@ const CfgKey sim_cfg_keys[] = {
      "drag and contact not in the estimate (~4.8 ms for a 64-mass body): rank correlation of "
      "distance with a converged reference 1.000 over 24 random bodies in water, and evolved "
      "swimmers change by 0.1-0.4 % at a quarter of the step (docs/physics.md, work-precision)"},
-    {"dt_safety_land", CFG_DOUBLE, "", "0.25", 0.01, 1, NULL, F(dt_safety_land), 0,
-     "dt_safety on land. paper: step not stated; 0.25 (half of water's) on bench convergence "
-     "of evolved champions (top 20 at generation 60-73, both orders): at 0.5 their land "
-     "distances changed by a median 5.7 % (worst 53 %) between 1/2 and 1/8 of 0.5's step and "
-     "the coarse step scored higher for 10 of 10; at 0.25 the remaining change is as large as "
-     "the perturbation test's and not biased (docs/physics.md)"},
+    {"dt_safety_land", CFG_DOUBLE, "", "0.35", 0.01, 1, NULL, F(dt_safety_land), 0,
+     "dt_safety on land. paper: step not stated; 0.35, judged with [eval] land_step_spread 0.5 "
+     "(a land stage's runs at 1, 0.75 and 0.5 of the step, scored by the smallest) on runs "
+     "evolved with both (seeds 11-15, both orders, generation 99, bench convergence): the top "
+     "20's land distances change between the run's step and a quarter of it by at worst "
+     "27.4 %, the bound met in all 10 runs, at the cost of 0.25 with spread 0.1 (8 of 10) on "
+     "the same genomes. Alone, with one run, it looked too long (champions evolved at 0.25 and "
+     "re-scored at 0.35 had a 1e-9 L chaos floor of 6.9 % at worst, 0.09 % at 0.25; not tried "
+     "in evolution), and 0.5 is too long with one run "
+     "(champions' land distances changed by a median 5.7 %, worst 53 %, between 1/2 and 1/8 of "
+     "its step, the coarse step scoring higher for 10 of 10) and with the median of 3 runs "
+     "(median 4.9 %, worst 60 %; docs/physics.md)"},
     {"dt_fixed", CFG_DOUBLE, "s", "0", 0, 10, NULL, F(dt_fixed), 0,
      "force this step (0 = choose per body); a step above the body's limit is refused. paper: "
      "not stated"},
