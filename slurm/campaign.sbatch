@@ -339,9 +339,19 @@ fi
 # `scontrol requeue ARRAY` would requeue every task, finished or not.
 self=${SLURM_ARRAY_JOB_ID:?}_${SLURM_ARRAY_TASK_ID:?}
 event "$what: requeue job $self (job id ${SLURM_JOB_ID:-?})"
-if err=$(scontrol requeue "$self" 2>&1); then
-    exit 0
-fi
+# Up to three tries, 1 and 2 s apart: a busy controller refuses a
+# requeue now and then with no message (seen on the test suite's
+# single-node cluster under load); a requeue the site disables is refused
+# every time, and the continuation below takes over.
+for try in 1 2 3; do
+    if err=$(scontrol requeue "$self" 2>&1); then
+        exit 0
+    fi
+    [ $try = 3 ] || {
+        event "requeue refused ($(echo "$err" | tr '\n' ' ')), try $try of 3"
+        sleep $try
+    }
+done
 event "requeue refused ($(echo "$err" | tr '\n' ' ')): submitting a continuation"
 continuation && exit 0
 exit 99
